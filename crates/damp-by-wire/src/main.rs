@@ -1,0 +1,49 @@
+//! `damp-by-wire`: the in-process front end of the damp-by-wire toolkit.
+
+mod bench;
+mod characteristics;
+mod coupling;
+mod plot;
+mod scenario_args;
+mod simulate;
+
+use clap::{Parser, Subcommand};
+
+/// Semi-active suspension with MR and friction dampers (Guglielmino et al., IFAC 2005).
+#[derive(Debug, Parser)]
+#[command(name = "damp-by-wire", version, about)]
+struct Cli {
+    #[command(subcommand)]
+    command: Command,
+}
+
+#[derive(Debug, Subcommand)]
+enum Command {
+    /// One run of the quarter car in process; prints the indices.
+    Simulate(simulate::SimulateArgs),
+    /// The damper alone on a sinusoidal stroke; writes CSV and SVG plots.
+    Characteristics(characteristics::CharacteristicsArgs),
+    /// In-process speed.
+    Bench(bench::BenchArgs),
+    /// The coupling error of exchanging values once per step, against the exchange rate.
+    Coupling(coupling::CouplingArgs),
+}
+
+fn run(cli: Cli) -> anyhow::Result<()> {
+    match cli.command {
+        Command::Simulate(args) => simulate::run(&args),
+        Command::Characteristics(args) => characteristics::run(&args),
+        Command::Bench(args) => bench::run(&args),
+        Command::Coupling(args) => coupling::run(&args),
+    }
+}
+
+fn main() -> std::process::ExitCode {
+    match run(Cli::parse()) {
+        Ok(()) => std::process::ExitCode::SUCCESS,
+        Err(e) => {
+            eprintln!("damp-by-wire: error: {e:#}");
+            std::process::ExitCode::FAILURE
+        }
+    }
+}

@@ -1,0 +1,83 @@
+//! The damper alone on a sinusoidal stroke, as on the paper's test bench (Figs 3, 4, 6, 7).
+
+use crate::damper::{Damper, StrokeExtrapolation};
+use crate::params::DamperParams;
+use crate::signals::DamperCommand;
+
+/// A bench test: x(t) = amplitude·sin(2π f t) at a constant command.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct BenchSpec {
+    /// Stroke frequency [Hz].
+    pub frequency_hz: f64,
+    /// Stroke amplitude [m].
+    pub amplitude_m: f64,
+    /// Cycles run before the recorded one, so that the hysteresis and the drive settle.
+    pub warmup_cycles: u32,
+    /// Samples per cycle [-].
+    pub samples_per_cycle: u32,
+    /// The constant command.
+    pub command: DamperCommand,
+}
+
+/// One sample of the recorded cycle.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct BenchSample {
+    /// Time from the start of the recorded cycle [s].
+    pub time_s: f64,
+    /// Stroke x [m].
+    pub displacement_m: f64,
+    /// Stroke velocity ẋ [m/s].
+    pub velocity_m_s: f64,
+    /// Damper force at that instant [N].
+    pub force_n: f64,
+}
+
+/// Runs the bench test and returns the last cycle.
+pub fn run_bench(params: &DamperParams, spec: &BenchSpec) -> Vec<BenchSample> {
+    let mut damper = Damper::new(params);
+    let period = 1.0 / spec.frequency_hz;
+    let n = spec.samples_per_cycle.max(8);
+    let h = period / f64::from(n);
+    let w = std::f64::consts::TAU * spec.frequency_hz;
+    let a = spec.amplitude_m;
+    let total = u64::from(spec.warmup_cycles + 1) * u64::from(n);
+    let first_recorded = total - u64::from(n);
+    let mut out = Vec::with_capacity(n as usize + 1);
+    for k in 0..=total {
+        let t = k as f64 * h;
+        let (x, v, acc) = (
+            a * (w * t).sin(),
+            a * w * (w * t).cos(),
+            -a * w * w * (w * t).sin(),
+        );
+        if k >= first_recorded {
+            out.push(BenchSample {
+                time_s: (k - first_recorded) as f64 * h,
+                displacement_m: x,
+                velocity_m_s: v,
+                force_n: damper.model().force(damper.state(), x, v),
+            });
+        }
+        if k == total {
+            break;
+        }
+        let stroke = StrokeExtrapolation {
+            x_m: x,
+            v_m_s: v,
+            a_m_s2: acc,
+        };
+        damper.step_on_stroke(k, t, &stroke, &spec.command, h);
+    }
+    out
+}
+
+/// Energy dissipated over the recorded samples, ∮ F dx [J] (trapezoidal in time on F·ẋ).
+pub fn dissipated_energy_j(samples: &[BenchSample]) -> f64 {
+    samples
+        .windows(2)
+        .map(|w| {
+            let dt = w[1].time_s - w[0].time_s;
+            0.5 * (w[0].force_n * w[0].velocity_m_s + w[1].force_n * w[1].velocity_m_s) * dt
+        })
+        .sum()
+}

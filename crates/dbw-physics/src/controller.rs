@@ -1,0 +1,172 @@
+//! The controllers: the crisp variable-structure controller of eq 10, its fuzzified form of
+//! Table 1 and Fig 9, and a passive (constant) command.
+//!
+//! Fuzzy controller, as read here from the paper:
+//! - inputs: the normalised deflection ξ = x/x_s and rate η = ẋ/v_s, clipped to [−1, 1];
+//! - membership functions (Fig 9): two complementary straight ramps per input,
+//!   pos(ξ) = (1 + ξ)/2 and neg(ξ) = (1 − ξ)/2, crossing at 0.5 at ξ = 0 and saturating at
+//!   ±1 (outside ±1 the input is fully pos or fully neg);
+//! - rules (Table 1): (neg, neg) SMALL, (neg, pos) BIG, (pos, neg) BIG, (pos, pos) SMALL,
+//!   with the product as AND;
+//! - output singletons SMALL = 0 and BIG = the largest command, weighted-average
+//!   defuzzification: command/BIG = Σ w·out / Σ w = (1 − ξη)/2.
+//!
+//! The output is the BIG command (i_max or P_max) when x·ẋ < 0 far from the switching lines
+//! and 0 when x·ẋ > 0, as eq 10 switches, and it passes between the two continuously.
+
+use crate::params::{ControlLaw, ControllerParams, DamperKind, VscParams};
+use crate::signals::{CarState, CommandKind, DamperCommand};
+
+/// Eq 10: F = δ·k_s·|x|·sign(ẋ) if x·ẋ ≤ 0, else 0 [N].
+#[inline]
+pub fn vsc_force(delta: f64, ks: f64, x: f64, v: f64) -> f64 {
+    if x * v <= 0.0 {
+        delta * ks * x.abs() * sign(v)
+    } else {
+        0.0
+    }
+}
+
+/// sign with sign(0) = 0, as eq 10 needs (no force when ẋ = 0).
+#[inline]
+fn sign(v: f64) -> f64 {
+    if v > 0.0 {
+        1.0
+    } else if v < 0.0 {
+        -1.0
+    } else {
+        0.0
+    }
+}
+
+/// Membership of ξ in `pos`: (1 + ξ)/2 on [−1, 1], 0 below, 1 above.
+#[inline]
+pub fn membership_pos(xi: f64) -> f64 {
+    (0.5 * (1.0 + xi)).clamp(0.0, 1.0)
+}
+
+/// Membership of ξ in `neg`: 1 − pos(ξ).
+#[inline]
+pub fn membership_neg(xi: f64) -> f64 {
+    1.0 - membership_pos(xi)
+}
+
+/// The fuzzy controller's output as a fraction of BIG, for normalised ξ and η, by
+/// evaluating the four rules of Table 1 and the weighted average.
+pub fn fuzzy_fraction(xi: f64, eta: f64) -> f64 {
+    const SMALL: f64 = 0.0;
+    const BIG: f64 = 1.0;
+    let (xn, xp) = (membership_neg(xi), membership_pos(xi));
+    let (vn, vp) = (membership_neg(eta), membership_pos(eta));
+    let rules = [
+        (xn * vn, SMALL),
+        (xn * vp, BIG),
+        (xp * vn, BIG),
+        (xp * vp, SMALL),
+    ];
+    let weight: f64 = rules.iter().map(|(w, _)| w).sum();
+    let weighted: f64 = rules.iter().map(|(w, out)| w * out).sum();
+    weighted / weight
+}
+
+/// The controller block.
+#[derive(Debug, Clone)]
+pub struct Controller {
+    p: ControllerParams,
+}
+
+impl Controller {
+    /// The controller with the given parameters.
+    pub fn new(p: &ControllerParams) -> Self {
+        Controller { p: p.clone() }
+    }
+
+    /// The parameters.
+    pub fn params(&self) -> &ControllerParams {
+        &self.p
+    }
+
+    /// The command for the state at t_k.
+    pub fn command(&self, state: &CarState) -> DamperCommand {
+        let x = state.suspension_deflection_m;
+        let v = state.suspension_velocity_m_s;
+        let p = &self.p;
+        let kind = match p.actuator {
+            DamperKind::Passive => CommandKind::None,
+            DamperKind::Mrd => CommandKind::Current,
+            DamperKind::Fd => CommandKind::Pressure,
+        };
+        let mut cmd = DamperCommand {
+            step: state.step,
+            time_s: state.time_s,
+            kind,
+            current_demand_a: 0.0,
+            pressure_demand_pa: 0.0,
+            desired_force_n: f64::NAN,
+        };
+        match (p.law, p.actuator) {
+            (_, DamperKind::Passive) => {}
+            (ControlLaw::Passive, DamperKind::Mrd) => cmd.current_demand_a = p.passive_current_a,
+            (ControlLaw::Passive, DamperKind::Fd) => cmd.pressure_demand_pa = p.passive_pressure_pa,
+            (ControlLaw::Vsc, actuator) => {
+                let force = vsc_force(p.vsc.gain_delta, p.vsc.suspension_stiffness_n_per_m, x, v);
+                cmd.desired_force_n = force;
+                match actuator {
+                    DamperKind::Mrd => {
+                        cmd.current_demand_a = current_for_force(&p.vsc, force, v, p.max_current_a)
+                    }
+                    _ => {
+                        cmd.pressure_demand_pa =
+                            pressure_for_force(&p.vsc, force, p.max_pressure_pa)
+                    }
+                }
+            }
+            (ControlLaw::Fuzzy, actuator) => {
+                let xi = (x / p.fuzzy.deflection_scale_m).clamp(-1.0, 1.0);
+                let eta = (v / p.fuzzy.velocity_scale_m_per_s).clamp(-1.0, 1.0);
+                let fraction = fuzzy_fraction(xi, eta);
+                match actuator {
+                    DamperKind::Mrd => cmd.current_demand_a = fraction * p.max_current_a,
+                    _ => cmd.pressure_demand_pa = fraction * p.max_pressure_pa,
+                }
+            }
+        }
+        cmd
+    }
+}
+
+/// The current at which the MRD's post-yield force α(i) + c0(i)|ẋ| equals |F|, clipped to
+/// [0, i_max] [A].
+pub fn current_for_force(cal: &VscParams, force_n: f64, v: f64, i_max: f64) -> f64 {
+    let v = v.abs();
+    let at_zero = cal.mrd_force_n_at_0a + cal.mrd_viscous_n_s_per_m_at_0a * v;
+    let per_amp = cal.mrd_force_n_per_a + cal.mrd_viscous_n_s_per_m_per_a * v;
+    ((force_n.abs() - at_zero) / per_amp).clamp(0.0, i_max)
+}
+
+/// The pressure at which the FD slides with force |F|, clipped to [0, P_max] [Pa].
+pub fn pressure_for_force(cal: &VscParams, force_n: f64, p_max: f64) -> f64 {
+    (force_n.abs() / cal.fd_force_n_per_pa).clamp(0.0, p_max)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn fuzzy_matches_the_closed_form_of_the_rule_base() {
+        for i in -10..=10 {
+            for j in -10..=10 {
+                let (xi, eta) = (i as f64 / 10.0, j as f64 / 10.0);
+                let f = fuzzy_fraction(xi, eta);
+                assert!((f - 0.5 * (1.0 - xi * eta)).abs() < 1e-15);
+            }
+        }
+    }
+
+    #[test]
+    fn sign_of_zero_is_zero() {
+        assert_eq!(vsc_force(1.5, 20_000.0, 0.01, 0.0), 0.0);
+        assert_eq!(vsc_force(1.5, 20_000.0, 0.0, 0.3), 0.0);
+    }
+}

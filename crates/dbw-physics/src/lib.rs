@@ -1,0 +1,24 @@
+//! The physics of damp-by-wire (Guglielmino et al., "Damp-by-wire: magnetorheological vs.
+//! friction dampers", IFAC 2005): a quarter car on a random road, damped by a
+//! magnetorheological or a friction damper, each driven through its actuator by a
+//! fuzzified variable-structure controller.
+//!
+//! This crate knows nothing of ROS. The graph's nodes are thin adapters around its blocks
+//! ([`road::RoadGenerator`], [`quarter_car::QuarterCar`], [`damper::Damper`],
+//! [`controller::Controller`]), and [`runner`] steps the same blocks in process.
+#![warn(missing_docs)]
+
+pub mod bouc_wen;
+pub mod characteristics;
+pub mod controller;
+pub mod damper;
+pub mod hydraulics;
+pub mod indices;
+pub mod linear;
+pub mod numerics;
+pub mod params;
+pub mod quarter_car;
+pub mod road;
+pub mod runner;
+pub mod signals;
+pub mod spectral;

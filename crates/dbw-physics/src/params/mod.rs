@@ -1,0 +1,686 @@
+//! Typed parameters of every block, one struct per ROS node, with units in the names.
+//!
+//! The values live in the YAML files of `params/` (ROS 2 parameter-file layout); nothing
+//! here holds a default. See [`loader`] for how files, overrides and checks combine.
+
+pub mod loader;
+
+use serde::{Deserialize, Serialize};
+
+pub use loader::{Check, Origin, ParamError, ParamSet, Validate};
+
+/// Node names, which are also the section names in the parameter files.
+pub mod node {
+    /// The road generator.
+    pub const ROAD: &str = "road_generator";
+    /// The quarter-car plant.
+    pub const PLANT: &str = "quarter_car";
+    /// The damper with its drive.
+    pub const DAMPER: &str = "damper";
+    /// The controller.
+    pub const CONTROLLER: &str = "controller";
+}
+
+/// The keys of [`SimulationParams`]: every node's parameter set holds them (they come
+/// from the `/**` section), and a node's own struct is extracted without them.
+pub const SHARED_KEYS: [&str; 2] = ["control_period_s", "settle_time_s"];
+
+/// Parameters shared by every node (the `/**` section).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct SimulationParams {
+    /// The exchange step of all blocks, which is the controller's sample period [s].
+    pub control_period_s: f64,
+    /// Time from the start of a run before the indices start accumulating [s], so that the
+    /// start-up transient does not count.
+    pub settle_time_s: f64,
+}
+
+impl Validate for SimulationParams {
+    fn validate(&self, c: &mut Check) {
+        c.within("control_period_s", self.control_period_s, 1e-5, 0.1);
+        c.non_negative("settle_time_s", self.settle_time_s);
+    }
+}
+
+/// The quarter car of eq 11 (node `quarter_car`).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct VehicleParams {
+    /// Sprung mass m1 [kg].
+    pub sprung_mass_kg: f64,
+    /// Unsprung mass m2 [kg].
+    pub unsprung_mass_kg: f64,
+    /// Suspension spring stiffness k_s [N/m].
+    pub suspension_stiffness_n_per_m: f64,
+    /// Tyre vertical stiffness k_t [N/m].
+    pub tyre_stiffness_n_per_m: f64,
+    /// Tyre damping c2 [N s/m].
+    pub tyre_damping_n_s_per_m: f64,
+    /// RK4 sub-steps per exchange step [-].
+    pub integration_substeps: u32,
+}
+
+impl Validate for VehicleParams {
+    fn validate(&self, c: &mut Check) {
+        c.positive("sprung_mass_kg", self.sprung_mass_kg);
+        c.positive("unsprung_mass_kg", self.unsprung_mass_kg);
+        c.positive(
+            "suspension_stiffness_n_per_m",
+            self.suspension_stiffness_n_per_m,
+        );
+        c.positive("tyre_stiffness_n_per_m", self.tyre_stiffness_n_per_m);
+        c.non_negative("tyre_damping_n_s_per_m", self.tyre_damping_n_s_per_m);
+        c.count_within(
+            "integration_substeps",
+            self.integration_substeps.into(),
+            1,
+            10_000,
+        );
+    }
+}
+
+/// Which road profile the road generator produces.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+pub enum RoadKind {
+    /// Road A of eq 13-14 (harmonic superposition), the "good" road.
+    #[serde(rename = "A", alias = "a", alias = "good")]
+    A,
+    /// Road B of eq 15 (shaping filter), the "poor" road.
+    #[serde(rename = "B", alias = "b", alias = "poor")]
+    B,
+    /// A single sinusoid (bench and frequency-response tests).
+    #[serde(rename = "sine")]
+    Sine,
+}
+
+impl RoadKind {
+    /// Parses `A`, `B`, `good`, `poor` or `sine` (case-insensitive).
+    pub fn parse(text: &str) -> Option<RoadKind> {
+        match text.to_ascii_lowercase().as_str() {
+            "a" | "good" => Some(RoadKind::A),
+            "b" | "poor" => Some(RoadKind::B),
+            "sine" => Some(RoadKind::Sine),
+            _ => None,
+        }
+    }
+
+    /// The name used in parameter files.
+    pub fn as_str(self) -> &'static str {
+        match self {
+            RoadKind::A => "A",
+            RoadKind::B => "B",
+            RoadKind::Sine => "sine",
+        }
+    }
+}
+
+/// Road A, eq 13-14: G(f) = (C/v)·(f0/f)^n_j with f0 = v·n0.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct RoadAParams {
+    /// Roughness coefficient C of eq 13 [m^3], the spatial PSD at the break wavenumber.
+    pub roughness_coefficient_m3: f64,
+    /// Spatial break wavenumber n0 [cycles/m]; the temporal break frequency is f0 = v·n0.
+    pub break_wavenumber_cycles_per_m: f64,
+    /// Exponent n1 below the break [-].
+    pub exponent_below_break: f64,
+    /// Exponent n2 above the break [-].
+    pub exponent_above_break: f64,
+    /// Lowest wavenumber of the harmonic grid [cycles/m].
+    pub min_wavenumber_cycles_per_m: f64,
+    /// Highest wavenumber of the harmonic grid [cycles/m].
+    pub max_wavenumber_cycles_per_m: f64,
+    /// Spacing of the harmonic grid [cycles/m]; each harmonic's wavenumber is jittered
+    /// uniformly inside its cell so that the profile does not repeat.
+    pub wavenumber_step_cycles_per_m: f64,
+}
+
+impl Validate for RoadAParams {
+    fn validate(&self, c: &mut Check) {
+        c.positive("roughness_coefficient_m3", self.roughness_coefficient_m3);
+        c.positive(
+            "break_wavenumber_cycles_per_m",
+            self.break_wavenumber_cycles_per_m,
+        );
+        // The paper: 2 >= n1 > n2 > 1.
+        c.within("exponent_below_break", self.exponent_below_break, 1.0, 2.0);
+        c.that(
+            "exponent_above_break",
+            self.exponent_above_break > 1.0
+                && self.exponent_above_break < self.exponent_below_break,
+            self.exponent_above_break,
+            "a number in (1, exponent_below_break) (the paper: 2 >= n1 > n2 > 1)",
+        );
+        c.positive(
+            "min_wavenumber_cycles_per_m",
+            self.min_wavenumber_cycles_per_m,
+        );
+        c.that(
+            "max_wavenumber_cycles_per_m",
+            self.max_wavenumber_cycles_per_m > self.min_wavenumber_cycles_per_m,
+            self.max_wavenumber_cycles_per_m,
+            "a wavenumber above min_wavenumber_cycles_per_m",
+        );
+        let cells = (self.max_wavenumber_cycles_per_m - self.min_wavenumber_cycles_per_m)
+            / self.wavenumber_step_cycles_per_m;
+        c.that(
+            "wavenumber_step_cycles_per_m",
+            self.wavenumber_step_cycles_per_m > 0.0 && (1.0..=200_000.0).contains(&cells),
+            self.wavenumber_step_cycles_per_m,
+            "a step > 0 giving 1 to 200000 harmonics over the band",
+        );
+    }
+}
+
+/// Road B, eq 15 (corrected): correlation σ²·e^(−a|τ|)·cos(bτ) in space.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct RoadBParams {
+    /// Profile r.m.s. σ [m].
+    pub rms_m: f64,
+    /// Spatial decay rate a [1/m].
+    pub decay_per_m: f64,
+    /// Spatial oscillation rate b [1/m].
+    pub oscillation_per_m: f64,
+}
+
+impl Validate for RoadBParams {
+    fn validate(&self, c: &mut Check) {
+        c.positive("rms_m", self.rms_m);
+        c.positive("decay_per_m", self.decay_per_m);
+        c.non_negative("oscillation_per_m", self.oscillation_per_m);
+    }
+}
+
+/// A sinusoidal road z0 = amplitude·sin(2π f t).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct SineRoadParams {
+    /// Amplitude [m].
+    pub amplitude_m: f64,
+    /// Temporal frequency [Hz] (independent of the speed).
+    pub frequency_hz: f64,
+}
+
+impl Validate for SineRoadParams {
+    fn validate(&self, c: &mut Check) {
+        c.non_negative("amplitude_m", self.amplitude_m);
+        c.positive("frequency_hz", self.frequency_hz);
+    }
+}
+
+/// The road generator (node `road_generator`).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct RoadParams {
+    /// Which profile: `A` (good), `B` (poor) or `sine`.
+    pub profile: RoadKind,
+    /// Vehicle speed [km/h].
+    pub speed_kmh: f64,
+    /// Seed of the random phases (road A) or of the white noise (road B).
+    pub seed: u64,
+    /// Road A.
+    pub road_a: RoadAParams,
+    /// Road B.
+    pub road_b: RoadBParams,
+    /// The sinusoid.
+    pub sine: SineRoadParams,
+}
+
+impl Validate for RoadParams {
+    fn validate(&self, c: &mut Check) {
+        c.within("speed_kmh", self.speed_kmh, 1.0, 400.0);
+        c.nested("road_a", |c| self.road_a.validate(c));
+        c.nested("road_b", |c| self.road_b.validate(c));
+        c.nested("sine", |c| self.sine.validate(c));
+    }
+}
+
+/// Which damper the damper node simulates.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum DamperKind {
+    /// A linear passive damper.
+    Passive,
+    /// The magnetorheological damper of eq 1-2.
+    Mrd,
+    /// The friction damper of eq 3-4.
+    Fd,
+}
+
+impl DamperKind {
+    /// Parses `passive`, `mrd` or `fd` (case-insensitive).
+    pub fn parse(text: &str) -> Option<DamperKind> {
+        match text.to_ascii_lowercase().as_str() {
+            "passive" => Some(DamperKind::Passive),
+            "mrd" => Some(DamperKind::Mrd),
+            "fd" => Some(DamperKind::Fd),
+            _ => None,
+        }
+    }
+
+    /// The name used in parameter files.
+    pub fn as_str(self) -> &'static str {
+        match self {
+            DamperKind::Passive => "passive",
+            DamperKind::Mrd => "mrd",
+            DamperKind::Fd => "fd",
+        }
+    }
+}
+
+/// Bouc-Wen hysteresis, eq 2: ż = −γ|v|z|z|^(n−1) − βv|z|^n + A·v.
+///
+/// z is dimensionless here, so A, β and γ are all in 1/m whatever n is; with A = β + γ the
+/// bound (A/(β+γ))^(1/n) is 1 and the gain α multiplying z is the hysteretic force in N.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct BoucWenParams {
+    /// A [1/m]: the initial slope dz/dx; 1/A is the pre-yield (pre-sliding) stroke.
+    pub a_per_m: f64,
+    /// β [1/m].
+    pub beta_per_m: f64,
+    /// γ [1/m].
+    pub gamma_per_m: f64,
+    /// n [-], the sharpness of the transition.
+    pub n: f64,
+}
+
+impl Validate for BoucWenParams {
+    fn validate(&self, c: &mut Check) {
+        c.positive("a_per_m", self.a_per_m);
+        c.finite("beta_per_m", self.beta_per_m);
+        c.that(
+            "gamma_per_m",
+            self.gamma_per_m.is_finite() && self.gamma_per_m + self.beta_per_m > 0.0,
+            self.gamma_per_m,
+            "a finite number with gamma_per_m + beta_per_m > 0 (bounded hysteresis)",
+        );
+        c.within("n", self.n, 1.0, 20.0);
+    }
+}
+
+/// The MRD of eq 1-2 with its solenoid drive.
+///
+/// Current dependence, linear in the actual coil current i (as in Spencer et al. 1997):
+/// α(i) = α0 + α1·i, c0(i) = c00 + c01·i, k0(i) = k00 + k01·i.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct MrdParams {
+    /// α0: hysteretic force gain at 0 A [N].
+    pub hysteretic_force_n_at_0a: f64,
+    /// α1: its growth with current [N/A].
+    pub hysteretic_force_n_per_a: f64,
+    /// c00: viscous damping at 0 A [N s/m].
+    pub viscous_damping_n_s_per_m_at_0a: f64,
+    /// c01: its growth with current [N s/(m A)].
+    pub viscous_damping_n_s_per_m_per_a: f64,
+    /// k00: stiffness at 0 A [N/m].
+    pub stiffness_n_per_m_at_0a: f64,
+    /// k01: its growth with current [N/(m A)].
+    pub stiffness_n_per_m_per_a: f64,
+    /// f0: gas-accumulator force [N] (balanced at static equilibrium in the car).
+    pub gas_force_n: f64,
+    /// Bouc-Wen shape.
+    pub bouc_wen: BoucWenParams,
+    /// Solenoid time constant from commanded to actual current [s] (paper: 10 ms).
+    pub coil_time_constant_s: f64,
+    /// Highest current the driver delivers [A]; commands are clipped to [0, this].
+    pub max_current_a: f64,
+    /// Supply voltage of the current driver [V]; drive power = voltage × current.
+    pub supply_voltage_v: f64,
+}
+
+impl Validate for MrdParams {
+    fn validate(&self, c: &mut Check) {
+        c.non_negative("hysteretic_force_n_at_0a", self.hysteretic_force_n_at_0a);
+        c.non_negative("hysteretic_force_n_per_a", self.hysteretic_force_n_per_a);
+        c.non_negative(
+            "viscous_damping_n_s_per_m_at_0a",
+            self.viscous_damping_n_s_per_m_at_0a,
+        );
+        c.non_negative(
+            "viscous_damping_n_s_per_m_per_a",
+            self.viscous_damping_n_s_per_m_per_a,
+        );
+        c.non_negative("stiffness_n_per_m_at_0a", self.stiffness_n_per_m_at_0a);
+        c.finite("stiffness_n_per_m_per_a", self.stiffness_n_per_m_per_a);
+        c.finite("gas_force_n", self.gas_force_n);
+        c.nested("bouc_wen", |c| self.bouc_wen.validate(c));
+        c.positive("coil_time_constant_s", self.coil_time_constant_s);
+        c.positive("max_current_a", self.max_current_a);
+        c.non_negative("supply_voltage_v", self.supply_voltage_v);
+    }
+}
+
+/// Which model of the FD's electro-hydraulic drive.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum FdDriveFidelity {
+    /// Spool second order, hydraulics first order towards eq 9.
+    Linearised,
+    /// Flow continuity of eqs 5-8 with orifice flows, compressibility, pump and relief.
+    Nonlinear,
+}
+
+/// The FD's proportional underlapped valve.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ValveParams {
+    /// Valve bore diameter D [m].
+    pub bore_diameter_m: f64,
+    /// Underlap u [m]: the spool travels over −u ≤ s ≤ u.
+    pub underlap_m: f64,
+    /// Discharge coefficient C_q [-].
+    pub discharge_coefficient: f64,
+    /// Spool natural frequency [Hz] (paper: 105 Hz).
+    pub spool_natural_frequency_hz: f64,
+    /// Spool damping ratio [-] (paper: 0.60).
+    pub spool_damping_ratio: f64,
+}
+
+impl Validate for ValveParams {
+    fn validate(&self, c: &mut Check) {
+        c.positive("bore_diameter_m", self.bore_diameter_m);
+        c.positive("underlap_m", self.underlap_m);
+        c.within(
+            "discharge_coefficient",
+            self.discharge_coefficient,
+            0.01,
+            1.0,
+        );
+        c.positive(
+            "spool_natural_frequency_hz",
+            self.spool_natural_frequency_hz,
+        );
+        c.positive("spool_damping_ratio", self.spool_damping_ratio);
+    }
+}
+
+/// The pump and relief valve that supply the FD's valve.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct SupplyParams {
+    /// Nominal supply pressure P_s [Pa]: the pressure eq 9 and its inverse use, and the
+    /// pressure the relief valve holds when the valve draws no flow.
+    pub pressure_pa: f64,
+    /// Fixed-displacement pump flow Q_P [m^3/s].
+    pub pump_flow_m3_per_s: f64,
+}
+
+impl Validate for SupplyParams {
+    fn validate(&self, c: &mut Check) {
+        c.positive("pressure_pa", self.pressure_pa);
+        c.positive("pump_flow_m3_per_s", self.pump_flow_m3_per_s);
+    }
+}
+
+/// Linearised FD hydraulics.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct LinearisedHydraulicsParams {
+    /// Hydraulic time constant [s] (paper: 40 ms).
+    pub time_constant_s: f64,
+}
+
+impl Validate for LinearisedHydraulicsParams {
+    fn validate(&self, c: &mut Check) {
+        c.positive("time_constant_s", self.time_constant_s);
+    }
+}
+
+/// Nonlinear FD hydraulics, eqs 5-8.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct NonlinearHydraulicsParams {
+    /// Oil density ρ [kg/m^3].
+    pub oil_density_kg_per_m3: f64,
+    /// Effective bulk modulus B of oil and hoses [Pa].
+    pub bulk_modulus_pa: f64,
+    /// Actuator chamber volume V_t, pad pistons and the line through the rod [m^3].
+    pub actuator_volume_m3: f64,
+    /// Volume of the supply line between pump and valve [m^3] (its compressibility flow
+    /// is Q_c of eq 8).
+    pub supply_line_volume_m3: f64,
+    /// Relief-valve flow gain [m^3/(s Pa)]: Q_rv = gain·(P_s − P_crack) above cracking,
+    /// with P_crack chosen so that P_s equals the nominal pressure at zero valve flow.
+    pub relief_gain_m3_per_s_per_pa: f64,
+    /// Pressure difference below which orifice flow is taken as laminar [Pa]; it keeps
+    /// the square-root law's infinite slope at zero difference out of the integrator.
+    pub laminar_transition_pa: f64,
+}
+
+impl Validate for NonlinearHydraulicsParams {
+    fn validate(&self, c: &mut Check) {
+        c.positive("oil_density_kg_per_m3", self.oil_density_kg_per_m3);
+        c.positive("bulk_modulus_pa", self.bulk_modulus_pa);
+        c.positive("actuator_volume_m3", self.actuator_volume_m3);
+        c.positive("supply_line_volume_m3", self.supply_line_volume_m3);
+        c.positive(
+            "relief_gain_m3_per_s_per_pa",
+            self.relief_gain_m3_per_s_per_pa,
+        );
+        c.positive("laminar_transition_pa", self.laminar_transition_pa);
+    }
+}
+
+/// The friction damper of eq 3-4 with its electro-hydraulic drive.
+///
+/// α(P_A) = μ·N_pads·A_pad·P_A, the sliding friction force [N] at actuator pressure P_A.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct FdParams {
+    /// Friction coefficient μ of pad on plate [-].
+    pub friction_coefficient: f64,
+    /// Number of friction pads pressed by the actuator [-].
+    pub pad_count: u32,
+    /// Piston area behind each pad [m^2].
+    pub pad_piston_area_m2: f64,
+    /// Bouc-Wen shape of the frictional memory.
+    pub bouc_wen: BoucWenParams,
+    /// Drive model: `linearised` or `nonlinear`.
+    pub drive: FdDriveFidelity,
+    /// Pump and relief valve.
+    pub supply: SupplyParams,
+    /// The control valve.
+    pub valve: ValveParams,
+    /// Linearised hydraulics.
+    pub linearised: LinearisedHydraulicsParams,
+    /// Nonlinear hydraulics.
+    pub nonlinear: NonlinearHydraulicsParams,
+}
+
+impl Validate for FdParams {
+    fn validate(&self, c: &mut Check) {
+        c.within("friction_coefficient", self.friction_coefficient, 0.0, 2.0);
+        c.count_within("pad_count", self.pad_count.into(), 1, 64);
+        c.positive("pad_piston_area_m2", self.pad_piston_area_m2);
+        c.nested("bouc_wen", |c| self.bouc_wen.validate(c));
+        c.nested("supply", |c| self.supply.validate(c));
+        c.nested("valve", |c| self.valve.validate(c));
+        c.nested("linearised", |c| self.linearised.validate(c));
+        c.nested("nonlinear", |c| self.nonlinear.validate(c));
+    }
+}
+
+/// The linear passive damper.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct PassiveDamperParams {
+    /// Damping coefficient c [N s/m].
+    pub damping_n_s_per_m: f64,
+}
+
+impl Validate for PassiveDamperParams {
+    fn validate(&self, c: &mut Check) {
+        c.non_negative("damping_n_s_per_m", self.damping_n_s_per_m);
+    }
+}
+
+/// The damper node.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct DamperParams {
+    /// Which damper: `passive`, `mrd` or `fd`.
+    pub damper_type: DamperKind,
+    /// RK4 sub-steps per exchange step [-].
+    pub integration_substeps: u32,
+    /// The passive damper.
+    pub passive: PassiveDamperParams,
+    /// The MRD.
+    pub mrd: MrdParams,
+    /// The FD.
+    pub fd: FdParams,
+}
+
+impl Validate for DamperParams {
+    fn validate(&self, c: &mut Check) {
+        c.count_within(
+            "integration_substeps",
+            self.integration_substeps.into(),
+            1,
+            10_000,
+        );
+        c.nested("passive", |c| self.passive.validate(c));
+        c.nested("mrd", |c| self.mrd.validate(c));
+        c.nested("fd", |c| self.fd.validate(c));
+    }
+}
+
+/// Which control law.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum ControlLaw {
+    /// A constant command (the damper's passive setting).
+    Passive,
+    /// The crisp variable-structure controller of eq 10.
+    Vsc,
+    /// The fuzzified VSC of Table 1.
+    Fuzzy,
+}
+
+impl ControlLaw {
+    /// Parses `passive`, `vsc` or `fuzzy` (case-insensitive).
+    pub fn parse(text: &str) -> Option<ControlLaw> {
+        match text.to_ascii_lowercase().as_str() {
+            "passive" => Some(ControlLaw::Passive),
+            "vsc" => Some(ControlLaw::Vsc),
+            "fuzzy" => Some(ControlLaw::Fuzzy),
+            _ => None,
+        }
+    }
+
+    /// The name used in parameter files.
+    pub fn as_str(self) -> &'static str {
+        match self {
+            ControlLaw::Passive => "passive",
+            ControlLaw::Vsc => "vsc",
+            ControlLaw::Fuzzy => "fuzzy",
+        }
+    }
+}
+
+/// The crisp VSC of eq 10 and the controller's calibration of the damper, which turns the
+/// force the law asks for into a current or a pressure.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct VscParams {
+    /// Gain δ of eq 10 [-].
+    pub gain_delta: f64,
+    /// The controller's value of the suspension stiffness k_s in eq 10 [N/m].
+    pub suspension_stiffness_n_per_m: f64,
+    /// MRD calibration: force at 0 A on the post-yield branch [N] (α0 of the damper).
+    pub mrd_force_n_at_0a: f64,
+    /// MRD calibration: force per ampere on the post-yield branch [N/A] (α1).
+    pub mrd_force_n_per_a: f64,
+    /// MRD calibration: viscous coefficient at 0 A [N s/m] (c00).
+    pub mrd_viscous_n_s_per_m_at_0a: f64,
+    /// MRD calibration: viscous coefficient per ampere [N s/(m A)] (c01).
+    pub mrd_viscous_n_s_per_m_per_a: f64,
+    /// FD calibration: sliding friction force per pascal of actuator pressure [N/Pa]
+    /// (μ·N_pads·A_pad).
+    pub fd_force_n_per_pa: f64,
+}
+
+impl Validate for VscParams {
+    fn validate(&self, c: &mut Check) {
+        c.non_negative("gain_delta", self.gain_delta);
+        c.positive(
+            "suspension_stiffness_n_per_m",
+            self.suspension_stiffness_n_per_m,
+        );
+        c.non_negative("mrd_force_n_at_0a", self.mrd_force_n_at_0a);
+        c.positive("mrd_force_n_per_a", self.mrd_force_n_per_a);
+        c.non_negative(
+            "mrd_viscous_n_s_per_m_at_0a",
+            self.mrd_viscous_n_s_per_m_at_0a,
+        );
+        c.non_negative(
+            "mrd_viscous_n_s_per_m_per_a",
+            self.mrd_viscous_n_s_per_m_per_a,
+        );
+        c.positive("fd_force_n_per_pa", self.fd_force_n_per_pa);
+    }
+}
+
+/// The fuzzified VSC of Table 1 and Fig 9.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct FuzzyParams {
+    /// Normalisation scale of the suspension deflection x [m]: x/scale = ±1 is fully
+    /// `pos` or `neg`.
+    pub deflection_scale_m: f64,
+    /// Normalisation scale of the deflection rate ẋ [m/s].
+    pub velocity_scale_m_per_s: f64,
+}
+
+impl Validate for FuzzyParams {
+    fn validate(&self, c: &mut Check) {
+        c.positive("deflection_scale_m", self.deflection_scale_m);
+        c.positive("velocity_scale_m_per_s", self.velocity_scale_m_per_s);
+    }
+}
+
+/// The controller node.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ControllerParams {
+    /// Control law: `passive`, `vsc` or `fuzzy`.
+    pub law: ControlLaw,
+    /// The damper being commanded: `mrd` (current), `fd` (pressure) or `passive` (none).
+    pub actuator: DamperKind,
+    /// Largest current command, BIG of Table 1 for the MRD [A] (paper: 2 A).
+    pub max_current_a: f64,
+    /// Largest pressure command, BIG for the FD [Pa].
+    pub max_pressure_pa: f64,
+    /// Current commanded by the passive law [A].
+    pub passive_current_a: f64,
+    /// Pressure commanded by the passive law [Pa].
+    pub passive_pressure_pa: f64,
+    /// The crisp VSC.
+    pub vsc: VscParams,
+    /// The fuzzy VSC.
+    pub fuzzy: FuzzyParams,
+}
+
+impl Validate for ControllerParams {
+    fn validate(&self, c: &mut Check) {
+        c.positive("max_current_a", self.max_current_a);
+        c.positive("max_pressure_pa", self.max_pressure_pa);
+        c.within(
+            "passive_current_a",
+            self.passive_current_a,
+            0.0,
+            self.max_current_a,
+        );
+        c.within(
+            "passive_pressure_pa",
+            self.passive_pressure_pa,
+            0.0,
+            self.max_pressure_pa,
+        );
+        c.nested("vsc", |c| self.vsc.validate(c));
+        c.nested("fuzzy", |c| self.fuzzy.validate(c));
+    }
+}

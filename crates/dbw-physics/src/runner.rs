@@ -1,0 +1,365 @@
+//! The in-process runner: the same blocks the ROS graph runs, stepped in a fixed order,
+//! and a monolithic reference that integrates all states together.
+//!
+//! One exchange step k (period h = the controller's sample period):
+//! 1. road: sample k (z0 at t_k and its rate over the step);
+//! 2. plant: the car state at t_k (accelerations with the force of the previous step);
+//! 3. controller: the command from the state at t_k;
+//! 4. damper: advances over [t_k, t_k + h] on the state and the command, and reports its
+//!    mean force over that step;
+//! 5. plant: advances over [t_k, t_k + h] with that force and the road's straight line.
+//!
+//! Each block sees only the values of the messages it would receive, so a ROS graph that
+//! runs the same blocks in the same order reproduces these numbers bit for bit.
+
+// Start-up errors carry parameter provenance; see params::loader.
+#![allow(clippy::result_large_err)]
+
+use std::path::Path;
+
+use crate::controller::Controller;
+use crate::damper::{Damper, DamperModel, STATES};
+use crate::indices::{IndexAccumulator, Indices};
+use crate::numerics::rk4_step;
+use crate::params::{
+    ControlLaw, ControllerParams, DamperKind, DamperParams, ParamError, ParamSet, RoadParams,
+    SHARED_KEYS, SimulationParams, VehicleParams, node,
+};
+use crate::quarter_car::{QuarterCar, car_state};
+use crate::road::RoadGenerator;
+use crate::signals::{CarState, DamperCommand, DamperOutput, RoadSample};
+
+/// Why a run could not start or went wrong.
+#[derive(Debug, thiserror::Error)]
+pub enum SimError {
+    /// The parameters did not load.
+    #[error(transparent)]
+    Params(#[from] ParamError),
+    /// The scenario combines blocks that do not fit together.
+    #[error("inconsistent scenario: {0}")]
+    Inconsistent(String),
+    /// A state became NaN or infinite.
+    #[error("the simulation diverged at step {step} (t = {time_s} s): {what} is {value}")]
+    Diverged {
+        /// The step.
+        step: u64,
+        /// Its time [s].
+        time_s: f64,
+        /// Which signal.
+        what: &'static str,
+        /// Its value.
+        value: f64,
+    },
+}
+
+/// Everything one run needs: every block's parameters and the duration.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Scenario {
+    /// Shared parameters (`/**`).
+    pub simulation: SimulationParams,
+    /// The quarter car.
+    pub vehicle: VehicleParams,
+    /// The road.
+    pub road: RoadParams,
+    /// The damper.
+    pub damper: DamperParams,
+    /// The controller.
+    pub controller: ControllerParams,
+    /// Simulated time [s].
+    pub duration_s: f64,
+}
+
+/// `-p`-style overrides for one node: `(node name, "key:=value")`.
+pub type Override<'a> = (&'a str, String);
+
+impl Scenario {
+    /// Loads every node's section from `files` (in order) and applies `overrides`.
+    pub fn load<P: AsRef<Path>>(
+        files: &[P],
+        overrides: &[Override<'_>],
+        duration_s: f64,
+    ) -> Result<Scenario, SimError> {
+        let set_for = |name: &str| -> Result<ParamSet, ParamError> {
+            let mut set = ParamSet::from_files(name, files)?;
+            for (target, text) in overrides {
+                if *target == name {
+                    set.apply_override(text)?;
+                }
+            }
+            Ok(set)
+        };
+        // The shared section is read through the plant's set: `/**` applies to every node.
+        let plant = set_for(node::PLANT)?;
+        let scenario = Scenario {
+            simulation: extract_shared(&plant)?,
+            vehicle: extract_own(&plant)?,
+            road: extract_own(&set_for(node::ROAD)?)?,
+            damper: extract_own(&set_for(node::DAMPER)?)?,
+            controller: extract_own(&set_for(node::CONTROLLER)?)?,
+            duration_s,
+        };
+        scenario.check()?;
+        Ok(scenario)
+    }
+
+    /// Checks that the blocks fit together.
+    pub fn check(&self) -> Result<(), SimError> {
+        if !(self.duration_s.is_finite() && self.duration_s > 0.0) {
+            return Err(SimError::Inconsistent(format!(
+                "duration must be > 0 s, got {}",
+                self.duration_s
+            )));
+        }
+        if self.controller.actuator != self.damper.damper_type {
+            return Err(SimError::Inconsistent(format!(
+                "controller.actuator is `{}` but damper.damper_type is `{}`",
+                self.controller.actuator.as_str(),
+                self.damper.damper_type.as_str()
+            )));
+        }
+        if self.damper.damper_type == DamperKind::Passive
+            && self.controller.law != ControlLaw::Passive
+        {
+            return Err(SimError::Inconsistent(format!(
+                "the `{}` controller needs an mrd or fd damper; the passive damper takes no command",
+                self.controller.law.as_str()
+            )));
+        }
+        Ok(())
+    }
+
+    /// The exchange period h [s].
+    pub fn period_s(&self) -> f64 {
+        self.simulation.control_period_s
+    }
+
+    /// The number of exchange steps in the run.
+    pub fn steps(&self) -> u64 {
+        (self.duration_s / self.period_s()).round() as u64
+    }
+}
+
+/// The shared parameters from any node's set: only the keys of [`SHARED_KEYS`].
+pub fn extract_shared(set: &ParamSet) -> Result<SimulationParams, ParamError> {
+    let mut shared = ParamSet::new(set.node());
+    for (key, entry) in set.entries() {
+        if SHARED_KEYS.contains(&key.as_str()) {
+            shared.set(key, entry.value.clone(), entry.origin.clone());
+        }
+    }
+    shared.extract()
+}
+
+/// A node's own parameters from its set, without the shared keys.
+pub fn extract_own<T: serde::de::DeserializeOwned + crate::params::Validate>(
+    set: &ParamSet,
+) -> Result<T, ParamError> {
+    set.without_keys(&SHARED_KEYS).extract()
+}
+
+/// The values of one exchange step, as the blocks exchanged them.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct StepRecord {
+    /// Road sample k.
+    pub road: RoadSample,
+    /// Car state at t_k.
+    pub state: CarState,
+    /// Command for step k.
+    pub command: DamperCommand,
+    /// Damper record for step k.
+    pub damper: DamperOutput,
+}
+
+/// What a run produced.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct RunSummary {
+    /// The indices after the settling time.
+    pub indices: Indices,
+    /// Exchange steps run.
+    pub steps: u64,
+    /// Commands whose kind did not fit the damper.
+    pub mismatched_commands: u64,
+}
+
+/// The four blocks of a run, stepped one exchange step at a time.
+#[derive(Debug, Clone)]
+pub struct BlockSet {
+    road: RoadGenerator,
+    plant: QuarterCar,
+    controller: Controller,
+    damper: Damper,
+    pending_road: RoadSample,
+    h: f64,
+}
+
+impl BlockSet {
+    /// The blocks of `scenario`, at rest at t = 0.
+    pub fn new(scenario: &Scenario) -> Self {
+        let h = scenario.period_s();
+        let mut road = RoadGenerator::new(&scenario.road, h);
+        let first = road.next_sample();
+        BlockSet {
+            plant: QuarterCar::at_rest_on(&scenario.vehicle, &first),
+            controller: Controller::new(&scenario.controller),
+            damper: Damper::new(&scenario.damper),
+            road,
+            pending_road: first,
+            h,
+        }
+    }
+
+    /// Runs exchange step k (the next one) and returns its record.
+    pub fn step(&mut self) -> StepRecord {
+        let road = self.pending_road;
+        let state = self.plant.output(&road);
+        let command = self.controller.command(&state);
+        let damper = self.damper.step(&state, &command, self.h);
+        self.plant.advance(&road, &damper, self.h);
+        self.pending_road = self.road.next_sample();
+        StepRecord {
+            road,
+            state,
+            command,
+            damper,
+        }
+    }
+
+    /// The damper block.
+    pub fn damper(&self) -> &Damper {
+        &self.damper
+    }
+}
+
+/// Runs the blocks over the scenario, handing every step's record to `observer`.
+pub fn run_blocks(
+    scenario: &Scenario,
+    mut observer: impl FnMut(&StepRecord),
+) -> Result<RunSummary, SimError> {
+    scenario.check()?;
+    let mut blocks = BlockSet::new(scenario);
+    let mut acc = IndexAccumulator::new(scenario.simulation.settle_time_s);
+    let steps = scenario.steps();
+    for _ in 0..steps {
+        let rec = blocks.step();
+        check_finite(&rec)?;
+        acc.add(&rec.state, &rec.damper);
+        observer(&rec);
+    }
+    Ok(RunSummary {
+        indices: acc.indices(),
+        steps,
+        mismatched_commands: blocks.damper.mismatched_commands(),
+    })
+}
+
+fn check_finite(rec: &StepRecord) -> Result<(), SimError> {
+    let checks = [
+        ("sprung acceleration", rec.state.sprung_acceleration_m_s2),
+        ("suspension deflection", rec.state.suspension_deflection_m),
+        ("damper force", rec.damper.force_n),
+    ];
+    for (what, value) in checks {
+        if !value.is_finite() {
+            return Err(SimError::Diverged {
+                step: rec.state.step,
+                time_s: rec.state.time_s,
+                what,
+                value,
+            });
+        }
+    }
+    Ok(())
+}
+
+/// The monolithic reference: plant and damper states in one RK4 integrator at the plant's
+/// sub-step, the damper force evaluated on the exact stroke at every stage. The road and
+/// the controller are the same as in [`run_blocks`] (the controller samples the state at
+/// t_k and holds its command over the step), so the difference between the two is the
+/// coupling error of exchanging values once per step.
+pub fn run_monolithic(
+    scenario: &Scenario,
+    mut observer: impl FnMut(&StepRecord),
+) -> Result<RunSummary, SimError> {
+    scenario.check()?;
+    let h = scenario.period_s();
+    let mut road_gen = RoadGenerator::new(&scenario.road, h);
+    let mut road = road_gen.next_sample();
+    let plant = QuarterCar::at_rest_on(&scenario.vehicle, &road);
+    let controller = Controller::new(&scenario.controller);
+    let model = DamperModel::new(&scenario.damper);
+    let static_force = model.static_force_n();
+    let mut plant_state = *plant.state();
+    let mut damper_state = model.rest_state();
+    let n = scenario.vehicle.integration_substeps.max(1);
+    let dt = h / f64::from(n);
+    let mut acc = IndexAccumulator::new(scenario.simulation.settle_time_s);
+    let steps = scenario.steps();
+    let mut mismatched = 0;
+    const P: usize = 4;
+    const N: usize = P + STATES + 2;
+    for _ in 0..steps {
+        let y_damper = damper_state;
+        let x = plant_state[0] - plant_state[2];
+        let v = plant_state[1] - plant_state[3];
+        let force_now = model.force(&y_damper, x, v) - static_force;
+        let (a1, a2) = plant.accelerations(&plant_state, force_now, road.z0_m, road.z0_rate_m_s);
+        let state = car_state(&road, &plant_state, a1, a2);
+        let command = controller.command(&state);
+        let demand = model.demand(&command);
+        if demand.mismatched {
+            mismatched += 1;
+        }
+        let mut y = [0.0; N];
+        y[..P].copy_from_slice(&plant_state);
+        y[P..P + STATES].copy_from_slice(&damper_state);
+        for j in 0..n {
+            let t0 = f64::from(j) * dt;
+            y = rk4_step(&y, t0, dt, |tau, y| {
+                let ys: [f64; P] = [y[0], y[1], y[2], y[3]];
+                let yd: [f64; STATES] = [y[4], y[5], y[6], y[7], y[8]];
+                let (x, v) = (ys[0] - ys[2], ys[1] - ys[3]);
+                let force = model.force(&yd, x, v);
+                let z0 = road.z0_m + road.z0_rate_m_s * tau;
+                let rp = plant.rates(&ys, force - static_force, z0, road.z0_rate_m_s);
+                let rd = model.rates(&yd, v, demand.value);
+                [
+                    rp[0],
+                    rp[1],
+                    rp[2],
+                    rp[3],
+                    rd[0],
+                    rd[1],
+                    rd[2],
+                    rd[3],
+                    rd[4],
+                    force,
+                    model.power(&yd),
+                ]
+            });
+        }
+        plant_state.copy_from_slice(&y[..P]);
+        damper_state.copy_from_slice(&y[P..P + STATES]);
+        let damper = model.output(
+            road.step,
+            road.time_s,
+            &y_damper,
+            y[P + STATES] / h,
+            y[P + STATES + 1] / h,
+        );
+        let rec = StepRecord {
+            road,
+            state,
+            command,
+            damper,
+        };
+        check_finite(&rec)?;
+        acc.add(&rec.state, &rec.damper);
+        observer(&rec);
+        road = road_gen.next_sample();
+    }
+    Ok(RunSummary {
+        indices: acc.indices(),
+        steps,
+        mismatched_commands: mismatched,
+    })
+}

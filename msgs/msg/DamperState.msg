@@ -1,0 +1,36 @@
+# Damper force and drive state for one exchange step (published by damper).
+# header.stamp is the step's time t_k (sim time in lockstep mode).
+std_msgs/Header header
+
+# Exchange step index k.
+uint64 step
+
+uint8 KIND_PASSIVE = 0
+uint8 KIND_MRD = 1
+uint8 KIND_FD = 2
+uint8 kind
+
+# Mean damper force over the step [t_k, t_k + h] [N], positive when it pulls the sprung
+# mass down (the sign of eq 11), including static_force_n.
+float64 force_n
+
+# The part of force_n that is balanced at static equilibrium (the MRD gas-accumulator
+# force f0 of eq 1) [N]; the plant applies force_n - static_force_n.
+float64 static_force_n
+
+# Bouc-Wen evolutionary variable z at the end of the step (m for the MRD, dimensionless
+# for the FD; 0 for the passive damper).
+float64 hysteresis_z
+
+# MRD solenoid current at the end of the step [A] (0 for other dampers).
+float64 current_a
+
+# FD valve spool position at the end of the step [m] (0 for other dampers).
+float64 spool_position_m
+
+# FD actuator pressure P_A and supply pressure P_s at the end of the step [Pa].
+float64 actuator_pressure_pa
+float64 supply_pressure_pa
+
+# Mean drive power over the step [W]: MRD electrical, FD hydraulic (P_s * Q_1).
+float64 drive_power_w

@@ -1,0 +1,10 @@
+# Parameters every node reads (the ROS 2 wildcard section).
+/**:
+  ros__parameters:
+    # The exchange step of all blocks, which is the controller's sample period [s].
+    # The issue suggests a 1 kHz controller; the paper does not state one.
+    control_period_s: 0.001
+    # Time before the indices start accumulating [s]. The slowest mode is the body mode,
+    # about 1.15 Hz with a damping ratio down to about 0.13 (the MRD at 0 A), so its
+    # transient decays with a time constant of about 1 s: 3 s leaves e^-3.
+    settle_time_s: 3.0
