@@ -14,8 +14,9 @@ float64 sprung_velocity_m_s
 float64 unsprung_displacement_m
 float64 unsprung_velocity_m_s
 
-# Absolute accelerations at t_k [m/s^2], evaluated with the damper force applied over the
-# step that ends at t_k (the left limit, as an accelerometer sampled at t_k reads it).
+# Absolute accelerations [m/s^2]: the mean over the exchange step that ends at t_k,
+# (velocity(t_k) - velocity(t_k - h)) / h, as an accelerometer averaging over its sample
+# period reads them (at step 0, the instantaneous value at rest).
 float64 sprung_acceleration_m_s2
 float64 unsprung_acceleration_m_s2
 

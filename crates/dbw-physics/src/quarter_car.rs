@@ -23,10 +23,9 @@ pub struct QuarterCar {
     c2: f64,
     substeps: u32,
     state: PlantStateVec,
-    /// The dynamic damper force applied over the step that ended at the current time [N].
-    last_force: f64,
-    /// The road rate over that step [m/s].
-    last_road_rate: f64,
+    /// Mean absolute accelerations (ẍ1, ẍ2) over the step that ended at the current time
+    /// [m/s²]: the velocity change over the step divided by its length.
+    mean_accelerations: (f64, f64),
 }
 
 impl QuarterCar {
@@ -40,9 +39,16 @@ impl QuarterCar {
             c2: p.tyre_damping_n_s_per_m,
             substeps: p.integration_substeps,
             state: [road.z0_m, 0.0, road.z0_m, 0.0],
-            last_force: 0.0,
-            last_road_rate: road.z0_rate_m_s,
+            mean_accelerations: (0.0, 0.0),
         }
+        .with_rest_accelerations(road)
+    }
+
+    /// Before the first step there is no step to average over: the accelerations at rest
+    /// are the instantaneous ones, with no damper force.
+    fn with_rest_accelerations(mut self, road: &RoadSample) -> Self {
+        self.mean_accelerations = self.accelerations(&self.state, 0.0, road.z0_m, road.z0_rate_m_s);
+        self
     }
 
     /// The state `[x1, ẋ1, x2, ẋ2]`.
@@ -50,11 +56,11 @@ impl QuarterCar {
         &self.state
     }
 
-    /// Replaces the state (replay from a recorded state).
-    pub fn set_state(&mut self, state: PlantStateVec, last_force_n: f64, last_road_rate: f64) {
+    /// Replaces the state and the accelerations reported with it (replay from a recorded
+    /// state).
+    pub fn set_state(&mut self, state: PlantStateVec, mean_accelerations: (f64, f64)) {
         self.state = state;
-        self.last_force = last_force_n;
-        self.last_road_rate = last_road_rate;
+        self.mean_accelerations = mean_accelerations;
     }
 
     /// Absolute accelerations (ẍ1, ẍ2) for state `y`, dynamic damper force `f` [N] and road
@@ -75,11 +81,12 @@ impl QuarterCar {
         [y[1], a1, y[3], a2]
     }
 
-    /// The state at t_k as sensors give it, with the road at t_k.
+    /// The state at t_k as sensors give it, with the road at t_k. The accelerations are
+    /// the means over the step that ended at t_k, as an accelerometer that averages over
+    /// its sample period reads them.
     pub fn output(&self, road: &RoadSample) -> CarState {
-        let y = &self.state;
-        let (a1, a2) = self.accelerations(y, self.last_force, road.z0_m, self.last_road_rate);
-        car_state(road, y, a1, a2)
+        let (a1, a2) = self.mean_accelerations;
+        car_state(road, &self.state, a1, a2)
     }
 
     /// Advances from t_k to t_k + h with the damper's mean force held and the road
@@ -95,15 +102,19 @@ impl QuarterCar {
                 self.rates(y, f, road.z0_m + road.z0_rate_m_s * tau, road.z0_rate_m_s)
             });
         }
+        self.mean_accelerations = mean_accelerations(&self.state, &y, h_s);
         self.state = y;
-        self.last_force = f;
-        self.last_road_rate = road.z0_rate_m_s;
     }
 
     /// Sprung mass m1 [kg].
     pub fn sprung_mass_kg(&self) -> f64 {
         self.m1
     }
+}
+
+/// The mean accelerations (ẍ1, ẍ2) between two states `h_s` apart [m/s²].
+pub fn mean_accelerations(before: &PlantStateVec, after: &PlantStateVec, h_s: f64) -> (f64, f64) {
+    ((after[1] - before[1]) / h_s, (after[3] - before[3]) / h_s)
 }
 
 /// The sensor record for state `y` with accelerations a1, a2 at the road sample's time.

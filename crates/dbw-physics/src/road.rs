@@ -52,17 +52,10 @@ pub fn road_b_psd(p: &RoadBParams, v_m_s: f64, f_hz: f64) -> f64 {
     4.0 * p.rms_m * p.rms_m * num / den
 }
 
-/// The variance of road A over its harmonic grid [m²] (the sum of the harmonics' mean
-/// squares, before the random jitter).
+/// The variance of road A over its harmonic grid [m²]: the integral of its spatial PSD
+/// over the band, which the harmonics carry between them.
 pub fn road_a_design_variance(p: &RoadAParams) -> f64 {
-    let cells = harmonic_cells(p);
-    (0..cells)
-        .map(|j| {
-            let n =
-                p.min_wavenumber_cycles_per_m + (j as f64 + 0.5) * p.wavenumber_step_cycles_per_m;
-            spatial_psd_a(p, n) * p.wavenumber_step_cycles_per_m
-        })
-        .sum()
+    (0..harmonic_cells(p)).map(|j| cell_power(p, j)).sum()
 }
 
 fn harmonic_cells(p: &RoadAParams) -> usize {
@@ -72,14 +65,26 @@ fn harmonic_cells(p: &RoadAParams) -> usize {
         .max(1.0) as usize
 }
 
-/// Spatial PSD of road A at wavenumber n [cycles/m], [m³].
-fn spatial_psd_a(p: &RoadAParams, n: f64) -> f64 {
-    let exponent = if n <= p.break_wavenumber_cycles_per_m {
-        p.exponent_below_break
-    } else {
-        p.exponent_above_break
+/// ∫ G_d(n) dn over harmonic cell j [m²], in closed form (the power law is integrated on
+/// each side of the break).
+fn cell_power(p: &RoadAParams, j: usize) -> f64 {
+    let lo = p.min_wavenumber_cycles_per_m + j as f64 * p.wavenumber_step_cycles_per_m;
+    let hi = lo + p.wavenumber_step_cycles_per_m;
+    let n0 = p.break_wavenumber_cycles_per_m;
+    let power_law = |a: f64, b: f64, w: f64| {
+        if b <= a {
+            return 0.0;
+        }
+        // ∫ C (n0/n)^w dn = C n0^w (b^(1−w) − a^(1−w)) / (1 − w), or C n0 ln(b/a) at w = 1.
+        let c = p.roughness_coefficient_m3;
+        if (w - 1.0).abs() < 1e-12 {
+            c * n0 * (b / a).ln()
+        } else {
+            c * n0.powf(w) * (b.powf(1.0 - w) - a.powf(1.0 - w)) / (1.0 - w)
+        }
     };
-    p.roughness_coefficient_m3 * (p.break_wavenumber_cycles_per_m / n).powf(exponent)
+    power_law(lo, hi.min(n0), p.exponent_below_break)
+        + power_law(lo.max(n0), hi, p.exponent_above_break)
 }
 
 /// A source of exact profile samples z0(k·h), k = 0, 1, 2, ...
@@ -134,9 +139,12 @@ impl HarmonicSum {
             let jitter: f64 = rng.random();
             let theta: f64 = rng.random::<f64>() * std::f64::consts::TAU;
             let n = p.min_wavenumber_cycles_per_m + (j as f64 + jitter) * dn;
-            // a_j = √(2·G(f_j)·Δf_j) with G(f) = G_d(n)/v and Δf = v·Δn: the speed cancels,
-            // so the spatial profile is the same at every speed (α_j = 1: the exact weights).
-            amplitude.push((2.0 * spatial_psd_a(p, n) * dn).sqrt());
+            // a_j = √(2·G(f_j)·Δf_j), with G(f_j)·Δf_j taken as the power of the harmonic's
+            // cell, ∫ G_d dn: each harmonic carries its cell's share of the variance wherever
+            // the jitter puts it (the paper's α_k weights, exact). G(f) = G_d(n)/v and
+            // Δf = v·Δn, so the speed cancels and the spatial profile is the same at every
+            // speed.
+            amplitude.push((2.0 * cell_power(p, j)).sqrt());
             omega.push(std::f64::consts::TAU * v_m_s * n);
             phase.push(theta);
         }
@@ -167,6 +175,7 @@ impl HarmonicSum {
     /// z0 at sample k; samples must be asked for in order 0, 1, 2, ...
     fn sample(&mut self, k: u64) -> f64 {
         debug_assert_eq!(k, self.next_k, "road A samples are sequential");
+        self.next_k = k + 1;
         if k % RESYNC == 0 {
             self.resync(k);
         } else {
@@ -176,7 +185,6 @@ impl HarmonicSum {
                 self.im[j] = re * self.sin_step[j] + im * self.cos_step[j];
             }
         }
-        self.next_k = k + 1;
         self.amplitude
             .iter()
             .zip(&self.re)

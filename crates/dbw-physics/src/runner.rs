@@ -25,7 +25,7 @@ use crate::params::{
     ControlLaw, ControllerParams, DamperKind, DamperParams, ParamError, ParamSet, RoadParams,
     SHARED_KEYS, SimulationParams, VehicleParams, node,
 };
-use crate::quarter_car::{QuarterCar, car_state};
+use crate::quarter_car::{QuarterCar, car_state, mean_accelerations};
 use crate::road::RoadGenerator;
 use crate::signals::{CarState, DamperCommand, DamperOutput, RoadSample};
 
@@ -295,15 +295,14 @@ pub fn run_monolithic(
     let mut acc = IndexAccumulator::new(scenario.simulation.settle_time_s);
     let steps = scenario.steps();
     let mut mismatched = 0;
+    // The accelerations are reported as the plant block reports them: the mean over the
+    // step that ended at t_k (instantaneous at rest before the first step).
+    let mut accel = plant.accelerations(&plant_state, 0.0, road.z0_m, road.z0_rate_m_s);
     const P: usize = 4;
     const N: usize = P + STATES + 2;
     for _ in 0..steps {
         let y_damper = damper_state;
-        let x = plant_state[0] - plant_state[2];
-        let v = plant_state[1] - plant_state[3];
-        let force_now = model.force(&y_damper, x, v) - static_force;
-        let (a1, a2) = plant.accelerations(&plant_state, force_now, road.z0_m, road.z0_rate_m_s);
-        let state = car_state(&road, &plant_state, a1, a2);
+        let state = car_state(&road, &plant_state, accel.0, accel.1);
         let command = controller.command(&state);
         let demand = model.demand(&command);
         if demand.mismatched {
@@ -337,7 +336,9 @@ pub fn run_monolithic(
                 ]
             });
         }
+        let before = plant_state;
         plant_state.copy_from_slice(&y[..P]);
+        accel = mean_accelerations(&before, &plant_state, h);
         damper_state.copy_from_slice(&y[P..P + STATES]);
         let damper = model.output(
             road.step,

@@ -34,9 +34,9 @@ pub struct CarState {
     pub unsprung_displacement_m: f64,
     /// Unsprung-mass velocity [m/s].
     pub unsprung_velocity_m_s: f64,
-    /// Absolute sprung-mass acceleration at t_k (left limit) [m/s²].
+    /// Absolute sprung-mass acceleration, the mean over the step ending at t_k [m/s²].
     pub sprung_acceleration_m_s2: f64,
-    /// Absolute unsprung-mass acceleration at t_k (left limit) [m/s²].
+    /// Absolute unsprung-mass acceleration, the mean over the step ending at t_k [m/s²].
     pub unsprung_acceleration_m_s2: f64,
     /// Suspension deflection x = x1 − x2 [m].
     pub suspension_deflection_m: f64,
@@ -47,7 +47,7 @@ pub struct CarState {
 }
 
 impl CarState {
-    /// Relative acceleration ẍ = ẍ1 − ẍ2 at t_k [m/s²].
+    /// Relative acceleration ẍ = ẍ1 − ẍ2 (mean over the step ending at t_k) [m/s²].
     pub fn suspension_acceleration_m_s2(&self) -> f64 {
         self.sprung_acceleration_m_s2 - self.unsprung_acceleration_m_s2
     }

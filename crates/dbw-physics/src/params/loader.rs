@@ -49,7 +49,7 @@ impl fmt::Display for Origin {
 #[derive(Debug, thiserror::Error)]
 pub enum ParamError {
     /// The file could not be read.
-    #[error("{file}: cannot read the parameter file: {source}")]
+    #[error("{file}: cannot read the parameter file")]
     Read {
         /// The file.
         file: PathBuf,
@@ -74,7 +74,7 @@ pub enum ParamError {
         message: String,
     },
     /// A key that the node does not have.
-    #[error("{origin}: unknown parameter `{key}` for node `{node}`; expected one of: {expected}")]
+    #[error("{origin}: unknown parameter `{key}` for node `{node}`; expected {expected}")]
     UnknownKey {
         /// Where the key was set.
         origin: Origin,
@@ -364,9 +364,13 @@ impl ParamSet {
     }
 
     fn classify_serde_error(&self, path: &str, message: &str) -> ParamError {
+        // serde_path_to_error's path ends with the offending field for an unknown key
+        // (it failed while reading that key) but not for a missing one.
         let join = |field: &str| {
             if path.is_empty() || path == "." {
                 field.to_string()
+            } else if path == field || path.ends_with(&format!(".{field}")) {
+                path.to_string()
             } else {
                 format!("{path}.{field}")
             }

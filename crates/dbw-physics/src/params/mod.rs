@@ -290,12 +290,16 @@ pub struct BoucWenParams {
 impl Validate for BoucWenParams {
     fn validate(&self, c: &mut Check) {
         c.positive("a_per_m", self.a_per_m);
-        c.finite("beta_per_m", self.beta_per_m);
+        // Bounded, dissipative hysteresis with the bound (A/(β+γ))^(1/n) needs γ > 0 and
+        // −γ < β ≤ γ (Ikhouane, Mañosa and Rodellar, 2007, in the paper's naming of β, γ).
+        c.positive("gamma_per_m", self.gamma_per_m);
         c.that(
-            "gamma_per_m",
-            self.gamma_per_m.is_finite() && self.gamma_per_m + self.beta_per_m > 0.0,
-            self.gamma_per_m,
-            "a finite number with gamma_per_m + beta_per_m > 0 (bounded hysteresis)",
+            "beta_per_m",
+            self.beta_per_m.is_finite()
+                && self.beta_per_m > -self.gamma_per_m
+                && self.beta_per_m <= self.gamma_per_m,
+            self.beta_per_m,
+            "a number in (-gamma_per_m, gamma_per_m] (bounded, dissipative hysteresis)",
         );
         c.within("n", self.n, 1.0, 20.0);
     }
@@ -501,6 +505,15 @@ impl Validate for FdParams {
         c.nested("valve", |c| self.valve.validate(c));
         c.nested("linearised", |c| self.linearised.validate(c));
         c.nested("nonlinear", |c| self.nonlinear.validate(c));
+        // The relief valve must crack at or above zero: the pump flow across it at the
+        // nominal pressure may not need more than that pressure.
+        c.that(
+            "nonlinear.relief_gain_m3_per_s_per_pa",
+            self.supply.pump_flow_m3_per_s / self.nonlinear.relief_gain_m3_per_s_per_pa
+                <= self.supply.pressure_pa,
+            self.nonlinear.relief_gain_m3_per_s_per_pa,
+            "a gain >= supply.pump_flow_m3_per_s / supply.pressure_pa (cracking pressure >= 0)",
+        );
     }
 }
 

@@ -1,0 +1,510 @@
+//! End-to-end tests of the `damp-by-wire` binary: the simulate, characteristics and
+//! coupling commands, their output formats, and their refusal of bad input.
+
+use std::path::{Path, PathBuf};
+use std::process::{Command, Output};
+
+use serde_json::Value;
+
+// ---------------------------------------------------------------------------------------
+// Helpers
+// ---------------------------------------------------------------------------------------
+
+/// A temporary directory, unique per process and test, removed when dropped (also when
+/// the test panics).
+struct TempDir(PathBuf);
+
+impl TempDir {
+    fn new(test: &str) -> Self {
+        let dir = std::env::temp_dir().join(format!("dbw-cli-{}-{}", std::process::id(), test));
+        let _ = std::fs::remove_dir_all(&dir);
+        std::fs::create_dir_all(&dir).expect("create the temporary directory");
+        TempDir(dir)
+    }
+
+    fn path(&self) -> &Path {
+        &self.0
+    }
+}
+
+impl Drop for TempDir {
+    fn drop(&mut self) {
+        let _ = std::fs::remove_dir_all(&self.0);
+    }
+}
+
+/// The binary, reading the project's own parameter files (not whatever `DBW_PARAMS_DIR`
+/// the environment may point at).
+fn bin() -> Command {
+    let mut c = Command::new(env!("CARGO_BIN_EXE_damp-by-wire"));
+    c.env_remove("DBW_PARAMS_DIR");
+    c
+}
+
+fn run<S: AsRef<std::ffi::OsStr>>(args: &[S]) -> Output {
+    bin().args(args).output().expect("run damp-by-wire")
+}
+
+fn describe(args: &[impl AsRef<std::ffi::OsStr>], out: &Output) -> String {
+    let args: Vec<String> = args
+        .iter()
+        .map(|a| a.as_ref().to_string_lossy().into_owned())
+        .collect();
+    format!(
+        "damp-by-wire {}\nstatus: {}\nstdout:\n{}\nstderr:\n{}",
+        args.join(" "),
+        out.status,
+        String::from_utf8_lossy(&out.stdout),
+        String::from_utf8_lossy(&out.stderr)
+    )
+}
+
+/// Runs and expects success; returns stdout.
+fn run_ok<S: AsRef<std::ffi::OsStr>>(args: &[S]) -> String {
+    let out = run(args);
+    assert!(
+        out.status.success(),
+        "expected success:\n{}",
+        describe(args, &out)
+    );
+    String::from_utf8(out.stdout).expect("stdout is UTF-8")
+}
+
+/// Runs and expects failure with a message on stderr and no report on stdout; returns
+/// stderr.
+fn run_fail<S: AsRef<std::ffi::OsStr>>(args: &[S]) -> String {
+    let out = run(args);
+    assert!(
+        !out.status.success(),
+        "expected failure:\n{}",
+        describe(args, &out)
+    );
+    let stderr = String::from_utf8_lossy(&out.stderr).into_owned();
+    assert!(
+        !stderr.trim().is_empty(),
+        "expected a message on stderr:\n{}",
+        describe(args, &out)
+    );
+    assert!(
+        out.stdout.is_empty(),
+        "a failed run should print no report:\n{}",
+        describe(args, &out)
+    );
+    stderr
+}
+
+const MRD_FUZZY_B: [&str; 14] = [
+    "simulate",
+    "--damper",
+    "mrd",
+    "--controller",
+    "fuzzy",
+    "--road",
+    "B",
+    "--speed-kmh",
+    "50",
+    "--duration-s",
+    "5",
+    "--seed",
+    "3",
+    "--json",
+];
+
+/// `base` with the value after `flag` replaced by `value`.
+fn with_flag(base: &[&str], flag: &str, value: &str) -> Vec<String> {
+    let mut out: Vec<String> = base.iter().map(|s| s.to_string()).collect();
+    let i = out
+        .iter()
+        .position(|a| a == flag)
+        .unwrap_or_else(|| panic!("{flag} is not among the arguments"));
+    out[i + 1] = value.to_string();
+    out
+}
+
+/// Parses stdout as exactly one JSON object.
+fn one_json_object(stdout: &str) -> serde_json::Map<String, Value> {
+    let lines: Vec<&str> = stdout.lines().filter(|l| !l.trim().is_empty()).collect();
+    assert_eq!(lines.len(), 1, "expected one line of JSON:\n{stdout}");
+    match serde_json::from_str::<Value>(lines[0]) {
+        Ok(Value::Object(m)) => m,
+        other => panic!("expected a JSON object, got {other:?}:\n{stdout}"),
+    }
+}
+
+const INDEX_KEYS: [&str; 4] = ["comfort_ms2", "road_holding_mm", "travel_mm", "power_w"];
+
+fn number(obj: &serde_json::Map<String, Value>, key: &str) -> f64 {
+    obj.get(key)
+        .and_then(Value::as_f64)
+        .unwrap_or_else(|| panic!("`{key}` should be a number in {obj:?}"))
+}
+
+fn indices(obj: &serde_json::Map<String, Value>) -> [f64; 4] {
+    INDEX_KEYS.map(|k| number(obj, k))
+}
+
+/// Reads a CSV file: header and rows, split on commas.
+fn read_csv(path: &Path) -> (Vec<String>, Vec<Vec<String>>) {
+    let text =
+        std::fs::read_to_string(path).unwrap_or_else(|e| panic!("read {}: {e}", path.display()));
+    let mut lines = text.lines();
+    let header: Vec<String> = lines
+        .next()
+        .unwrap_or_else(|| panic!("{} is empty", path.display()))
+        .split(',')
+        .map(str::to_string)
+        .collect();
+    let rows = lines
+        .map(|l| l.split(',').map(str::to_string).collect())
+        .collect();
+    (header, rows)
+}
+
+// ---------------------------------------------------------------------------------------
+// simulate
+// ---------------------------------------------------------------------------------------
+
+#[test]
+fn simulate_json_prints_one_object_with_finite_positive_indices() {
+    let stdout = run_ok(&MRD_FUZZY_B);
+    let obj = one_json_object(&stdout);
+    for key in INDEX_KEYS {
+        let v = number(&obj, key);
+        assert!(
+            v.is_finite() && v > 0.0,
+            "`{key}` = {v} should be finite and > 0"
+        );
+    }
+    assert_eq!(
+        obj.get("steps").and_then(Value::as_u64),
+        Some(5000),
+        "{stdout}"
+    );
+    assert_eq!(obj.get("seed").and_then(Value::as_u64), Some(3), "{stdout}");
+}
+
+#[test]
+fn simulate_is_deterministic_and_depends_on_the_seed() {
+    let first = run_ok(&MRD_FUZZY_B);
+    let second = run_ok(&MRD_FUZZY_B);
+    assert_eq!(
+        first, second,
+        "the same command should print the same bytes"
+    );
+
+    let other_seed = run_ok(&with_flag(&MRD_FUZZY_B, "--seed", "4"));
+    let a = indices(&one_json_object(&first));
+    let b = indices(&one_json_object(&other_seed));
+    for (k, key) in INDEX_KEYS.iter().enumerate() {
+        assert_ne!(a[k], b[k], "`{key}` should change with the seed");
+    }
+    assert_eq!(
+        one_json_object(&other_seed)
+            .get("seed")
+            .and_then(Value::as_u64),
+        Some(4)
+    );
+}
+
+#[test]
+fn road_names_poor_and_good_are_roads_b_and_a() {
+    let b = run_ok(&MRD_FUZZY_B);
+    let poor = run_ok(&with_flag(&MRD_FUZZY_B, "--road", "poor"));
+    assert_eq!(poor, b, "--road poor should be --road B");
+
+    let a = run_ok(&with_flag(&MRD_FUZZY_B, "--road", "A"));
+    let good = run_ok(&with_flag(&MRD_FUZZY_B, "--road", "good"));
+    assert_eq!(good, a, "--road good should be --road A");
+    // And the two roads are not the same road.
+    assert_ne!(indices(&one_json_object(&a)), indices(&one_json_object(&b)));
+}
+
+#[test]
+fn text_output_names_the_four_indices_with_the_json_values() {
+    let json = one_json_object(&run_ok(&MRD_FUZZY_B));
+    let text_args: Vec<&str> = MRD_FUZZY_B
+        .iter()
+        .copied()
+        .filter(|a| *a != "--json")
+        .collect();
+    let text = run_ok(&text_args);
+    assert!(
+        serde_json::from_str::<Value>(text.trim()).is_err(),
+        "without --json the output should not be JSON:\n{text}"
+    );
+    let names = ["comfort", "road holding", "travel", "power"];
+    for (name, key) in names.iter().zip(INDEX_KEYS) {
+        let line = text
+            .lines()
+            .find(|l| l.contains(name) && l.split_whitespace().any(|t| t.parse::<f64>().is_ok()))
+            .unwrap_or_else(|| panic!("no line with `{name}` and a value:\n{text}"));
+        // The value is the last number on the line (the unit follows it).
+        let value = line
+            .split_whitespace()
+            .filter_map(|t| t.parse::<f64>().ok())
+            .next_back()
+            .unwrap();
+        let want = number(&json, key);
+        assert!(
+            (value - want).abs() <= 1e-4 * want.abs().max(1.0),
+            "`{name}` printed as {value}, JSON has {want}:\n{text}"
+        );
+    }
+}
+
+#[test]
+fn unknown_damper_is_refused() {
+    let stderr = run_fail(&["simulate", "--damper", "xyz", "--duration-s", "1"]);
+    assert!(stderr.contains("xyz"), "{stderr}");
+    assert!(stderr.contains("--damper"), "{stderr}");
+}
+
+#[test]
+fn out_of_range_set_is_refused_naming_the_key() {
+    let stderr = run_fail(&[
+        "simulate",
+        "--set",
+        "damper.mrd.coil_time_constant_s:=-1",
+        "--duration-s",
+        "1",
+    ]);
+    assert!(stderr.contains("mrd.coil_time_constant_s"), "{stderr}");
+    assert!(stderr.contains("-1"), "{stderr}");
+    assert!(stderr.contains("command line"), "{stderr}");
+}
+
+#[test]
+fn missing_params_file_is_refused_naming_the_path() {
+    let stderr = run_fail(&[
+        "simulate",
+        "--params",
+        "/nonexistent.yaml",
+        "--duration-s",
+        "1",
+    ]);
+    assert!(stderr.contains("/nonexistent.yaml"), "{stderr}");
+}
+
+#[test]
+fn missing_params_file_message_states_the_io_error_once() {
+    let stderr = run_fail(&[
+        "simulate",
+        "--params",
+        "/nonexistent.yaml",
+        "--duration-s",
+        "1",
+    ]);
+    // The OS's reason, as std::io::Error prints it for this missing file. An error that
+    // both prints its source and returns it from `source()` gets it printed twice by
+    // a reporter that walks the chain (as `{:#}` of anyhow does).
+    let os_reason = std::fs::read("/nonexistent.yaml")
+        .expect_err("/nonexistent.yaml should not exist")
+        .to_string();
+    assert_eq!(
+        stderr.matches(&os_reason).count(),
+        1,
+        "the I/O error should be stated once:\n{stderr}"
+    );
+}
+
+#[test]
+fn fuzzy_controller_on_passive_damper_is_refused() {
+    let stderr = run_fail(&[
+        "simulate",
+        "--controller",
+        "fuzzy",
+        "--damper",
+        "passive",
+        "--duration-s",
+        "1",
+    ]);
+    assert!(stderr.contains("fuzzy"), "{stderr}");
+    assert!(stderr.contains("passive"), "{stderr}");
+}
+
+#[test]
+fn csv_has_a_header_and_one_full_row_per_step() {
+    let dir = TempDir::new("csv");
+    let csv = dir.path().join("run.csv");
+    let csv_arg = csv.to_str().expect("a UTF-8 temporary path");
+    let args = [
+        "simulate",
+        "--damper",
+        "mrd",
+        "--road",
+        "B",
+        "--duration-s",
+        "1",
+        "--seed",
+        "3",
+        "--json",
+        "--csv",
+        csv_arg,
+    ];
+    let obj = one_json_object(&run_ok(&args));
+    let steps = obj.get("steps").and_then(Value::as_u64).unwrap();
+    assert_eq!(steps, 1000);
+    let (header, rows) = read_csv(&csv);
+    assert!(header.len() > 1, "header: {header:?}");
+    assert_eq!(rows.len() as u64, steps, "one row per step");
+    for (i, row) in rows.iter().enumerate() {
+        assert_eq!(
+            row.len(),
+            header.len(),
+            "row {i} has {} columns, the header {}",
+            row.len(),
+            header.len()
+        );
+        // Every cell is a number (NaN is allowed: desired_force_n is NaN for a law that
+        // asks for no force, as signals.rs documents).
+        for cell in row {
+            assert!(
+                cell.parse::<f64>().is_ok(),
+                "row {i}: `{cell}` is not a number"
+            );
+        }
+    }
+    // The rows are the steps in order.
+    let step_col = header
+        .iter()
+        .position(|h| h == "step")
+        .expect("a step column");
+    for (i, row) in rows.iter().enumerate() {
+        assert_eq!(row[step_col].parse::<u64>().ok(), Some(i as u64));
+    }
+}
+
+#[test]
+fn monolithic_integration_agrees_with_blocks_for_the_passive_damper() {
+    let base = [
+        "simulate",
+        "--damper",
+        "passive",
+        "--road",
+        "B",
+        "--duration-s",
+        "5",
+        "--json",
+        "--integration",
+        "blocks",
+    ];
+    let blocks = one_json_object(&run_ok(&base));
+    let mono_args = with_flag(&base, "--integration", "monolithic");
+    let mono = one_json_object(&run_ok(&mono_args));
+    assert_eq!(
+        mono.get("integration").and_then(Value::as_str),
+        Some("monolithic")
+    );
+    assert_eq!(blocks.get("steps"), mono.get("steps"));
+    let (b, m) = (indices(&blocks), indices(&mono));
+    for (k, key) in INDEX_KEYS.iter().enumerate() {
+        assert!(
+            b[k].is_finite() && m[k].is_finite(),
+            "`{key}`: {} vs {}",
+            b[k],
+            m[k]
+        );
+        let scale = b[k].abs().max(m[k].abs());
+        assert!(
+            (b[k] - m[k]).abs() <= 0.05 * scale,
+            "`{key}`: blocks {} vs monolithic {} differ by more than 5 %",
+            b[k],
+            m[k]
+        );
+    }
+    // The passive damper has no drive: the comparison above is not vacuous for the others.
+    for k in 0..3 {
+        assert!(b[k] > 0.0, "`{}` should be > 0", INDEX_KEYS[k]);
+    }
+}
+
+// ---------------------------------------------------------------------------------------
+// characteristics
+// ---------------------------------------------------------------------------------------
+
+fn check_characteristics(test: &str, extra: &[&str]) {
+    let dir = TempDir::new(test);
+    // A directory that does not exist yet: the command creates it.
+    let out = dir.path().join("out");
+    let out_arg = out.to_str().expect("a UTF-8 temporary path");
+    let mut args = vec!["characteristics"];
+    args.extend_from_slice(extra);
+    args.extend_from_slice(&["--freq-hz", "1.5", "--amplitude-mm", "25", "--out", out_arg]);
+    run_ok(&args);
+    for svg in ["force-velocity.svg", "force-displacement.svg"] {
+        let text = std::fs::read_to_string(out.join(svg))
+            .unwrap_or_else(|e| panic!("{svg} should be written: {e}"));
+        assert!(text.contains("<svg"), "{svg} is not an SVG");
+    }
+    let (header, rows) = read_csv(&out.join("characteristics.csv"));
+    let force = header
+        .iter()
+        .position(|h| h.starts_with("force"))
+        .unwrap_or_else(|| panic!("no force column in {header:?}"));
+    assert!(rows.len() > 100, "only {} samples", rows.len());
+    let forces: Vec<f64> = rows
+        .iter()
+        .map(|r| {
+            assert_eq!(r.len(), header.len());
+            r[force].parse::<f64>().expect("a number")
+        })
+        .collect();
+    let (lo, hi) = forces
+        .iter()
+        .fold((f64::MAX, f64::MIN), |(lo, hi), &f| (lo.min(f), hi.max(f)));
+    assert!(
+        lo < 0.0 && hi > 0.0,
+        "the force should take both signs: {lo} to {hi} N"
+    );
+    let peak = lo.abs().max(hi.abs());
+    assert!(
+        (200.0..=5000.0).contains(&peak),
+        "peak force {peak} N should be between 0.2 and 5 kN"
+    );
+}
+
+#[test]
+fn characteristics_of_the_mrd() {
+    check_characteristics("char_mrd", &["--damper", "mrd", "--current-a", "0.6"]);
+}
+
+#[test]
+fn characteristics_of_the_fd() {
+    check_characteristics("char_fd", &["--damper", "fd", "--supply-bar", "10"]);
+}
+
+// ---------------------------------------------------------------------------------------
+// coupling
+// ---------------------------------------------------------------------------------------
+
+#[test]
+fn coupling_prints_a_table() {
+    let stdout = run_ok(&["coupling", "--periods-ms", "1", "--duration-s", "4"]);
+    let header = stdout
+        .lines()
+        .find(|l| l.trim_start().starts_with("case"))
+        .unwrap_or_else(|| panic!("no table header:\n{stdout}"));
+    for column in ["comfort", "travel", "power"] {
+        assert!(header.contains(column), "header lacks `{column}`: {header}");
+    }
+    for case in ["passive passive", "mrd fuzzy", "mrd vsc", "fd fuzzy"] {
+        let row = stdout
+            .lines()
+            .find(|l| l.starts_with(case))
+            .unwrap_or_else(|| panic!("no row for `{case}`:\n{stdout}"));
+        let percentages: Vec<f64> = row
+            .split_whitespace()
+            .filter_map(|t| t.strip_suffix('%'))
+            .map(|t| t.parse::<f64>().expect("a percentage"))
+            .collect();
+        assert_eq!(percentages.len(), 4, "row `{row}`");
+        assert!(
+            percentages.iter().all(|p| p.is_finite()),
+            "row `{row}` has a non-finite difference"
+        );
+        assert!(
+            row.contains("1 ms"),
+            "row `{row}` should be for the 1 ms period"
+        );
+    }
+}
