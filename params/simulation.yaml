@@ -8,3 +8,5 @@
     # about 1.15 Hz with a damping ratio down to about 0.13 (the MRD at 0 A), so its
     # transient decays with a time constant of about 1 s: 3 s leaves e^-3.
     settle_time_s: 3.0
+    # Simulated time of a run [s] (the CLI's --duration-s and the launcher's set it).
+    duration_s: 60.0

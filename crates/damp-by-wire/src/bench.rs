@@ -52,7 +52,7 @@ fn scenario(
         controller: Some(controller.into()),
         road: Some(road.into()),
         speed_kmh: Some(50.0),
-        duration_s: 60.0,
+        duration_s: Some(60.0),
         seed: Some(1),
         params: Vec::new(),
         no_default_params: false,
@@ -78,11 +78,11 @@ fn measure(name: &str, scenario: &Scenario, repeat: u32, monolithic: bool) -> Re
     let model_steps = steps * u64::from(scenario.vehicle.integration_substeps);
     Ok(BenchCase {
         case: name.into(),
-        simulated_s: scenario.duration_s,
+        simulated_s: scenario.duration_s(),
         model_steps,
         wall_s: best,
         model_steps_per_s: model_steps as f64 / best,
-        real_time_factor: scenario.duration_s / best,
+        real_time_factor: scenario.duration_s() / best,
     })
 }
 

@@ -65,7 +65,7 @@ pub fn run(args: &CouplingArgs) -> Result<()> {
                 controller: Some(controller.into()),
                 road: Some("B".into()),
                 speed_kmh: Some(50.0),
-                duration_s: args.duration_s,
+                duration_s: Some(args.duration_s),
                 seed: Some(1),
                 params: Vec::new(),
                 no_default_params: false,

@@ -41,9 +41,9 @@ pub struct ScenarioArgs {
     /// Vehicle speed [km/h] [default: from the parameter files].
     #[arg(long = "speed-kmh")]
     pub speed_kmh: Option<f64>,
-    /// Simulated time [s].
-    #[arg(long = "duration-s", default_value_t = 60.0)]
-    pub duration_s: f64,
+    /// Simulated time [s] [default: from the parameter files].
+    #[arg(long = "duration-s")]
+    pub duration_s: Option<f64>,
     /// Road seed [default: from the parameter files].
     #[arg(long)]
     pub seed: Option<u64>,
@@ -112,6 +112,10 @@ impl ScenarioArgs {
         if let Some(v) = self.speed_kmh {
             out.push((node::ROAD, format!("speed_kmh:={v:?}")));
         }
+        if let Some(d) = self.duration_s {
+            // A shared key: set through the plant's set, which the shared section is read from.
+            out.push((node::PLANT, format!("duration_s:={d:?}")));
+        }
         if let Some(seed) = self.seed {
             out.push((node::ROAD, format!("seed:={seed}")));
         }
@@ -141,6 +145,6 @@ impl ScenarioArgs {
         let overrides = self.overrides()?;
         let borrowed: Vec<(&str, String)> =
             overrides.iter().map(|(n, t)| (*n, t.clone())).collect();
-        Ok(Scenario::load(&self.files(), &borrowed, self.duration_s)?)
+        Ok(Scenario::load(&self.files(), &borrowed)?)
     }
 }

@@ -85,7 +85,7 @@ impl SimulateReport {
             controller: scenario.controller.law.as_str().into(),
             road: scenario.road.profile.as_str().into(),
             speed_kmh: scenario.road.speed_kmh,
-            duration_s: scenario.duration_s,
+            duration_s: scenario.duration_s(),
             control_period_s: scenario.period_s(),
             settle_time_s: scenario.simulation.settle_time_s,
             integration: match integration {

@@ -22,8 +22,8 @@ use crate::damper::{Damper, DamperModel, STATES};
 use crate::indices::{IndexAccumulator, Indices};
 use crate::numerics::rk4_step;
 use crate::params::{
-    ControlLaw, ControllerParams, DamperKind, DamperParams, ParamError, ParamSet, RoadParams,
-    SHARED_KEYS, SimulationParams, VehicleParams, node,
+    ControlLaw, ControllerParams, DamperKind, DamperParams, GRAPH_PREFIX, ParamError, ParamSet,
+    RoadParams, SHARED_KEYS, SimulationParams, VehicleParams, node,
 };
 use crate::quarter_car::{QuarterCar, car_state, mean_accelerations};
 use crate::road::RoadGenerator;
@@ -65,19 +65,17 @@ pub struct Scenario {
     pub damper: DamperParams,
     /// The controller.
     pub controller: ControllerParams,
-    /// Simulated time [s].
-    pub duration_s: f64,
 }
 
 /// `-p`-style overrides for one node: `(node name, "key:=value")`.
 pub type Override<'a> = (&'a str, String);
 
 impl Scenario {
-    /// Loads every node's section from `files` (in order) and applies `overrides`.
+    /// Loads every node's section from `files` (in order) and applies `overrides`; the
+    /// shared keys (`/**`) may be overridden through any node.
     pub fn load<P: AsRef<Path>>(
         files: &[P],
         overrides: &[Override<'_>],
-        duration_s: f64,
     ) -> Result<Scenario, SimError> {
         let set_for = |name: &str| -> Result<ParamSet, ParamError> {
             let mut set = ParamSet::from_files(name, files)?;
@@ -96,7 +94,6 @@ impl Scenario {
             road: extract_own(&set_for(node::ROAD)?)?,
             damper: extract_own(&set_for(node::DAMPER)?)?,
             controller: extract_own(&set_for(node::CONTROLLER)?)?,
-            duration_s,
         };
         scenario.check()?;
         Ok(scenario)
@@ -104,12 +101,6 @@ impl Scenario {
 
     /// Checks that the blocks fit together.
     pub fn check(&self) -> Result<(), SimError> {
-        if !(self.duration_s.is_finite() && self.duration_s > 0.0) {
-            return Err(SimError::Inconsistent(format!(
-                "duration must be > 0 s, got {}",
-                self.duration_s
-            )));
-        }
         if self.controller.actuator != self.damper.damper_type {
             return Err(SimError::Inconsistent(format!(
                 "controller.actuator is `{}` but damper.damper_type is `{}`",
@@ -133,9 +124,14 @@ impl Scenario {
         self.simulation.control_period_s
     }
 
+    /// Simulated time of the run [s].
+    pub fn duration_s(&self) -> f64 {
+        self.simulation.duration_s
+    }
+
     /// The number of exchange steps in the run.
     pub fn steps(&self) -> u64 {
-        (self.duration_s / self.period_s()).round() as u64
+        self.simulation.steps()
     }
 }
 
@@ -150,11 +146,13 @@ pub fn extract_shared(set: &ParamSet) -> Result<SimulationParams, ParamError> {
     shared.extract()
 }
 
-/// A node's own parameters from its set, without the shared keys.
+/// A node's own parameters from its set, without the shared keys and the graph's.
 pub fn extract_own<T: serde::de::DeserializeOwned + crate::params::Validate>(
     set: &ParamSet,
 ) -> Result<T, ParamError> {
-    set.without_keys(&SHARED_KEYS).extract()
+    set.without_keys(&SHARED_KEYS)
+        .without_prefix(GRAPH_PREFIX)
+        .extract()
 }
 
 /// The values of one exchange step, as the blocks exchanged them.

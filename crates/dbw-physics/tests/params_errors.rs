@@ -492,7 +492,7 @@ fn control_period_zero_is_out_of_range() {
     );
 
     // ... and through the whole scenario.
-    let err = Scenario::load(&files, &[], 1.0).expect_err("a zero control period must fail");
+    let err = Scenario::load(&files, &[]).expect_err("a zero control period must fail");
     let message = err.to_string();
     let SimError::Params(ParamError::OutOfRange { key, origin, .. }) = &err else {
         panic!("expected SimError::Params(OutOfRange), got {err:?}\n{message}");
@@ -852,9 +852,12 @@ fn another_nodes_section_is_ignored() {
 
 #[test]
 fn project_parameter_files_load_as_a_scenario() {
-    let scenario = Scenario::load(&all_files(), &[], 1.0)
-        .unwrap_or_else(|e| panic!("the project's parameter files should load: {e}"));
-    assert_eq!(scenario.duration_s, 1.0);
+    let scenario = Scenario::load(
+        &all_files(),
+        &[("quarter_car", "duration_s:=1.0".to_string())],
+    )
+    .unwrap_or_else(|e| panic!("the project's parameter files should load: {e}"));
+    assert_eq!(scenario.duration_s(), 1.0);
     assert!(scenario.period_s() > 0.0);
     assert_eq!(scenario.steps(), (1.0 / scenario.period_s()).round() as u64);
     // Each node's section reached its struct (spot checks against the files' text).
@@ -874,12 +877,8 @@ fn project_parameter_files_load_as_a_scenario() {
 
 #[test]
 fn controller_damper_mismatch_is_inconsistent() {
-    let err = Scenario::load(
-        &all_files(),
-        &[(node::CONTROLLER, "actuator:=fd".into())],
-        1.0,
-    )
-    .expect_err("an fd controller on an mrd damper must be refused");
+    let err = Scenario::load(&all_files(), &[(node::CONTROLLER, "actuator:=fd".into())])
+        .expect_err("an fd controller on an mrd damper must be refused");
     let message = err.to_string();
     let SimError::Inconsistent(what) = &err else {
         panic!("expected SimError::Inconsistent, got {err:?}\n{message}");

@@ -293,6 +293,27 @@ impl ParamSet {
         copy
     }
 
+    /// A copy without the keys that start with `prefix`.
+    pub fn without_prefix(&self, prefix: &str) -> ParamSet {
+        let mut copy = self.clone();
+        copy.entries.retain(|k, _| !k.starts_with(prefix));
+        copy
+    }
+
+    /// A copy holding only the keys that start with `prefix`, with the prefix removed.
+    pub fn only_prefix(&self, prefix: &str) -> ParamSet {
+        let mut copy = self.clone();
+        copy.entries = self
+            .entries
+            .iter()
+            .filter_map(|(k, e)| {
+                k.strip_prefix(prefix)
+                    .map(|rest| (rest.to_string(), e.clone()))
+            })
+            .collect();
+        copy
+    }
+
     /// The flattened entries, sorted by key.
     pub fn entries(&self) -> &BTreeMap<String, ParamEntry> {
         &self.entries

@@ -23,7 +23,11 @@ pub mod node {
 
 /// The keys of [`SimulationParams`]: every node's parameter set holds them (they come
 /// from the `/**` section), and a node's own struct is extracted without them.
-pub const SHARED_KEYS: [&str; 2] = ["control_period_s", "settle_time_s"];
+pub const SHARED_KEYS: [&str; 3] = ["control_period_s", "settle_time_s", "duration_s"];
+
+/// Keys under this prefix belong to the ROS graph's runtime (`graph.mode`, timeouts, ...),
+/// which the physics does not read; they are set in the `/**` section too.
+pub const GRAPH_PREFIX: &str = "graph.";
 
 /// Parameters shared by every node (the `/**` section).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -34,12 +38,27 @@ pub struct SimulationParams {
     /// Time from the start of a run before the indices start accumulating [s], so that the
     /// start-up transient does not count.
     pub settle_time_s: f64,
+    /// Simulated time of a run [s].
+    pub duration_s: f64,
+}
+
+impl SimulationParams {
+    /// The number of exchange steps in a run.
+    pub fn steps(&self) -> u64 {
+        (self.duration_s / self.control_period_s).round() as u64
+    }
 }
 
 impl Validate for SimulationParams {
     fn validate(&self, c: &mut Check) {
         c.within("control_period_s", self.control_period_s, 1e-5, 0.1);
         c.non_negative("settle_time_s", self.settle_time_s);
+        c.that(
+            "duration_s",
+            self.duration_s.is_finite() && self.duration_s >= self.control_period_s,
+            self.duration_s,
+            "a duration of at least one control period",
+        );
     }
 }
 

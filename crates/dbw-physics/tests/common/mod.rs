@@ -23,8 +23,10 @@ pub fn param_files() -> Vec<PathBuf> {
 
 /// The default scenario with `(node, "key:=value")` overrides.
 pub fn scenario(overrides: &[(&str, &str)], duration_s: f64) -> Scenario {
-    let owned: Vec<(&str, String)> = overrides.iter().map(|(n, t)| (*n, t.to_string())).collect();
-    match Scenario::load(&param_files(), &owned, duration_s) {
+    let mut owned: Vec<(&str, String)> =
+        overrides.iter().map(|(n, t)| (*n, t.to_string())).collect();
+    owned.push(("quarter_car", format!("duration_s:={duration_s:?}")));
+    match Scenario::load(&param_files(), &owned) {
         Ok(s) => s,
         Err(e) => panic!("the project's parameters do not load: {e}"),
     }
@@ -43,7 +45,8 @@ pub fn damper_and_law(damper: &str, law: &str) -> Vec<(&'static str, String)> {
 pub fn scenario_with(damper: &str, law: &str, extra: &[(&str, &str)], duration_s: f64) -> Scenario {
     let mut all: Vec<(&str, String)> = damper_and_law(damper, law);
     all.extend(extra.iter().map(|(n, t)| (*n, t.to_string())));
-    match Scenario::load(&param_files(), &all, duration_s) {
+    all.push(("quarter_car", format!("duration_s:={duration_s:?}")));
+    match Scenario::load(&param_files(), &all) {
         Ok(s) => s,
         Err(e) => panic!("the project's parameters do not load: {e}"),
     }
