@@ -414,6 +414,18 @@ impl Damper {
         }
     }
 
+    /// Applies new parameters of the same damper type, keeping the state (a parameter set
+    /// while the graph runs). Returns false, changing nothing, for another damper type.
+    pub fn retune(&mut self, p: &DamperParams) -> bool {
+        let model = DamperModel::new(p);
+        if model.kind() != self.model.kind() {
+            return false;
+        }
+        self.model = model;
+        self.substeps = p.integration_substeps;
+        true
+    }
+
     /// The model.
     pub fn model(&self) -> &DamperModel {
         &self.model

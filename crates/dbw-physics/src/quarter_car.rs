@@ -51,6 +51,17 @@ impl QuarterCar {
         self
     }
 
+    /// Applies new vehicle parameters, keeping the state (a parameter set while the graph
+    /// runs).
+    pub fn retune(&mut self, p: &VehicleParams) {
+        self.m1 = p.sprung_mass_kg;
+        self.m2 = p.unsprung_mass_kg;
+        self.ks = p.suspension_stiffness_n_per_m;
+        self.kt = p.tyre_stiffness_n_per_m;
+        self.c2 = p.tyre_damping_n_s_per_m;
+        self.substeps = p.integration_substeps;
+    }
+
     /// The state `[x1, ẋ1, x2, ẋ2]`.
     pub fn state(&self) -> &PlantStateVec {
         &self.state

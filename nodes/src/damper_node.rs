@@ -1,0 +1,125 @@
+//! `damper`: the passive damper, the MRD or the FD (parameter `damper_type`) with its
+//! drive. Lockstep: for step k it waits for car state k and command k, advances over the
+//! step and publishes damper state k (its mean force over the step). Real time: one step
+//! per wall-clock tick on the latest state and command.
+
+use anyhow::Result;
+use dbw_msgs as msg;
+use dbw_physics::damper::Damper;
+use dbw_physics::params::DamperParams;
+use dbw_physics::signals::DamperCommand;
+use ros2_client::log::LogLevel;
+
+use crate::lockstep::{Shutdown, Stop, expect_step, linger};
+use crate::runtime::{Mode, NodeRuntime, data_qos, is_run_constant};
+use crate::wire::{command_from_wire, damper_to_wire, state_from_wire};
+
+fn live(key: &str) -> bool {
+    !is_run_constant(key) && key != "damper_type"
+}
+
+/// Runs the node.
+pub async fn run(args: Vec<String>) -> Result<()> {
+    let (mut rt, cfg) = NodeRuntime::start::<DamperParams>("damper", args, live)?;
+    let h = cfg.shared.control_period_s;
+    let n = cfg.shared.steps();
+    let out = rt.publisher::<msg::DamperState>("damper_state", &data_qos())?;
+    let states = rt.subscription::<msg::CarState>("car_state", &data_qos())?;
+    let commands = rt.subscription::<msg::DamperCommand>("damper_command", &data_qos())?;
+    let mut shutdown = Shutdown::new()?;
+    let mut damper = Damper::new(&cfg.own);
+    rt.log(
+        LogLevel::Info,
+        &format!(
+            "{} damper, {n} steps of {h} s, {:?} mode; waiting for {} readers of {}",
+            cfg.own.damper_type.as_str(),
+            cfg.graph.mode,
+            cfg.graph.damper_state_readers,
+            out.topic
+        ),
+    );
+    let t = cfg.graph.start_timeout_s;
+    rt.wait_for_readers(&out, cfg.graph.damper_state_readers as usize, t)
+        .await?;
+    rt.wait_for_writers(&states, 1, t).await?;
+    rt.wait_for_writers(&commands, 1, t).await?;
+    let timeout = cfg.graph.step_timeout_s;
+    let mut warned = false;
+    match cfg.graph.mode {
+        Mode::Lockstep => {
+            for k in 0..n {
+                let state = match expect_step(&states, k, |m| m.step, timeout, &mut shutdown).await
+                {
+                    Ok(m) => m,
+                    Err(Stop::Signal) => return interrupted(&rt, k),
+                    Err(Stop::Error(e)) => return Err(e.into()),
+                };
+                let command =
+                    match expect_step(&commands, k, |m| m.step, timeout, &mut shutdown).await {
+                        Ok(m) => m,
+                        Err(Stop::Signal) => return interrupted(&rt, k),
+                        Err(Stop::Error(e)) => return Err(e.into()),
+                    };
+                if let Some(new) = rt.take_changed::<DamperParams>() {
+                    damper.retune(&new.own);
+                    rt.log(LogLevel::Info, &format!("parameters changed at step {k}"));
+                }
+                let cmd = command_from_wire(&command, h)?;
+                let record = damper.step(&state_from_wire(&state, h), &cmd, h);
+                warn_mismatch(&rt, &damper, &mut warned);
+                out.publish(damper_to_wire(&record, state.header.stamp))?;
+            }
+        }
+        Mode::Realtime => {
+            let mut tick = tokio::time::interval(std::time::Duration::from_secs_f64(h));
+            tick.set_missed_tick_behavior(tokio::time::MissedTickBehavior::Skip);
+            let mut state: Option<msg::CarState> = None;
+            let mut command: Option<msg::DamperCommand> = None;
+            let mut k = 0;
+            while k < n {
+                tokio::select! {
+                    _ = tick.tick() => {}
+                    _ = shutdown.recv() => return interrupted(&rt, k),
+                }
+                while let Some(m) = states.try_next()? {
+                    state = Some(m);
+                }
+                while let Some(m) = commands.try_next()? {
+                    command = Some(m);
+                }
+                let Some(s) = &state else { continue };
+                if let Some(new) = rt.take_changed::<DamperParams>() {
+                    damper.retune(&new.own);
+                }
+                let (cmd, stamp) = match &command {
+                    Some(c) => (command_from_wire(c, h)?, c.header.stamp),
+                    None => (DamperCommand::default(), s.header.stamp),
+                };
+                let record = damper.step(&state_from_wire(s, h), &cmd, h);
+                warn_mismatch(&rt, &damper, &mut warned);
+                // The stamp of the car state the command came from: the plant measures the
+                // loop latency with it.
+                out.publish(damper_to_wire(&record, stamp))?;
+                k += 1;
+            }
+        }
+    }
+    rt.log(LogLevel::Info, &format!("finished {n} steps"));
+    linger(&mut shutdown, cfg.graph.linger_s).await;
+    Ok(())
+}
+
+fn warn_mismatch(rt: &NodeRuntime, damper: &Damper, warned: &mut bool) {
+    if !*warned && damper.mismatched_commands() > 0 {
+        *warned = true;
+        rt.log(
+            LogLevel::Warn,
+            "a command's kind does not fit this damper (current to an FD, pressure to an MRD, or any to the passive damper): it is taken as zero",
+        );
+    }
+}
+
+fn interrupted(rt: &NodeRuntime, k: u64) -> Result<()> {
+    rt.log(LogLevel::Info, &format!("interrupted at step {k}"));
+    Ok(())
+}

@@ -1,0 +1,194 @@
+//! `quarter_car`: the plant of eq 11. It owns the step: in lockstep it publishes `/clock`
+//! t_k, waits for road sample k, publishes car state k, waits for damper state k and
+//! advances to t_k+1. In real time it advances one period per wall-clock tick on the
+//! latest road sample and damper force, and measures the loop latency (its car state's
+//! stamp, carried back by the controller and the damper, against the time the damper
+//! state arrives).
+
+use anyhow::Result;
+use dbw_msgs as msg;
+use dbw_physics::params::VehicleParams;
+use dbw_physics::quarter_car::QuarterCar;
+use dbw_physics::signals::{DamperOutput, RoadSample};
+use ros2_client::log::LogLevel;
+
+use crate::lockstep::{Shutdown, Stop, expect_step, linger, seconds_between, wall_stamp};
+use crate::runtime::{Mode, NodeRuntime, clock_qos, data_qos, is_run_constant};
+use crate::wire::{damper_from_wire, road_from_wire, state_to_wire};
+
+fn live(key: &str) -> bool {
+    !is_run_constant(key)
+}
+
+/// Runs the node.
+pub async fn run(args: Vec<String>) -> Result<()> {
+    let (mut rt, cfg) = NodeRuntime::start::<VehicleParams>("quarter_car", args, live)?;
+    let h = cfg.shared.control_period_s;
+    let n = cfg.shared.steps();
+    let clock = rt.publisher::<msg::Clock>("/clock", &clock_qos())?;
+    let out = rt.publisher::<msg::CarState>("car_state", &data_qos())?;
+    let roads = rt.subscription::<msg::RoadProfile>("road_profile", &data_qos())?;
+    let dampers = rt.subscription::<msg::DamperState>("damper_state", &data_qos())?;
+    let mut shutdown = Shutdown::new()?;
+    let t = cfg.graph.start_timeout_s;
+    rt.log(
+        LogLevel::Info,
+        &format!(
+            "{n} steps of {h} s, {:?} mode; waiting for {} readers of {} and writers of {} and {}",
+            cfg.graph.mode, cfg.graph.state_readers, out.topic, roads.topic, dampers.topic
+        ),
+    );
+    rt.wait_for_readers(&out, cfg.graph.state_readers as usize, t)
+        .await?;
+    rt.wait_for_writers(&roads, 1, t).await?;
+    rt.wait_for_writers(&dampers, 1, t).await?;
+    rt.log(LogLevel::Info, "graph matched; step 0");
+    let started = std::time::Instant::now();
+    let timeout = cfg.graph.step_timeout_s;
+    let mut plant: Option<QuarterCar> = None;
+    match cfg.graph.mode {
+        Mode::Lockstep => {
+            for k in 0..n {
+                let stamp = msg::Time::from_seconds(k as f64 * h);
+                clock.publish(msg::Clock { clock: stamp })?;
+                let road_msg =
+                    match expect_step(&roads, k, |m| m.step, timeout, &mut shutdown).await {
+                        Ok(m) => m,
+                        Err(Stop::Signal) => return interrupted(&rt, k),
+                        Err(Stop::Error(e)) => return Err(e.into()),
+                    };
+                let road = road_from_wire(&road_msg, h);
+                let car = plant.get_or_insert_with(|| QuarterCar::at_rest_on(&cfg.own, &road));
+                if let Some(new) = rt.take_changed::<VehicleParams>() {
+                    car.retune(&new.own);
+                    rt.log(LogLevel::Info, &format!("parameters changed at step {k}"));
+                }
+                out.publish(state_to_wire(&car.output(&road), stamp))?;
+                let damper_msg =
+                    match expect_step(&dampers, k, |m| m.step, timeout, &mut shutdown).await {
+                        Ok(m) => m,
+                        Err(Stop::Signal) => return interrupted(&rt, k),
+                        Err(Stop::Error(e)) => return Err(e.into()),
+                    };
+                let damper = damper_from_wire(&damper_msg, h)?;
+                car.advance(&road, &damper, h);
+            }
+        }
+        Mode::Realtime => {
+            let mut tick = tokio::time::interval(std::time::Duration::from_secs_f64(h));
+            tick.set_missed_tick_behavior(tokio::time::MissedTickBehavior::Skip);
+            let mut road: Option<RoadSample> = None;
+            let mut damper: Option<DamperOutput> = None;
+            let mut latencies: Vec<f64> = Vec::with_capacity(n as usize);
+            let mut k = 0u64;
+            while k < n {
+                tokio::select! {
+                    _ = tick.tick() => {}
+                    _ = shutdown.recv() => return interrupted(&rt, k),
+                }
+                while let Some(m) = roads.try_next()? {
+                    road = Some(road_from_wire(&m, h));
+                }
+                let now = wall_stamp();
+                while let Some(m) = dampers.try_next()? {
+                    latencies.push(seconds_between(&m.header.stamp, &now));
+                    damper = Some(damper_from_wire(&m, h)?);
+                }
+                let Some(r) = road else { continue };
+                // The plant's clock is its own step count; the road's sample is the latest.
+                let here = RoadSample {
+                    step: k,
+                    time_s: k as f64 * h,
+                    ..r
+                };
+                let car = plant.get_or_insert_with(|| QuarterCar::at_rest_on(&cfg.own, &here));
+                if let Some(new) = rt.take_changed::<VehicleParams>() {
+                    car.retune(&new.own);
+                }
+                out.publish(state_to_wire(&car.output(&here), wall_stamp()))?;
+                if let Some(d) = damper {
+                    car.advance(&here, &d, h);
+                } else {
+                    car.advance(&here, &rest_force(&here), h);
+                }
+                k += 1;
+            }
+            report_latency(&rt, &cfg.graph, &mut latencies)?;
+        }
+    }
+    let wall = started.elapsed().as_secs_f64();
+    rt.log(
+        LogLevel::Info,
+        &format!(
+            "finished {n} steps in {wall:.3} s wall ({:.0} steps/s, {:.1} us per step)",
+            n as f64 / wall,
+            wall / n as f64 * 1e6
+        ),
+    );
+    linger(&mut shutdown, cfg.graph.linger_s).await;
+    Ok(())
+}
+
+/// No damper force yet (real time, before the first damper state).
+fn rest_force(road: &RoadSample) -> DamperOutput {
+    DamperOutput {
+        step: road.step,
+        time_s: road.time_s,
+        kind: dbw_physics::params::DamperKind::Passive,
+        force_n: 0.0,
+        static_force_n: 0.0,
+        hysteresis_z: 0.0,
+        current_a: 0.0,
+        spool_position_m: 0.0,
+        actuator_pressure_pa: 0.0,
+        supply_pressure_pa: 0.0,
+        drive_power_w: 0.0,
+    }
+}
+
+fn interrupted(rt: &NodeRuntime, k: u64) -> Result<()> {
+    rt.log(LogLevel::Info, &format!("interrupted at step {k}"));
+    Ok(())
+}
+
+/// Loop latency in real time: median and 99th percentile, logged and written to
+/// `<graph.result_dir>/latency.json`.
+fn report_latency(
+    rt: &NodeRuntime,
+    graph: &crate::runtime::GraphParams,
+    latencies: &mut [f64],
+) -> Result<()> {
+    if latencies.is_empty() {
+        rt.log(
+            LogLevel::Warn,
+            "no damper state arrived: no loop latency to report",
+        );
+        return Ok(());
+    }
+    latencies.sort_by(f64::total_cmp);
+    let pick = |q: f64| latencies[((latencies.len() - 1) as f64 * q).round() as usize];
+    let (p50, p99, max) = (pick(0.5), pick(0.99), latencies[latencies.len() - 1]);
+    rt.log(
+        LogLevel::Info,
+        &format!(
+            "loop latency (car state -> command -> damper state back at the plant) over {} samples: median {:.1} us, p99 {:.1} us, max {:.1} us",
+            latencies.len(),
+            p50 * 1e6,
+            p99 * 1e6,
+            max * 1e6
+        ),
+    );
+    if !graph.result_dir.is_empty() {
+        let path = std::path::Path::new(&graph.result_dir).join("latency.json");
+        let text = serde_json::json!({
+            "samples": latencies.len(),
+            "median_s": p50,
+            "p99_s": p99,
+            "max_s": max,
+        })
+        .to_string();
+        std::fs::write(&path, text)
+            .map_err(|source| crate::runtime::NodeError::Io { path, source })?;
+    }
+    Ok(())
+}

@@ -1,0 +1,93 @@
+//! `road_generator`: publishes the road profile (z0 and its rate over the coming step) for
+//! the configured road, speed and seed.
+//!
+//! Lockstep: once its topic has a reader it publishes samples 0 .. L−1 (L =
+//! `graph.road_lead_steps`), then sample k + L whenever it sees car state k: the samples
+//! are fixed in advance, so leading the plant costs nothing and keeps the road off the
+//! step's critical path. Real time: one sample per period on a wall-clock timer.
+
+use anyhow::Result;
+use dbw_msgs as msg;
+use dbw_physics::params::RoadParams;
+use dbw_physics::road::RoadGenerator;
+use ros2_client::log::LogLevel;
+
+use crate::lockstep::{Shutdown, linger, wall_stamp};
+use crate::runtime::{Mode, NodeRuntime, data_qos};
+use crate::wire::road_to_wire;
+
+/// No road parameter changes while a road is being generated.
+fn live(_key: &str) -> bool {
+    false
+}
+
+/// Runs the node.
+pub async fn run(args: Vec<String>) -> Result<()> {
+    let (mut rt, cfg) = NodeRuntime::start::<RoadParams>("road_generator", args, live)?;
+    let h = cfg.shared.control_period_s;
+    let n = cfg.shared.steps();
+    let out = rt.publisher::<msg::RoadProfile>("road_profile", &data_qos())?;
+    let states = rt.subscription::<msg::CarState>("car_state", &data_qos())?;
+    let mut shutdown = Shutdown::new()?;
+    let mut road = RoadGenerator::new(&cfg.own, h);
+    rt.log(
+        LogLevel::Info,
+        &format!(
+            "road {} at {} km/h, seed {}, {n} steps of {h} s, {:?} mode; waiting for readers of {}",
+            cfg.own.profile.as_str(),
+            cfg.own.speed_kmh,
+            cfg.own.seed,
+            cfg.graph.mode,
+            out.topic
+        ),
+    );
+    rt.wait_for_readers(&out, 1, cfg.graph.start_timeout_s)
+        .await?;
+    match cfg.graph.mode {
+        Mode::Lockstep => {
+            rt.wait_for_writers(&states, 1, cfg.graph.start_timeout_s)
+                .await?;
+            let lead = u64::from(cfg.graph.road_lead_steps);
+            let mut published = 0u64;
+            let mut publish_until = |limit: u64, published: &mut u64| -> Result<()> {
+                while *published < limit.min(n) {
+                    let s = road.next_sample();
+                    out.publish(road_to_wire(&s, msg::Time::from_seconds(s.time_s)))?;
+                    *published += 1;
+                }
+                Ok(())
+            };
+            publish_until(lead, &mut published)?;
+            while published < n {
+                tokio::select! {
+                    m = states.next() => {
+                        let m = m?;
+                        publish_until(m.step + 1 + lead, &mut published)?;
+                    }
+                    _ = shutdown.recv() => {
+                        rt.log(LogLevel::Info, &format!("interrupted after {published} samples"));
+                        return Ok(());
+                    }
+                    _ = tokio::time::sleep(std::time::Duration::from_secs_f64(cfg.graph.step_timeout_s)) => {
+                        anyhow::bail!("no car state for {} s after {published} road samples", cfg.graph.step_timeout_s);
+                    }
+                }
+            }
+        }
+        Mode::Realtime => {
+            let mut tick = tokio::time::interval(std::time::Duration::from_secs_f64(h));
+            tick.set_missed_tick_behavior(tokio::time::MissedTickBehavior::Skip);
+            for _ in 0..n {
+                tokio::select! {
+                    _ = tick.tick() => {}
+                    _ = shutdown.recv() => return Ok(()),
+                }
+                let s = road.next_sample();
+                out.publish(road_to_wire(&s, wall_stamp()))?;
+            }
+        }
+    }
+    rt.log(LogLevel::Info, &format!("published {n} road samples"));
+    linger(&mut shutdown, cfg.graph.linger_s).await;
+    Ok(())
+}

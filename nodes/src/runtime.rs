@@ -1,0 +1,639 @@
+//! What every node shares: the ROS command line, the parameters (files, overrides, the
+//! parameter services with validation), the DDS participant, topics with their QoS, rosout
+//! logging, and the graph's runtime settings.
+
+use std::path::PathBuf;
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::{Arc, Mutex};
+use std::time::Duration;
+
+use dbw_msgs::RosMessage;
+use dbw_physics::params::{
+    GRAPH_PREFIX, ParamError, ParamSet, SHARED_KEYS, SimulationParams, Validate,
+};
+use dbw_physics::runner::{extract_own, extract_shared};
+use ros2_client::{
+    Context, MessageTypeName, Name, Node, NodeName, NodeOptions, ParameterValue, Publisher,
+    QosProfile, Subscription,
+    log::LogLevel,
+    qos::{Durability, History, WhenFull},
+};
+use serde::de::DeserializeOwned;
+use serde::{Deserialize, Serialize};
+use serde_norway::Value;
+
+use crate::args::{RosArgs, resolve_topic};
+use crate::context::{DiscoveryRange, make_context};
+
+/// How the graph keeps time.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum Mode {
+    /// One exchange step at a time on sim time, as fast as the middleware allows.
+    Lockstep,
+    /// Wall-clock timers at each node's rate.
+    Realtime,
+}
+
+/// The graph's runtime settings: the `graph.` keys of the `/**` section.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct GraphParams {
+    /// `lockstep` or `realtime`.
+    pub mode: Mode,
+    /// How long a node waits at start for the readers and writers it needs [s].
+    pub start_timeout_s: f64,
+    /// In lockstep, how long a node waits for one input before it gives up [s].
+    pub step_timeout_s: f64,
+    /// After its last step a node stays up, so that late readers get its last messages,
+    /// until SIGTERM or this long [s].
+    pub linger_s: f64,
+    /// Readers of `car_state` the plant waits for before step 0 (controller, damper,
+    /// monitor).
+    pub state_readers: u32,
+    /// Readers of `damper_state` the damper waits for before its first output (plant,
+    /// monitor).
+    pub damper_state_readers: u32,
+    /// How many samples the road generator may publish ahead of the plant.
+    pub road_lead_steps: u32,
+    /// Where the monitor writes `indices.json` and the plant `latency.json` at the end of
+    /// a run (empty: nowhere).
+    pub result_dir: String,
+}
+
+impl Validate for GraphParams {
+    fn validate(&self, c: &mut dbw_physics::params::Check) {
+        c.positive("start_timeout_s", self.start_timeout_s);
+        c.positive("step_timeout_s", self.step_timeout_s);
+        c.non_negative("linger_s", self.linger_s);
+        c.count_within("state_readers", self.state_readers.into(), 0, 64);
+        c.count_within(
+            "damper_state_readers",
+            self.damper_state_readers.into(),
+            0,
+            64,
+        );
+        c.count_within("road_lead_steps", self.road_lead_steps.into(), 1, 100_000);
+    }
+}
+
+/// Everything one node's parameters hold, typed.
+#[derive(Debug, Clone)]
+pub struct Config<T> {
+    /// The node's own parameters.
+    pub own: T,
+    /// The shared ones (`/**`).
+    pub shared: SimulationParams,
+    /// The graph runtime's (`/**` under `graph.`).
+    pub graph: GraphParams,
+}
+
+/// Extracts and checks every part of a node's parameter set.
+pub fn extract_config<T: DeserializeOwned + Validate>(
+    set: &ParamSet,
+) -> Result<Config<T>, ParamError> {
+    Ok(Config {
+        own: extract_own(set)?,
+        shared: extract_shared(set)?,
+        graph: set.only_prefix(GRAPH_PREFIX).extract()?,
+    })
+}
+
+/// Why a node stopped.
+#[derive(Debug, thiserror::Error)]
+pub enum NodeError {
+    /// The command line.
+    #[error(transparent)]
+    Args(#[from] crate::args::ArgsError),
+    /// The parameters.
+    #[error(transparent)]
+    Params(#[from] ParamError),
+    /// The DDS participant.
+    #[error(transparent)]
+    Context(#[from] crate::context::ContextError),
+    /// ros2-client refused to make a node, topic, publisher or subscription.
+    #[error("cannot create {what}: {message}")]
+    Create {
+        /// What.
+        what: String,
+        /// Why.
+        message: String,
+    },
+    /// The graph did not come together in time.
+    #[error("{0}")]
+    NotMatched(String),
+    /// An input of the lockstep protocol is late, missing or out of order.
+    #[error("lockstep protocol: {0}")]
+    Protocol(String),
+    /// A message could not be converted.
+    #[error(transparent)]
+    Wire(#[from] crate::wire::WireError),
+    /// Publishing failed.
+    #[error("cannot publish on {topic}: {message}")]
+    Publish {
+        /// The topic.
+        topic: String,
+        /// Why.
+        message: String,
+    },
+    /// Reading failed.
+    #[error("cannot read {topic}: {message}")]
+    Read {
+        /// The topic.
+        topic: String,
+        /// Why.
+        message: String,
+    },
+    /// Writing a result file failed.
+    #[error("cannot write {path}: {source}")]
+    Io {
+        /// The file.
+        path: PathBuf,
+        /// The error.
+        #[source]
+        source: std::io::Error,
+    },
+}
+
+/// Which keys may change while a node runs: those whose new value the node applies at
+/// its next step. All others are fixed for the run.
+pub type LiveKey = fn(&str) -> bool;
+
+/// One node's ROS side, made from its command line.
+pub struct NodeRuntime {
+    node: Node,
+    name: String,
+    namespace: String,
+    remaps: Vec<(String, String)>,
+    params: Arc<Mutex<ParamSet>>,
+    changed: Arc<AtomicBool>,
+    /// The domain the node is on.
+    pub domain: u16,
+    /// The discovery range in use.
+    pub range: DiscoveryRange,
+    // Keep the context alive as long as the node.
+    _context: Context,
+}
+
+impl NodeRuntime {
+    /// Parses `args` (after the program name), loads the parameters of the node
+    /// `default_name` (or its `__node` remap), checks them with `check`, and starts the
+    /// node with its parameter services on a DDS participant of the environment's domain.
+    /// `live` says which keys may be set while it runs.
+    pub fn start<T: DeserializeOwned + Validate + 'static>(
+        default_name: &str,
+        args: Vec<String>,
+        live: LiveKey,
+    ) -> Result<(NodeRuntime, Config<T>), NodeError> {
+        let ros = RosArgs::parse(args)?;
+        let name = ros
+            .node_name
+            .clone()
+            .unwrap_or_else(|| default_name.to_string());
+        let namespace = ros.namespace.clone().unwrap_or_else(|| "/".to_string());
+        let mut set = ParamSet::with_namespace(&name, &namespace);
+        for file in &ros.params_files {
+            set.add_file(file)?;
+        }
+        for o in &ros.overrides {
+            set.apply_override(o)?;
+        }
+        let config: Config<T> = extract_config(&set)?;
+        let (context, domain, range) = make_context()?;
+        let params = Arc::new(Mutex::new(set.clone()));
+        let changed = Arc::new(AtomicBool::new(false));
+        let mut options = NodeOptions::new()
+            .enable_rosout(true)
+            .start_parameter_services(true);
+        for (key, entry) in set.entries() {
+            if let Some(value) = to_parameter(&entry.value) {
+                options = options.declare_parameter(key, value);
+            }
+        }
+        // The validator also sees the declarations at node creation: the run-time rules
+        // apply only once the node is up.
+        let running = Arc::new(AtomicBool::new(false));
+        let validator_running = Arc::clone(&running);
+        let validator_set = Arc::clone(&params);
+        options = options.parameter_validator(Box::new(move |key, value| {
+            if key == "use_sim_time" || !validator_running.load(Ordering::SeqCst) {
+                return Ok(());
+            }
+            if !live(key) {
+                return Err(format!("`{key}` is fixed while the node runs"));
+            }
+            let yaml = from_parameter(value)
+                .ok_or_else(|| format!("`{key}`: unsupported parameter type"))?;
+            let mut candidate = validator_set
+                .lock()
+                .map_err(|_| "parameter store poisoned".to_string())?
+                .clone();
+            candidate.set(key, yaml, dbw_physics::params::Origin::Runtime);
+            extract_config::<T>(&candidate)
+                .map(|_| ())
+                .map_err(|e| e.to_string())
+        }));
+        let action_set = Arc::clone(&params);
+        let action_flag = Arc::clone(&changed);
+        let action_running = Arc::clone(&running);
+        options = options.parameter_set_action(Box::new(move |key, value| {
+            if key == "use_sim_time" || !action_running.load(Ordering::SeqCst) {
+                return Ok(());
+            }
+            if let (Some(yaml), Ok(mut set)) = (from_parameter(value), action_set.lock()) {
+                set.set(key, yaml, dbw_physics::params::Origin::Runtime);
+                action_flag.store(true, Ordering::SeqCst);
+            }
+            Ok(())
+        }));
+        let full = if namespace == "/" {
+            format!("/{name}")
+        } else {
+            format!("{namespace}/{name}")
+        };
+        let node_name = NodeName::new(&namespace, &name).map_err(|e| NodeError::Create {
+            what: format!("node {full}"),
+            message: format!("{e:?}"),
+        })?;
+        let mut node = context
+            .new_node(node_name, options)
+            .map_err(|e| NodeError::Create {
+                what: format!("node {full}"),
+                message: format!("{e:?}"),
+            })?;
+        if config.graph.mode == Mode::Lockstep {
+            // Stamps are sim time in lockstep; tell ROS tools so.
+            let _ = node.set_parameter("use_sim_time", ParameterValue::Boolean(true));
+        }
+        running.store(true, Ordering::SeqCst);
+        let spinner = node.spinner().map_err(|e| NodeError::Create {
+            what: "the node's spinner".into(),
+            message: format!("{e:?}"),
+        })?;
+        tokio::spawn(async move {
+            if let Err(e) = spinner.spin().await {
+                eprintln!("spinner stopped: {e:?}");
+            }
+        });
+        Ok((
+            NodeRuntime {
+                node,
+                name,
+                namespace,
+                remaps: ros.remaps,
+                params,
+                changed,
+                domain,
+                range,
+                _context: context,
+            },
+            config,
+        ))
+    }
+
+    /// The ros2-client node.
+    pub fn node(&self) -> &Node {
+        &self.node
+    }
+
+    /// The node's name.
+    pub fn name(&self) -> &str {
+        &self.name
+    }
+
+    /// The node's namespace.
+    pub fn namespace(&self) -> &str {
+        &self.namespace
+    }
+
+    /// The fully resolved name of topic `name`.
+    pub fn topic_name(&self, name: &str) -> String {
+        resolve_topic(name, &self.namespace, &self.remaps)
+    }
+
+    fn topic<M: RosMessage>(
+        &self,
+        name: &str,
+        qos: &QosProfile,
+    ) -> Result<(rustdds::Topic, String), NodeError> {
+        let resolved = self.topic_name(name);
+        let ros_name = Name::parse(&resolved).map_err(|e| NodeError::Create {
+            what: format!("topic name {resolved}"),
+            message: format!("{e:?}"),
+        })?;
+        let topic = self
+            .node
+            .create_topic(&ros_name, MessageTypeName::new(M::PACKAGE, M::NAME), qos)
+            .map_err(|e| NodeError::Create {
+                what: format!("topic {resolved}"),
+                message: format!("{e:?}"),
+            })?;
+        Ok((topic, resolved))
+    }
+
+    /// A publisher on topic `name` (resolved in the namespace, remapped).
+    pub fn publisher<M: RosMessage + Serialize>(
+        &mut self,
+        name: &str,
+        qos: &QosProfile,
+    ) -> Result<Out<M>, NodeError> {
+        let (topic, resolved) = self.topic::<M>(name, qos)?;
+        let publisher =
+            self.node
+                .create_publisher(&topic, None)
+                .map_err(|e| NodeError::Create {
+                    what: format!("publisher on {resolved}"),
+                    message: format!("{e:?}"),
+                })?;
+        Ok(Out {
+            publisher,
+            topic: resolved,
+        })
+    }
+
+    /// A subscription on topic `name` (resolved in the namespace, remapped).
+    pub fn subscription<M: RosMessage + DeserializeOwned + 'static>(
+        &mut self,
+        name: &str,
+        qos: &QosProfile,
+    ) -> Result<In<M>, NodeError> {
+        let (topic, resolved) = self.topic::<M>(name, qos)?;
+        let subscription =
+            self.node
+                .create_subscription(&topic, None)
+                .map_err(|e| NodeError::Create {
+                    what: format!("subscription to {resolved}"),
+                    message: format!("{e:?}"),
+                })?;
+        Ok(In {
+            subscription,
+            topic: resolved,
+        })
+    }
+
+    /// Logs to rosout (with the node's name) and to stderr.
+    pub fn log(&self, level: LogLevel, message: &str) {
+        ros2_client::rosout!(self.node, level, "{}", message);
+        let tag = match level {
+            LogLevel::Debug => "DEBUG",
+            LogLevel::Info => "INFO",
+            LogLevel::Warn => "WARN",
+            LogLevel::Error => "ERROR",
+            LogLevel::Fatal => "FATAL",
+        };
+        eprintln!("[{tag}] [{}]: {message}", self.fully_qualified_name());
+    }
+
+    /// `/ns/name`.
+    pub fn fully_qualified_name(&self) -> String {
+        if self.namespace == "/" {
+            format!("/{}", self.name)
+        } else {
+            format!("{}/{}", self.namespace, self.name)
+        }
+    }
+
+    /// If a parameter was set since the last call, the node's current parameters.
+    pub fn take_changed<T: DeserializeOwned + Validate>(&self) -> Option<Config<T>> {
+        if !self.changed.swap(false, Ordering::SeqCst) {
+            return None;
+        }
+        let set = self.params.lock().ok()?.clone();
+        extract_config(&set).ok()
+    }
+
+    /// Waits until `out` has at least `n` matched readers.
+    pub async fn wait_for_readers<M: Serialize>(
+        &self,
+        out: &Out<M>,
+        n: usize,
+        timeout_s: f64,
+    ) -> Result<(), NodeError> {
+        self.wait_until(
+            timeout_s,
+            || out.publisher.get_subscription_count(&self.node) >= n,
+            || {
+                format!(
+                    "{} has {} matched readers after {timeout_s} s; it needs {n}",
+                    out.topic,
+                    out.publisher.get_subscription_count(&self.node)
+                )
+            },
+        )
+        .await
+    }
+
+    /// Waits until `input` has at least `n` matched writers.
+    pub async fn wait_for_writers<M: 'static>(
+        &self,
+        input: &In<M>,
+        n: usize,
+        timeout_s: f64,
+    ) -> Result<(), NodeError> {
+        self.wait_until(
+            timeout_s,
+            || input.subscription.get_publisher_count(&self.node) >= n,
+            || {
+                format!(
+                    "{} has {} matched writers after {timeout_s} s; it needs {n}",
+                    input.topic,
+                    input.subscription.get_publisher_count(&self.node)
+                )
+            },
+        )
+        .await
+    }
+
+    async fn wait_until(
+        &self,
+        timeout_s: f64,
+        ready: impl Fn() -> bool,
+        why: impl Fn() -> String,
+    ) -> Result<(), NodeError> {
+        let deadline = tokio::time::Instant::now() + Duration::from_secs_f64(timeout_s);
+        loop {
+            if ready() {
+                return Ok(());
+            }
+            if tokio::time::Instant::now() >= deadline {
+                return Err(NodeError::NotMatched(why()));
+            }
+            tokio::time::sleep(Duration::from_millis(5)).await;
+        }
+    }
+}
+
+/// A publisher and its resolved topic name.
+pub struct Out<M: Serialize> {
+    publisher: Publisher<M>,
+    /// The resolved topic name.
+    pub topic: String,
+}
+
+impl<M: Serialize> Out<M> {
+    /// Publishes one message.
+    pub fn publish(&self, message: M) -> Result<(), NodeError> {
+        use ros2_client::WriteError as W;
+        self.publisher
+            .publish(message)
+            .map_err(|e| NodeError::Publish {
+                topic: self.topic.clone(),
+                message: match e {
+                    W::Serialization { reason, .. } => format!("serialisation: {reason}"),
+                    W::Poisoned { reason, .. } => format!("poisoned: {reason}"),
+                    W::Io(e) => format!("I/O: {e}"),
+                    W::WouldBlock { .. } => "the send window stayed full".into(),
+                    W::Internal { reason } => format!("internal: {reason}"),
+                    W::Middleware { reason, .. } => format!("middleware: {reason}"),
+                },
+            })
+    }
+}
+
+/// A subscription and its resolved topic name.
+pub struct In<M: 'static> {
+    subscription: Subscription<M>,
+    /// The resolved topic name.
+    pub topic: String,
+}
+
+impl<M: DeserializeOwned + 'static> In<M> {
+    /// The next message, waiting for it.
+    pub async fn next(&self) -> Result<M, NodeError> {
+        self.subscription
+            .async_take()
+            .await
+            .map(|(m, _)| m)
+            .map_err(|e| NodeError::Read {
+                topic: self.topic.clone(),
+                message: format!("{e:?}"),
+            })
+    }
+
+    /// A message if one is waiting.
+    pub fn try_next(&self) -> Result<Option<M>, NodeError> {
+        self.subscription
+            .take()
+            .map(|o| o.map(|(m, _)| m))
+            .map_err(|e| NodeError::Read {
+                topic: self.topic.clone(),
+                message: format!("{e:?}"),
+            })
+    }
+}
+
+/// Samples a data topic's writer and readers keep: ten seconds of sim at 1 kHz.
+///
+/// RustDDS bounds a topic's cache at 64 samples unless the history depth says more (its
+/// KEEP_ALL does not lift that bound), and evicts the oldest unread samples beyond it; a
+/// deep KEEP_LAST is what keeps a reader that lags behind its writer from losing data.
+pub const DATA_DEPTH: usize = 10_000;
+
+/// The QoS of the graph's data topics: reliable with a deep history (see [`DATA_DEPTH`]),
+/// volatile, so that any reader matches (rclpy's defaults included).
+pub fn data_qos() -> QosProfile {
+    QosProfile::publisher_default()
+        .reliability_reliable(WhenFull::Block)
+        .history(History::KeepLast { depth: DATA_DEPTH })
+        .durability(Durability::Volatile)
+}
+
+/// The QoS of `/clock`: reliable, keep last 1 (compatible with ROS's best-effort clock
+/// subscriptions too).
+pub fn clock_qos() -> QosProfile {
+    QosProfile::publisher_default()
+        .reliability_reliable(WhenFull::DEFAULT)
+        .history(History::KeepLast { depth: 1 })
+        .durability(Durability::Volatile)
+}
+
+/// A YAML parameter value as a ROS parameter value (None for mappings and nulls).
+pub fn to_parameter(v: &Value) -> Option<ParameterValue> {
+    Some(match v {
+        Value::Bool(b) => ParameterValue::Boolean(*b),
+        Value::Number(n) => {
+            if let Some(i) = n.as_i64() {
+                ParameterValue::Integer(i)
+            } else if let Some(u) = n.as_u64() {
+                ParameterValue::Integer(i64::try_from(u).ok()?)
+            } else {
+                ParameterValue::Double(n.as_f64()?)
+            }
+        }
+        Value::String(s) => ParameterValue::String(s.clone()),
+        Value::Sequence(items) => {
+            if items.iter().all(|i| i.is_bool()) {
+                ParameterValue::BooleanArray(items.iter().filter_map(Value::as_bool).collect())
+            } else if items.iter().all(|i| i.as_i64().is_some()) {
+                ParameterValue::IntegerArray(items.iter().filter_map(Value::as_i64).collect())
+            } else if items.iter().all(|i| i.as_f64().is_some()) {
+                ParameterValue::DoubleArray(items.iter().filter_map(Value::as_f64).collect())
+            } else if items.iter().all(|i| i.is_string()) {
+                ParameterValue::StringArray(
+                    items
+                        .iter()
+                        .filter_map(|i| i.as_str().map(String::from))
+                        .collect(),
+                )
+            } else {
+                return None;
+            }
+        }
+        _ => return None,
+    })
+}
+
+/// A ROS parameter value as a YAML value.
+pub fn from_parameter(v: &ParameterValue) -> Option<Value> {
+    Some(match v {
+        ParameterValue::Boolean(b) => Value::Bool(*b),
+        ParameterValue::Integer(i) => Value::Number((*i).into()),
+        ParameterValue::Double(d) => Value::Number((*d).into()),
+        ParameterValue::String(s) => Value::String(s.clone()),
+        ParameterValue::BooleanArray(a) => {
+            Value::Sequence(a.iter().map(|b| Value::Bool(*b)).collect())
+        }
+        ParameterValue::IntegerArray(a) => {
+            Value::Sequence(a.iter().map(|i| Value::Number((*i).into())).collect())
+        }
+        ParameterValue::DoubleArray(a) => {
+            Value::Sequence(a.iter().map(|d| Value::Number((*d).into())).collect())
+        }
+        ParameterValue::StringArray(a) => {
+            Value::Sequence(a.iter().map(|s| Value::String(s.clone())).collect())
+        }
+        ParameterValue::NotSet | ParameterValue::ByteArray(_) => return None,
+    })
+}
+
+/// Keys that are shared by all nodes or belong to the graph: never live.
+pub fn is_run_constant(key: &str) -> bool {
+    SHARED_KEYS.contains(&key) || key.starts_with(GRAPH_PREFIX)
+}
+
+/// Runs `body` on a single-threaded tokio runtime, with one exit point: prints the error
+/// and returns a failing exit code.
+pub fn main_with<F, Fut>(program: &str, body: F) -> std::process::ExitCode
+where
+    F: FnOnce(Vec<String>) -> Fut,
+    Fut: std::future::Future<Output = anyhow::Result<()>>,
+{
+    let args: Vec<String> = std::env::args().skip(1).collect();
+    let runtime = match tokio::runtime::Builder::new_current_thread()
+        .enable_all()
+        .build()
+    {
+        Ok(rt) => rt,
+        Err(e) => {
+            eprintln!("{program}: cannot start the async runtime: {e}");
+            return std::process::ExitCode::FAILURE;
+        }
+    };
+    match runtime.block_on(body(args)) {
+        Ok(()) => std::process::ExitCode::SUCCESS,
+        Err(e) => {
+            eprintln!("[FATAL] [{program}]: {e:#}");
+            std::process::ExitCode::FAILURE
+        }
+    }
+}
