@@ -10,14 +10,15 @@
       start_timeout_s: 30.0
       # Lockstep: how long a node waits for one step's input before it fails [s].
       step_timeout_s: 10.0
-      # After its last step a node stays up until SIGTERM or this long [s], so that the
-      # readers still catching up get its last messages (the launcher stops it earlier).
-      linger_s: 30.0
-      # Readers of car_state the plant waits for before step 0: controller, damper, monitor.
-      state_readers: 3
-      # Readers of damper_state the damper waits for before its first output: plant, monitor.
-      damper_state_readers: 2
+      # After its last step a node stays up until SIGTERM or this long [s], so that readers
+      # still catching up (probes, recorders) can have its last messages repaired.
+      linger_s: 1.0
+      # Readers of car_state the plant waits for before step 0: controller and damper.
+      state_readers: 2
+      # Readers of damper_state the damper waits for before its first output: the plant.
+      damper_state_readers: 1
       # Road samples published ahead of the plant (the profile is fixed in advance).
       road_lead_steps: 100
-      # Where the monitor writes indices.json and the plant latency.json (empty: nowhere).
+      # Where the plant writes indices.json (and in real time latency.json) at the end of a
+      # run (empty: nowhere).
       result_dir: ""

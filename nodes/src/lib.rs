@@ -13,7 +13,6 @@ pub mod context;
 pub mod controller_node;
 pub mod damper_node;
 pub mod lockstep;
-pub mod monitor_node;
 pub mod plant_node;
 pub mod road_node;
 pub mod runtime;

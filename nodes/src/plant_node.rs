@@ -1,23 +1,42 @@
-//! `quarter_car`: the plant of eq 11. It owns the step: in lockstep it publishes `/clock`
-//! t_k, waits for road sample k, publishes car state k, waits for damper state k and
-//! advances to t_k+1. In real time it advances one period per wall-clock tick on the
-//! latest road sample and damper force, and measures the loop latency (its car state's
-//! stamp, carried back by the controller and the damper, against the time the damper
-//! state arrives).
+//! `quarter_car`: the plant of eq 11. It owns the step: in lockstep it waits for road
+//! sample k, publishes car state k and `/clock` t_k, waits for damper state k and advances
+//! to t_k+1. In real time it advances one period per wall-clock tick on the latest road
+//! sample and damper force, and measures the loop latency (its car state's stamp, carried
+//! back by the controller and the damper, against the time the damper state arrives).
+//!
+//! It also accumulates the paper's indices from the car states it publishes and the
+//! damper states it receives, and writes them to `<graph.result_dir>/indices.json` at the
+//! end of the run: the same samples, in the same order, as the in-process runner.
 
 use anyhow::Result;
 use dbw_msgs as msg;
+use dbw_physics::indices::{IndexAccumulator, Indices};
 use dbw_physics::params::VehicleParams;
 use dbw_physics::quarter_car::QuarterCar;
 use dbw_physics::signals::{DamperOutput, RoadSample};
 use ros2_client::log::LogLevel;
+use serde::{Deserialize, Serialize};
 
 use crate::lockstep::{Shutdown, Stop, expect_step, linger, seconds_between, wall_stamp};
-use crate::runtime::{Mode, NodeRuntime, clock_qos, data_qos, is_run_constant};
+use crate::runtime::{
+    GraphParams, Mode, NodeError, NodeRuntime, clock_qos, data_qos, is_run_constant,
+};
 use crate::wire::{damper_from_wire, road_from_wire, state_to_wire};
 
 fn live(key: &str) -> bool {
     !is_run_constant(key)
+}
+
+/// What the plant writes to `indices.json` at the end of a run.
+#[derive(Debug, Clone, Serialize, Deserialize)]
+pub struct RunResult {
+    /// The indices.
+    #[serde(flatten)]
+    pub indices: Indices,
+    /// Exchange steps run.
+    pub steps: u64,
+    /// lockstep or realtime.
+    pub mode: Mode,
 }
 
 /// Runs the node.
@@ -46,11 +65,11 @@ pub async fn run(args: Vec<String>) -> Result<()> {
     let started = std::time::Instant::now();
     let timeout = cfg.graph.step_timeout_s;
     let mut plant: Option<QuarterCar> = None;
+    let mut acc = IndexAccumulator::new(cfg.shared.settle_time_s);
     match cfg.graph.mode {
         Mode::Lockstep => {
             for k in 0..n {
                 let stamp = msg::Time::from_seconds(k as f64 * h);
-                clock.publish(msg::Clock { clock: stamp })?;
                 let road_msg =
                     match expect_step(&roads, k, |m| m.step, timeout, &mut shutdown).await {
                         Ok(m) => m,
@@ -63,7 +82,10 @@ pub async fn run(args: Vec<String>) -> Result<()> {
                     car.retune(&new.own);
                     rt.log(LogLevel::Info, &format!("parameters changed at step {k}"));
                 }
-                out.publish(state_to_wire(&car.output(&road), stamp))?;
+                let state = car.output(&road);
+                out.publish(state_to_wire(&state, stamp))?;
+                // After the car state, so that it is off the step's critical path.
+                clock.publish(msg::Clock { clock: stamp })?;
                 let damper_msg =
                     match expect_step(&dampers, k, |m| m.step, timeout, &mut shutdown).await {
                         Ok(m) => m,
@@ -71,6 +93,7 @@ pub async fn run(args: Vec<String>) -> Result<()> {
                         Err(Stop::Error(e)) => return Err(e.into()),
                     };
                 let damper = damper_from_wire(&damper_msg, h)?;
+                acc.add(&state, &damper);
                 car.advance(&road, &damper, h);
             }
         }
@@ -105,7 +128,15 @@ pub async fn run(args: Vec<String>) -> Result<()> {
                 if let Some(new) = rt.take_changed::<VehicleParams>() {
                     car.retune(&new.own);
                 }
-                out.publish(state_to_wire(&car.output(&here), wall_stamp()))?;
+                let state = car.output(&here);
+                out.publish(state_to_wire(&state, wall_stamp()))?;
+                acc.add_values(
+                    state.time_s,
+                    state.sprung_acceleration_m_s2,
+                    state.tyre_deflection_m,
+                    state.suspension_deflection_m,
+                    damper.map_or(0.0, |d| d.drive_power_w),
+                );
                 if let Some(d) = damper {
                     car.advance(&here, &d, h);
                 } else {
@@ -116,6 +147,15 @@ pub async fn run(args: Vec<String>) -> Result<()> {
             report_latency(&rt, &cfg.graph, &mut latencies)?;
         }
     }
+    write_result(
+        &rt,
+        &cfg.graph,
+        &RunResult {
+            indices: acc.indices(),
+            steps: n,
+            mode: cfg.graph.mode,
+        },
+    )?;
     let wall = started.elapsed().as_secs_f64();
     rt.log(
         LogLevel::Info,
@@ -126,6 +166,16 @@ pub async fn run(args: Vec<String>) -> Result<()> {
         ),
     );
     linger(&mut shutdown, cfg.graph.linger_s).await;
+    Ok(())
+}
+
+fn write_result(rt: &NodeRuntime, graph: &GraphParams, result: &RunResult) -> Result<()> {
+    let text = serde_json::to_string(result)?;
+    rt.log(LogLevel::Info, &format!("indices: {text}"));
+    if !graph.result_dir.is_empty() {
+        let path = std::path::Path::new(&graph.result_dir).join("indices.json");
+        std::fs::write(&path, text).map_err(|source| NodeError::Io { path, source })?;
+    }
     Ok(())
 }
 
@@ -153,11 +203,7 @@ fn interrupted(rt: &NodeRuntime, k: u64) -> Result<()> {
 
 /// Loop latency in real time: median and 99th percentile, logged and written to
 /// `<graph.result_dir>/latency.json`.
-fn report_latency(
-    rt: &NodeRuntime,
-    graph: &crate::runtime::GraphParams,
-    latencies: &mut [f64],
-) -> Result<()> {
+fn report_latency(rt: &NodeRuntime, graph: &GraphParams, latencies: &mut [f64]) -> Result<()> {
     if latencies.is_empty() {
         rt.log(
             LogLevel::Warn,
@@ -187,8 +233,7 @@ fn report_latency(
             "max_s": max,
         })
         .to_string();
-        std::fs::write(&path, text)
-            .map_err(|source| crate::runtime::NodeError::Io { path, source })?;
+        std::fs::write(&path, text).map_err(|source| NodeError::Io { path, source })?;
     }
     Ok(())
 }

@@ -2,9 +2,9 @@
 //! the configured road, speed and seed.
 //!
 //! Lockstep: once its topic has a reader it publishes samples 0 .. L−1 (L =
-//! `graph.road_lead_steps`), then sample k + L whenever it sees car state k: the samples
-//! are fixed in advance, so leading the plant costs nothing and keeps the road off the
-//! step's critical path. Real time: one sample per period on a wall-clock timer.
+//! `graph.road_lead_steps`), then up to sample k + L whenever `/clock` says t_k: the
+//! samples are fixed in advance, so leading the plant costs nothing and keeps the road off
+//! the step's critical path. Real time: one sample per period on a wall-clock timer.
 
 use anyhow::Result;
 use dbw_msgs as msg;
@@ -13,7 +13,7 @@ use dbw_physics::road::RoadGenerator;
 use ros2_client::log::LogLevel;
 
 use crate::lockstep::{Shutdown, linger, wall_stamp};
-use crate::runtime::{Mode, NodeRuntime, data_qos};
+use crate::runtime::{Mode, NodeRuntime, clock_qos, data_qos};
 use crate::wire::road_to_wire;
 
 /// No road parameter changes while a road is being generated.
@@ -27,7 +27,7 @@ pub async fn run(args: Vec<String>) -> Result<()> {
     let h = cfg.shared.control_period_s;
     let n = cfg.shared.steps();
     let out = rt.publisher::<msg::RoadProfile>("road_profile", &data_qos())?;
-    let states = rt.subscription::<msg::CarState>("car_state", &data_qos())?;
+    let clock = rt.subscription::<msg::Clock>("/clock", &clock_qos())?;
     let mut shutdown = Shutdown::new()?;
     let mut road = RoadGenerator::new(&cfg.own, h);
     rt.log(
@@ -45,7 +45,7 @@ pub async fn run(args: Vec<String>) -> Result<()> {
         .await?;
     match cfg.graph.mode {
         Mode::Lockstep => {
-            rt.wait_for_writers(&states, 1, cfg.graph.start_timeout_s)
+            rt.wait_for_writers(&clock, 1, cfg.graph.start_timeout_s)
                 .await?;
             let lead = u64::from(cfg.graph.road_lead_steps);
             let mut published = 0u64;
@@ -60,16 +60,16 @@ pub async fn run(args: Vec<String>) -> Result<()> {
             publish_until(lead, &mut published)?;
             while published < n {
                 tokio::select! {
-                    m = states.next() => {
-                        let m = m?;
-                        publish_until(m.step + 1 + lead, &mut published)?;
+                    m = clock.next() => {
+                        let step = (m?.clock.as_seconds() / h).round() as u64;
+                        publish_until(step + 1 + lead, &mut published)?;
                     }
                     _ = shutdown.recv() => {
                         rt.log(LogLevel::Info, &format!("interrupted after {published} samples"));
                         return Ok(());
                     }
                     _ = tokio::time::sleep(std::time::Duration::from_secs_f64(cfg.graph.step_timeout_s)) => {
-                        anyhow::bail!("no car state for {} s after {published} road samples", cfg.graph.step_timeout_s);
+                        anyhow::bail!("no /clock for {} s after {published} road samples", cfg.graph.step_timeout_s);
                     }
                 }
             }

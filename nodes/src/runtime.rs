@@ -48,16 +48,14 @@ pub struct GraphParams {
     /// After its last step a node stays up, so that late readers get its last messages,
     /// until SIGTERM or this long [s].
     pub linger_s: f64,
-    /// Readers of `car_state` the plant waits for before step 0 (controller, damper,
-    /// monitor).
+    /// Readers of `car_state` the plant waits for before step 0 (controller, damper).
     pub state_readers: u32,
-    /// Readers of `damper_state` the damper waits for before its first output (plant,
-    /// monitor).
+    /// Readers of `damper_state` the damper waits for before its first output (plant).
     pub damper_state_readers: u32,
     /// How many samples the road generator may publish ahead of the plant.
     pub road_lead_steps: u32,
-    /// Where the monitor writes `indices.json` and the plant `latency.json` at the end of
-    /// a run (empty: nowhere).
+    /// Where the plant writes `indices.json` (and in real time `latency.json`) at the end
+    /// of a run (empty: nowhere).
     pub result_dir: String,
 }
 

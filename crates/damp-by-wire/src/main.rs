@@ -3,6 +3,7 @@
 mod bench;
 mod characteristics;
 mod coupling;
+mod graph_report;
 mod plot;
 mod scenario_args;
 mod simulate;
@@ -27,6 +28,8 @@ enum Command {
     Bench(bench::BenchArgs),
     /// The coupling error of exchanging values once per step, against the exchange rate.
     Coupling(coupling::CouplingArgs),
+    /// Prints a graph run's indices (the plant's file) with its scenario, like simulate.
+    GraphReport(graph_report::GraphReportArgs),
 }
 
 fn run(cli: Cli) -> anyhow::Result<()> {
@@ -35,6 +38,7 @@ fn run(cli: Cli) -> anyhow::Result<()> {
         Command::Characteristics(args) => characteristics::run(&args),
         Command::Bench(args) => bench::run(&args),
         Command::Coupling(args) => coupling::run(&args),
+        Command::GraphReport(args) => graph_report::run(&args),
     }
 }
 

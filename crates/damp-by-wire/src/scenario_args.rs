@@ -9,8 +9,9 @@ use dbw_physics::params::{ControlLaw, DamperKind, RoadKind, node};
 use dbw_physics::runner::Scenario;
 
 /// The parameter files of the project, in the order they are read.
-pub const DEFAULT_FILES: [&str; 5] = [
+pub const DEFAULT_FILES: [&str; 6] = [
     "simulation.yaml",
+    "graph.yaml",
     "quarter_car.yaml",
     "road_generator.yaml",
     "damper.yaml",

@@ -1,0 +1,219 @@
+#!/usr/bin/env bash
+# Starts the damp-by-wire ROS 2 graph (instead of `ros2 launch`): road_generator,
+# quarter_car, damper and controller, each its own process, with the project's
+# parameter files and the scenario passed the ROS way (--ros-args --params-file ... -p ...).
+# It waits for the run, watches every process, prints the indices at the end, and tears
+# everything down when one node fails or on Ctrl-C / SIGTERM. It never leaves a process
+# behind: every node it started is killed by its own process id on the way out.
+#
+# Usage: launch-scripts/sim.sh [options]
+#   --damper passive|mrd|fd        --controller passive|vsc|fuzzy
+#   --road A|B|good|poor|sine      --speed-kmh V       --duration-s T      --seed S
+#   --params FILE (repeatable; read after the project's files)
+#   --set NODE.KEY:=VALUE (repeatable; NODE is a node name, or simulation / graph for the
+#                          shared keys, which go to every node)
+#   --mode lockstep|realtime       --namespace NS      --domain-id N
+#   --without NODE (repeatable: leave a node out, for an outside replacement)
+#   --json                         print one JSON object (as damp-by-wire simulate --json)
+#   --run-dir DIR                  logs and results (default build/runs/<time>-<pid>)
+#   --bin-dir DIR                  where the node binaries are (default target/debug)
+# The node pids are written to RUN_DIR/pids as they start (one "node pid" per line).
+# DDS stays on the loopback: ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST is set for the nodes
+# unless --discovery-range SUBNET is given explicitly.
+set -uo pipefail
+
+ROOT="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
+NODES=(road_generator quarter_car damper controller)
+PARAM_FILES=(simulation.yaml graph.yaml quarter_car.yaml road_generator.yaml damper.yaml controller.yaml)
+
+damper="" controller="" road="" speed="" duration="" seed="" mode="" namespace=""
+domain="${ROS_DOMAIN_ID:-0}" json=0 run_dir="" bin_dir="$ROOT/target/debug" range=LOCALHOST
+extra_params=() sets=() without=()
+
+die() { echo "sim.sh: $*" >&2; exit 2; }
+need() { [ $# -ge 2 ] && [ -n "$2" ] || die "$1 needs a value"; }
+
+while [ $# -gt 0 ]; do
+  case "$1" in
+    --damper) need "$@"; damper="$2"; shift 2 ;;
+    --controller) need "$@"; controller="$2"; shift 2 ;;
+    --road) need "$@"; road="$2"; shift 2 ;;
+    --speed-kmh) need "$@"; speed="$2"; shift 2 ;;
+    --duration-s) need "$@"; duration="$2"; shift 2 ;;
+    --seed) need "$@"; seed="$2"; shift 2 ;;
+    --params) need "$@"; extra_params+=("$(cd "$(dirname "$2")" 2>/dev/null && pwd)/$(basename "$2")"); shift 2 ;;
+    --set) need "$@"; sets+=("$2"); shift 2 ;;
+    --mode) need "$@"; mode="$2"; shift 2 ;;
+    --namespace) need "$@"; namespace="$2"; shift 2 ;;
+    --domain-id) need "$@"; domain="$2"; shift 2 ;;
+    --without) need "$@"; without+=("$2"); shift 2 ;;
+    --json) json=1; shift ;;
+    --run-dir) need "$@"; run_dir="$2"; shift 2 ;;
+    --bin-dir) need "$@"; bin_dir="$2"; shift 2 ;;
+    --discovery-range) need "$@"; range="$2"; shift 2 ;;
+    -h|--help) sed -n '2,/^set -uo/p' "${BASH_SOURCE[0]}" | sed 's/^# \{0,1\}//' | head -n -1; exit 0 ;;
+    *) die "unknown option $1 (see --help)" ;;
+  esac
+done
+
+case "$mode" in ""|lockstep|realtime) ;; *) die "--mode must be lockstep or realtime" ;; esac
+case "$range" in LOCALHOST|SUBNET) ;; *) die "--discovery-range must be LOCALHOST or SUBNET" ;; esac
+[[ "$domain" =~ ^[0-9]+$ ]] && [ "$domain" -le 232 ] || die "--domain-id must be an integer 0-232"
+for w in "${without[@]}"; do
+  [[ " ${NODES[*]} " == *" $w "* ]] || die "--without $w: not a node (${NODES[*]})"
+done
+for b in "${NODES[@]}" damp-by-wire; do
+  [ -x "$bin_dir/$b" ] || die "$bin_dir/$b not found: build first (cargo build --workspace)"
+done
+for f in "${extra_params[@]}"; do [ -r "$f" ] || die "cannot read parameter file $f"; done
+
+[ -n "$run_dir" ] || run_dir="$ROOT/build/runs/$(date +%Y%m%d-%H%M%S)-$$"
+mkdir -p "$run_dir" || die "cannot create $run_dir"
+run_dir="$(cd "$run_dir" && pwd)"
+rm -f "$run_dir/indices.json" "$run_dir/latency.json"
+
+# Scenario flags, for damp-by-wire graph-report (it loads the same scenario to print it).
+scenario_flags=()
+[ -n "$damper" ] && scenario_flags+=(--damper "$damper")
+[ -n "$controller" ] && scenario_flags+=(--controller "$controller")
+[ -n "$road" ] && scenario_flags+=(--road "$road")
+[ -n "$speed" ] && scenario_flags+=(--speed-kmh "$speed")
+[ -n "$duration" ] && scenario_flags+=(--duration-s "$duration")
+[ -n "$seed" ] && scenario_flags+=(--seed "$seed")
+for f in "${extra_params[@]}"; do scenario_flags+=(--params "$f"); done
+
+# The controller a damper implies when none is given (as damp-by-wire simulate does).
+if [ -n "$damper" ] && [ -z "$controller" ]; then
+  if [ "$damper" = passive ]; then controller=passive; else controller=fuzzy; fi
+fi
+
+# ROS arguments of one node.
+node_args() {
+  local node="$1" s target rest
+  local a=(--ros-args)
+  for f in "${PARAM_FILES[@]}"; do a+=(--params-file "$ROOT/params/$f"); done
+  for f in "${extra_params[@]}"; do a+=(--params-file "$f"); done
+  [ -n "$duration" ] && a+=(-p "duration_s:=$duration")
+  [ -n "$mode" ] && a+=(-p "graph.mode:=$mode")
+  a+=(-p "graph.result_dir:=$run_dir")
+  case "$node" in
+    road_generator)
+      [ -n "$road" ] && a+=(-p "profile:=$road")
+      [ -n "$speed" ] && a+=(-p "speed_kmh:=$speed")
+      [ -n "$seed" ] && a+=(-p "seed:=$seed") ;;
+    damper) [ -n "$damper" ] && a+=(-p "damper_type:=$damper") ;;
+    controller)
+      [ -n "$damper" ] && a+=(-p "actuator:=$damper")
+      [ -n "$controller" ] && a+=(-p "law:=$controller") ;;
+  esac
+  for s in "${sets[@]}"; do
+    target="${s%%.*}"; rest="${s#*.}"
+    if [ "$target" = simulation ]; then a+=(-p "$rest")
+    elif [ "$target" = graph ]; then a+=(-p "$s")
+    elif [ "$target" = "$node" ]; then a+=(-p "$rest"); fi
+  done
+  [ -n "$namespace" ] && a+=(-r "__ns:=$namespace")
+  printf '%s\n' "${a[@]}"
+}
+
+for s in "${sets[@]}"; do
+  target="${s%%.*}"
+  [[ "$s" == *.*:=* ]] || die "--set $s: expected NODE.KEY:=VALUE"
+  [[ " ${NODES[*]} simulation graph " == *" $target "* ]] || die "--set $s: unknown node $target"
+  # graph-report loads the scenario: it takes the physics nodes' keys and the shared ones.
+  [ "$target" = graph ] || scenario_flags+=(--set "$s")
+done
+
+export ROS_DOMAIN_ID="$domain" ROS_AUTOMATIC_DISCOVERY_RANGE="$range"
+
+declare -A PID_OF=() NAME_OF=()
+stopping=0
+
+kill_all() {
+  # SIGTERM first: the nodes finish their current step and exit; then SIGKILL whatever
+  # is still there after a grace period. Only the pids this script started.
+  local sig="${1:-TERM}" pid
+  for pid in "${!NAME_OF[@]}"; do kill "-$sig" "$pid" 2>/dev/null; done
+}
+
+reap_all() {
+  local deadline=$((SECONDS + 5)) pid alive
+  kill_all TERM
+  while :; do
+    alive=0
+    for pid in "${!NAME_OF[@]}"; do
+      if kill -0 "$pid" 2>/dev/null; then alive=1; fi
+    done
+    [ "$alive" = 0 ] && break
+    if [ "$SECONDS" -ge "$deadline" ]; then kill_all KILL; sleep 0.1; break; fi
+    sleep 0.05
+  done
+  for pid in "${!NAME_OF[@]}"; do wait "$pid" 2>/dev/null; done
+}
+
+on_exit() { [ ${#NAME_OF[@]} -gt 0 ] && reap_all; }
+on_signal() {
+  [ "$stopping" = 1 ] && return
+  stopping=1
+  echo "sim.sh: $1: stopping the graph" >&2
+  reap_all
+  NAME_OF=()
+  exit "$2"
+}
+trap on_exit EXIT
+trap 'on_signal SIGINT 130' INT
+trap 'on_signal SIGTERM 143' TERM
+
+for node in "${NODES[@]}"; do
+  [[ " ${without[*]} " == *" $node "* ]] && continue
+  mapfile -t args < <(node_args "$node")
+  "$bin_dir/$node" "${args[@]}" >"$run_dir/$node.log" 2>&1 &
+  PID_OF[$node]=$!
+  NAME_OF[$!]=$node
+done
+for node in "${!PID_OF[@]}"; do echo "$node ${PID_OF[$node]}"; done >"$run_dir/pids"
+echo "sim.sh: graph started on ROS_DOMAIN_ID=$domain ($range): $(for n in "${!PID_OF[@]}"; do printf '%s=%s ' "$n" "${PID_OF[$n]}"; done)logs in $run_dir" >&2
+
+failed=""
+plant_done=0
+remaining=${#NAME_OF[@]}
+while [ "$remaining" -gt 0 ]; do
+  wait -n -p done_pid "${!NAME_OF[@]}"
+  status=$?
+  [ -z "${done_pid:-}" ] && continue
+  node="${NAME_OF[$done_pid]}"
+  unset "NAME_OF[$done_pid]"
+  remaining=$((remaining - 1))
+  if [ "$status" -ne 0 ]; then
+    if [ "$status" -gt 128 ]; then why="was killed by signal $((status - 128))"; else why="exited with status $status"; fi
+    failed="$node"
+    echo "sim.sh: node $node (pid $done_pid) $why; stopping the graph. Its last log lines ($run_dir/$node.log):" >&2
+    tail -n 15 "$run_dir/$node.log" | sed 's/^/  | /' >&2
+    break
+  fi
+  if [ "$node" = quarter_car ]; then
+    plant_done=1
+    # The plant has run every step: the others only linger for late readers now.
+    kill_all TERM
+  fi
+done
+reap_all
+NAME_OF=()
+
+if [ -n "$failed" ]; then
+  exit 1
+fi
+if [[ " ${without[*]} " == *" quarter_car "* ]]; then
+  echo "sim.sh: run finished (the plant ran outside the launcher: no indices here)" >&2
+  exit 0
+fi
+if [ "$plant_done" != 1 ] || [ ! -s "$run_dir/indices.json" ]; then
+  echo "sim.sh: the plant wrote no indices; see $run_dir/quarter_car.log" >&2
+  exit 1
+fi
+report=("$bin_dir/damp-by-wire" graph-report --indices "$run_dir/indices.json" "${scenario_flags[@]}")
+[ "$json" = 1 ] && report+=(--json)
+"${report[@]}" || exit 1
+if [ -s "$run_dir/latency.json" ] && [ "$json" = 0 ]; then
+  echo "loop latency (real time): $(cat "$run_dir/latency.json")"
+fi
