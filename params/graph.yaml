@@ -13,10 +13,9 @@
       # After its last step a node stays up until SIGTERM or this long [s], so that readers
       # still catching up (probes, recorders) can have its last messages repaired.
       linger_s: 1.0
-      # Readers of car_state the plant waits for before step 0: controller and damper.
-      state_readers: 2
-      # Readers of damper_state the damper waits for before its first output: the plant.
-      damper_state_readers: 1
+      # Readers beyond the graph's own (rclpy probes, a recorder) that every publisher waits
+      # for before its first message, so that they miss nothing.
+      observers: 0
       # Road samples published ahead of the plant (the profile is fixed in advance).
       road_lead_steps: 100
       # Where the plant writes indices.json (and in real time latency.json) at the end of a

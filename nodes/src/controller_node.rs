@@ -36,7 +36,7 @@ pub async fn run(args: Vec<String>) -> Result<()> {
         ),
     );
     let t = cfg.graph.start_timeout_s;
-    rt.wait_for_readers(&out, 1, t).await?;
+    rt.wait_for_readers(&out, cfg.graph.readers(1), t).await?;
     rt.wait_for_writers(&states, 1, t).await?;
     match cfg.graph.mode {
         Mode::Lockstep => {

@@ -34,12 +34,12 @@ pub async fn run(args: Vec<String>) -> Result<()> {
             "{} damper, {n} steps of {h} s, {:?} mode; waiting for {} readers of {}",
             cfg.own.damper_type.as_str(),
             cfg.graph.mode,
-            cfg.graph.damper_state_readers,
+            cfg.graph.readers(1),
             out.topic
         ),
     );
     let t = cfg.graph.start_timeout_s;
-    rt.wait_for_readers(&out, cfg.graph.damper_state_readers as usize, t)
+    rt.wait_for_readers(&out, cfg.graph.readers(1), t)
         .await?;
     rt.wait_for_writers(&states, 1, t).await?;
     rt.wait_for_writers(&commands, 1, t).await?;

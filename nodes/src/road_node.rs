@@ -41,7 +41,7 @@ pub async fn run(args: Vec<String>) -> Result<()> {
             out.topic
         ),
     );
-    rt.wait_for_readers(&out, 1, cfg.graph.start_timeout_s)
+    rt.wait_for_readers(&out, cfg.graph.readers(1), cfg.graph.start_timeout_s)
         .await?;
     match cfg.graph.mode {
         Mode::Lockstep => {

@@ -48,10 +48,9 @@ pub struct GraphParams {
     /// After its last step a node stays up, so that late readers get its last messages,
     /// until SIGTERM or this long [s].
     pub linger_s: f64,
-    /// Readers of `car_state` the plant waits for before step 0 (controller, damper).
-    pub state_readers: u32,
-    /// Readers of `damper_state` the damper waits for before its first output (plant).
-    pub damper_state_readers: u32,
+    /// Readers beyond the graph's own (probes, a recorder) that every publisher waits for
+    /// before its first message, so that they miss nothing.
+    pub observers: u32,
     /// How many samples the road generator may publish ahead of the plant.
     pub road_lead_steps: u32,
     /// Where the plant writes `indices.json` (and in real time `latency.json`) at the end
@@ -59,18 +58,20 @@ pub struct GraphParams {
     pub result_dir: String,
 }
 
+impl GraphParams {
+    /// The readers a publisher waits for: the graph's own `graph_readers` plus the
+    /// observers.
+    pub fn readers(&self, graph_readers: usize) -> usize {
+        graph_readers + self.observers as usize
+    }
+}
+
 impl Validate for GraphParams {
     fn validate(&self, c: &mut dbw_physics::params::Check) {
         c.positive("start_timeout_s", self.start_timeout_s);
         c.positive("step_timeout_s", self.step_timeout_s);
         c.non_negative("linger_s", self.linger_s);
-        c.count_within("state_readers", self.state_readers.into(), 0, 64);
-        c.count_within(
-            "damper_state_readers",
-            self.damper_state_readers.into(),
-            0,
-            64,
-        );
+        c.count_within("observers", self.observers.into(), 0, 64);
         c.count_within("road_lead_steps", self.road_lead_steps.into(), 1, 100_000);
     }
 }
