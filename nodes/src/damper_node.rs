@@ -39,8 +39,7 @@ pub async fn run(args: Vec<String>) -> Result<()> {
         ),
     );
     let t = cfg.graph.start_timeout_s;
-    rt.wait_for_readers(&out, cfg.graph.readers(1), t)
-        .await?;
+    rt.wait_for_readers(&out, cfg.graph.readers(1), t).await?;
     rt.wait_for_writers(&states, 1, t).await?;
     rt.wait_for_writers(&commands, 1, t).await?;
     let timeout = cfg.graph.step_timeout_s;

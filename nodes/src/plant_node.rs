@@ -54,11 +54,14 @@ pub async fn run(args: Vec<String>) -> Result<()> {
         LogLevel::Info,
         &format!(
             "{n} steps of {h} s, {:?} mode; waiting for {} readers of {} and writers of {} and {}",
-            cfg.graph.mode, cfg.graph.readers(2), out.topic, roads.topic, dampers.topic
+            cfg.graph.mode,
+            cfg.graph.readers(2),
+            out.topic,
+            roads.topic,
+            dampers.topic
         ),
     );
-    rt.wait_for_readers(&out, cfg.graph.readers(2), t)
-        .await?;
+    rt.wait_for_readers(&out, cfg.graph.readers(2), t).await?;
     // The controller and the damper read the car state; /clock has no required reader of
     // the graph's (the road paces on it, but an outside road may not).
     rt.wait_for_readers(&clock, cfg.graph.readers(0), t).await?;

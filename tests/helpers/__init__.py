@@ -1,0 +1,1 @@
+"""Helpers of the integration tests: launcher processes, rclpy probes, parameter files."""

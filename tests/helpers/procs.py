@@ -1,0 +1,181 @@
+"""Starting the launcher (launch-scripts/sim.sh) and making sure nothing it started
+survives the test.
+
+Every process is ended by its own pid: the launcher's (from Popen), every pid the launcher
+listed in RUN_DIR/pids, and, as a safety net, any process left in the launcher's own
+session (start_new_session=True makes the launcher a session leader, and its nodes inherit
+the session).
+"""
+
+from __future__ import annotations
+
+import os
+import signal
+import subprocess
+import time
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parents[2]
+LAUNCHER = ROOT / "launch-scripts" / "sim.sh"
+BIN_DIR = ROOT / "target" / "debug"
+NODES = ("road_generator", "quarter_car", "damper", "controller")
+
+
+def proc_state(pid: int) -> str | None:
+    """The state letter of /proc/PID/stat, or None when there is no such process."""
+    try:
+        text = Path(f"/proc/{pid}/stat").read_text()
+    except (FileNotFoundError, ProcessLookupError, PermissionError):
+        return None
+    # comm is in parentheses and may contain spaces: the state follows the last ')'.
+    return text[text.rindex(")") + 2]
+
+
+def is_alive(pid: int) -> bool:
+    """True for a running (not zombie, not dead) process."""
+    state = proc_state(pid)
+    return state is not None and state not in ("Z", "X")
+
+
+def session_members(sid: int) -> list[int]:
+    """Live processes whose session id is `sid` (the launcher's own session)."""
+    found = []
+    for entry in os.listdir("/proc"):
+        if not entry.isdigit():
+            continue
+        pid = int(entry)
+        try:
+            text = Path(f"/proc/{pid}/stat").read_text()
+        except (FileNotFoundError, ProcessLookupError, PermissionError):
+            continue
+        fields = text[text.rindex(")") + 2 :].split()
+        # fields[0] = state, [1] = ppid, [2] = pgrp, [3] = session
+        if int(fields[3]) == sid and fields[0] not in ("Z", "X"):
+            found.append(pid)
+    return found
+
+
+def read_pids(run_dir: Path) -> dict[str, int]:
+    """RUN_DIR/pids as {node: pid} (empty when the file is not there yet)."""
+    path = Path(run_dir) / "pids"
+    out: dict[str, int] = {}
+    if not path.exists():
+        return out
+    for line in path.read_text().splitlines():
+        parts = line.split()
+        if len(parts) == 2 and parts[1].isdigit():
+            out[parts[0]] = int(parts[1])
+    return out
+
+
+def wait_until(predicate, timeout_s: float, interval_s: float = 0.05) -> bool:
+    """Polls `predicate` until it is true or `timeout_s` passed; returns its last value."""
+    deadline = time.monotonic() + timeout_s
+    while True:
+        if predicate():
+            return True
+        if time.monotonic() >= deadline:
+            return bool(predicate())
+        time.sleep(interval_s)
+
+
+class Launch:
+    """One run of sim.sh, with its stdout and stderr captured to files of the run dir's
+    parent (so that the run dir holds only what the launcher writes)."""
+
+    def __init__(self, args: list[str], run_dir: Path, domain: int, env: dict[str, str]):
+        self.args = list(args)
+        self.run_dir = Path(run_dir)
+        self.domain = domain
+        self.run_dir.parent.mkdir(parents=True, exist_ok=True)
+        self.stdout_path = self.run_dir.parent / f"{self.run_dir.name}.stdout"
+        self.stderr_path = self.run_dir.parent / f"{self.run_dir.name}.stderr"
+        self._stdout = open(self.stdout_path, "wb")
+        self._stderr = open(self.stderr_path, "wb")
+        cmd = [str(LAUNCHER), *self.args, "--domain-id", str(domain), "--run-dir", str(self.run_dir)]
+        self.cmd = cmd
+        self.started = time.monotonic()
+        self.popen = subprocess.Popen(
+            cmd,
+            cwd=str(ROOT),
+            env=env,
+            stdin=subprocess.DEVNULL,
+            stdout=self._stdout,
+            stderr=self._stderr,
+            start_new_session=True,
+        )
+        self.pid = self.popen.pid
+        # Every node pid ever seen in RUN_DIR/pids (the file could be rewritten).
+        self.known_pids: dict[str, int] = {}
+
+    # -- observation -------------------------------------------------------------------
+    def pids(self) -> dict[str, int]:
+        p = read_pids(self.run_dir)
+        self.known_pids.update(p)
+        return p
+
+    def stdout(self) -> str:
+        self._stdout.flush()
+        return self.stdout_path.read_text(errors="replace")
+
+    def stderr(self) -> str:
+        self._stderr.flush()
+        return self.stderr_path.read_text(errors="replace")
+
+    def log(self, node: str) -> str:
+        path = self.run_dir / f"{node}.log"
+        return path.read_text(errors="replace") if path.exists() else ""
+
+    def wait(self, timeout_s: float) -> int | None:
+        """The launcher's exit status, or None if it is still running after timeout_s."""
+        try:
+            return self.popen.wait(timeout=timeout_s)
+        except subprocess.TimeoutExpired:
+            return None
+
+    def diagnostics(self) -> str:
+        """Everything useful when an assertion fails: command, exit, outputs, node logs."""
+        parts = [f"command: {' '.join(self.cmd)}", f"exit: {self.popen.poll()}",
+                 f"--- stdout ---\n{self.stdout()[-3000:]}", f"--- stderr ---\n{self.stderr()[-3000:]}"]
+        for node in NODES:
+            text = self.log(node)
+            if text:
+                parts.append(f"--- {node}.log ---\n{text[-2000:]}")
+        return "\n".join(parts)
+
+    # -- teardown ----------------------------------------------------------------------
+    def stop(self) -> list[str]:
+        """Terminates the launcher, then kills whatever it started and is still alive.
+        Returns a description of every process still alive afterwards (empty when all
+        are gone)."""
+        self.pids()
+        if self.popen.poll() is None:
+            try:
+                self.popen.terminate()
+            except ProcessLookupError:
+                pass
+            if self.wait(6.0) is None:
+                try:
+                    self.popen.kill()
+                except ProcessLookupError:
+                    pass
+                self.wait(5.0)
+        self.pids()
+        victims = dict(self.known_pids)
+        for pid in session_members(self.pid):
+            if pid != self.pid:
+                victims.setdefault(f"session-member-{pid}", pid)
+        for name, pid in victims.items():
+            if is_alive(pid):
+                try:
+                    os.kill(pid, signal.SIGKILL)
+                except ProcessLookupError:
+                    pass
+        wait_until(lambda: not any(is_alive(p) for p in victims.values()), 5.0)
+        self._stdout.close()
+        self._stderr.close()
+        left = [f"{name} (pid {pid})" for name, pid in victims.items() if is_alive(pid)]
+        if self.popen.poll() is None:
+            left.append(f"launcher (pid {self.pid})")
+        left += [f"session member pid {p}" for p in session_members(self.pid)]
+        return left

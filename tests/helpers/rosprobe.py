@@ -1,0 +1,128 @@
+"""rclpy on its own Context per test: nodes, an executor spun in a thread, deep reliable
+QoS, and a recorder of every message a topic delivers."""
+
+from __future__ import annotations
+
+import threading
+import time
+
+import rclpy
+import rclpy.context
+from rclpy.executors import SingleThreadedExecutor
+from rclpy.node import Node
+from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
+
+# Deeper than the graph's own 10000, so that the probe never evicts a sample it has not
+# taken yet.
+PROBE_DEPTH = 20000
+
+
+def deep_qos(depth: int = PROBE_DEPTH) -> QoSProfile:
+    """Reliable, volatile, KEEP_LAST `depth`."""
+    return QoSProfile(
+        reliability=ReliabilityPolicy.RELIABLE,
+        durability=DurabilityPolicy.VOLATILE,
+        history=HistoryPolicy.KEEP_LAST,
+        depth=depth,
+    )
+
+
+class Ros:
+    """One rclpy Context on `domain`, its nodes and one executor."""
+
+    def __init__(self, domain: int):
+        self.domain = domain
+        self.ctx = rclpy.context.Context()
+        rclpy.init(context=self.ctx, domain_id=domain)
+        self.executor = SingleThreadedExecutor(context=self.ctx)
+        self.nodes: list[Node] = []
+        self._stop = threading.Event()
+        self._thread: threading.Thread | None = None
+        self.spin_errors: list[BaseException] = []
+
+    def node(self, name: str, **kwargs) -> Node:
+        kwargs.setdefault("enable_rosout", False)
+        n = Node(name, context=self.ctx, **kwargs)
+        self.executor.add_node(n)
+        self.nodes.append(n)
+        return n
+
+    def start_spinning(self) -> None:
+        if self._thread is not None:
+            return
+
+        def loop():
+            while not self._stop.is_set() and self.ctx.ok():
+                try:
+                    self.executor.spin_once(timeout_sec=0.05)
+                except BaseException as e:  # noqa: BLE001 - reported by the test
+                    self.spin_errors.append(e)
+                    return
+
+        self._thread = threading.Thread(target=loop, name=f"rclpy-spin-{self.domain}", daemon=True)
+        self._thread.start()
+
+    def wait_future(self, future, timeout_s: float = 10.0):
+        """The result of an rclpy future completed by the spinning thread."""
+        deadline = time.monotonic() + timeout_s
+        while not future.done():
+            if time.monotonic() > deadline:
+                raise TimeoutError(f"no answer within {timeout_s} s")
+            time.sleep(0.01)
+        return future.result()
+
+    def close(self) -> None:
+        self._stop.set()
+        if self._thread is not None:
+            self._thread.join(timeout=5.0)
+        try:
+            self.executor.shutdown(timeout_sec=2.0)
+        except Exception:  # noqa: BLE001 - teardown goes on
+            pass
+        for n in self.nodes:
+            try:
+                n.destroy_node()
+            except Exception:  # noqa: BLE001
+                pass
+        self.ctx.try_shutdown()
+
+
+class Recorder:
+    """Keeps every message of the topics it subscribes to, in arrival order, with the
+    monotonic time of arrival of the last one."""
+
+    def __init__(self, node: Node):
+        self.node = node
+        self.messages: dict[str, list] = {}
+        self.subscriptions = {}
+        self.last_arrival = time.monotonic()
+        self._lock = threading.Lock()
+
+    def subscribe(self, topic: str, msg_type, qos: QoSProfile | None = None) -> None:
+        self.messages[topic] = []
+        box = self.messages[topic]
+
+        def callback(msg, box=box):
+            box.append(msg)
+            self.last_arrival = time.monotonic()
+
+        self.subscriptions[topic] = self.node.create_subscription(
+            msg_type, topic, callback, qos or deep_qos()
+        )
+
+    def counts(self) -> dict[str, int]:
+        return {t: len(m) for t, m in self.messages.items()}
+
+    def drain(self, quiet_s: float = 1.0, timeout_s: float = 15.0) -> None:
+        """Waits until no message has arrived for `quiet_s` (the spinning thread takes
+        whatever DDS still holds)."""
+        deadline = time.monotonic() + timeout_s
+        while time.monotonic() < deadline:
+            if time.monotonic() - self.last_arrival >= quiet_s:
+                return
+            time.sleep(0.05)
+
+
+def stamp_ns(stamp) -> int:
+    """builtin_interfaces/Time as integer nanoseconds."""
+    return stamp.sec * 1_000_000_000 + stamp.nanosec

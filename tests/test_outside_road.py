@@ -1,0 +1,94 @@
+"""An rclpy road node in road_generator's place: a 2 Hz sinusoid under the passive quarter
+car; the sprung-mass acceleration's amplitude must match the closed-form transfer
+function of eq 11 with the project's parameters."""
+
+from __future__ import annotations
+
+import cmath
+import math
+import time
+
+import numpy as np
+
+from helpers.params import value
+from helpers.procs import wait_until
+from helpers.rosprobe import Recorder, deep_qos
+
+H = 0.001
+DURATION_S = 12
+N = 12000
+AMPLITUDE_M = 0.005
+FREQ_HZ = 2.0
+FIT_FROM_S = 6.0
+
+
+def expected_acceleration_gain(f_hz: float) -> float:
+    """|s^2 x1/z0| of the passive quarter car (eq 11) at f_hz."""
+    m1 = value("quarter_car.yaml", "quarter_car", "sprung_mass_kg")
+    m2 = value("quarter_car.yaml", "quarter_car", "unsprung_mass_kg")
+    ks = value("quarter_car.yaml", "quarter_car", "suspension_stiffness_n_per_m")
+    kt = value("quarter_car.yaml", "quarter_car", "tyre_stiffness_n_per_m")
+    c2 = value("quarter_car.yaml", "quarter_car", "tyre_damping_n_s_per_m")
+    c = value("damper.yaml", "damper", "passive.damping_n_s_per_m")
+    s = 1j * 2.0 * math.pi * f_hz
+    p = c * s + ks
+    t = c2 * s + kt
+    x1_over_z0 = p * t / ((m1 * s**2 + p) * (m2 * s**2 + p + t) - p**2)
+    return abs(s**2 * x1_over_z0)
+
+
+def fitted_amplitude(times: np.ndarray, ys: np.ndarray, f_hz: float) -> float:
+    """Least squares of ys on sin, cos and a constant at f_hz: the sinusoid's amplitude."""
+    w = 2.0 * math.pi * f_hz
+    a = np.column_stack([np.sin(w * times), np.cos(w * times), np.ones_like(times)])
+    coef, *_ = np.linalg.lstsq(a, ys, rcond=None)
+    return math.hypot(coef[0], coef[1])
+
+
+def z0(t: float) -> float:
+    return AMPLITUDE_M * math.sin(2.0 * math.pi * FREQ_HZ * t)
+
+
+def test_outside_road(ros, launch):
+    from builtin_interfaces.msg import Time
+    from suspension_msgs.msg import CarState, RoadProfile
+
+    assert value("simulation.yaml", "/**", "control_period_s") == H
+
+    probe = ros.node("road_probe")
+    rec = Recorder(probe)
+    rec.subscribe("/car_state", CarState)
+    road = ros.node("outside_road")
+    pub = road.create_publisher(RoadProfile, "/road_profile", deep_qos())
+    ros.start_spinning()
+
+    run = launch(["--without", "road_generator", "--damper", "passive",
+                  "--duration-s", str(DURATION_S), "--set", "graph.observers:=1"])
+    assert wait_until(lambda: pub.get_subscription_count() >= 1, 20.0), \
+        "the plant never subscribed to /road_profile:\n" + run.diagnostics()
+    for k in range(N):
+        t = k * H
+        m = RoadProfile()
+        m.header.stamp = Time(sec=k // 1000, nanosec=(k % 1000) * 1_000_000)
+        m.step = k
+        m.z0_m = z0(t)
+        m.z0_rate_m_s = (z0((k + 1) * H) - z0(t)) / H
+        pub.publish(m)
+
+    rc = run.wait(90.0)
+    rec.drain(quiet_s=1.0)
+    assert rc == 0, run.diagnostics()
+    cars = rec.messages["/car_state"]
+    assert [m.step for m in cars] == list(range(N)), f"car states: {len(cars)}"
+
+    times = np.array([m.step * H for m in cars])
+    acc = np.array([m.sprung_acceleration_m_s2 for m in cars])
+    sel = times >= FIT_FROM_S - 1e-12
+    measured = fitted_amplitude(times[sel], acc[sel], FREQ_HZ)
+    # The reported acceleration is the mean over the step that ends at t_k.
+    x = math.pi * FREQ_HZ * H
+    expected = AMPLITUDE_M * expected_acceleration_gain(FREQ_HZ) * math.sin(x) / x
+    err = (measured - expected) / expected
+    print(f"acceleration amplitude at {FREQ_HZ} Hz: measured {measured:.6f} m/s^2, "
+          f"expected {expected:.6f} m/s^2, error {100 * err:+.4f} %")
+    assert abs(err) < 0.02, f"amplitude {measured} vs {expected} ({100 * err:+.3f} %)"
