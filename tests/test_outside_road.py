@@ -51,13 +51,19 @@ def z0(t: float) -> float:
 
 def test_outside_road(ros, launch):
     from builtin_interfaces.msg import Time
-    from suspension_msgs.msg import CarState, RoadProfile
+    from rosgraph_msgs.msg import Clock
+    from suspension_msgs.msg import CarState, DamperCommand, DamperState, RoadProfile
 
     assert value("simulation.yaml", "/**", "control_period_s") == H
 
     probe = ros.node("road_probe")
     rec = Recorder(probe)
     rec.subscribe("/car_state", CarState)
+    # graph.observers:=1 makes every publisher of the graph wait for one more reader:
+    # the probe must read all of them, not only /car_state.
+    rec.subscribe("/damper_state", DamperState)
+    rec.subscribe("/damper_command", DamperCommand)
+    rec.subscribe("/clock", Clock)
     road = ros.node("outside_road")
     pub = road.create_publisher(RoadProfile, "/road_profile", deep_qos())
     ros.start_spinning()

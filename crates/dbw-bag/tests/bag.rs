@@ -140,8 +140,7 @@ fn a_killed_recording_is_recovered_up_to_its_last_flushed_chunk() {
     assert!(!dir.join("metadata.yaml").exists());
     assert!(
         Bag::open(&dir)
-            .err()
-            .expect("not a finished bag")
+            .expect_err("not a finished bag")
             .to_string()
             .contains("bag-recover")
     );
