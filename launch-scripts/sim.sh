@@ -17,6 +17,9 @@
 #   --json                         print one JSON object (as damp-by-wire simulate --json)
 #   --run-dir DIR                  logs and results (default build/runs/<time>-<pid>)
 #   --bin-dir DIR                  where the node binaries are (default target/debug)
+#   --record DIR                   also record the run as a rosbag2 bag (metadata.yaml +
+#                                  MCAP) in DIR, which must not exist or be empty
+#   --record-topics T,T,...        record only these topics (default: all of the graph's)
 # The node pids are written to RUN_DIR/pids as they start (one "node pid" per line).
 # DDS stays on the loopback: ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST is set for the nodes
 # unless --discovery-range SUBNET is given explicitly.
@@ -24,11 +27,11 @@ set -uo pipefail
 
 ROOT="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
 NODES=(road_generator quarter_car damper controller)
-PARAM_FILES=(simulation.yaml graph.yaml quarter_car.yaml road_generator.yaml damper.yaml controller.yaml)
+PARAM_FILES=(simulation.yaml graph.yaml quarter_car.yaml road_generator.yaml damper.yaml controller.yaml recorder.yaml)
 
 damper="" controller="" road="" speed="" duration="" seed="" mode="" namespace=""
 domain="${ROS_DOMAIN_ID:-0}" json=0 run_dir="" bin_dir="$ROOT/target/debug" range=LOCALHOST
-extra_params=() sets=() without=()
+extra_params=() sets=() without=() record="" record_topics=""
 
 die() { echo "sim.sh: $*" >&2; exit 2; }
 need() { [ $# -ge 2 ] && [ -n "$2" ] || die "$1 needs a value"; }
@@ -51,6 +54,8 @@ while [ $# -gt 0 ]; do
     --run-dir) need "$@"; run_dir="$2"; shift 2 ;;
     --bin-dir) need "$@"; bin_dir="$2"; shift 2 ;;
     --discovery-range) need "$@"; range="$2"; shift 2 ;;
+    --record) need "$@"; record="$2"; shift 2 ;;
+    --record-topics) need "$@"; record_topics="$2"; shift 2 ;;
     -h|--help) sed -n '2,/^set -uo/p' "${BASH_SOURCE[0]}" | sed 's/^# \{0,1\}//' | head -n -1; exit 0 ;;
     *) die "unknown option $1 (see --help)" ;;
   esac
@@ -62,6 +67,11 @@ case "$range" in LOCALHOST|SUBNET) ;; *) die "--discovery-range must be LOCALHOS
 for w in "${without[@]}"; do
   [[ " ${NODES[*]} " == *" $w "* ]] || die "--without $w: not a node (${NODES[*]})"
 done
+if [ -n "$record" ]; then
+  NODES+=(recorder)
+  mkdir -p "$(dirname "$record")" 2>/dev/null
+  record="$(cd "$(dirname "$record")" 2>/dev/null && pwd)/$(basename "$record")" || die "--record $record: its parent directory cannot be made"
+fi
 for b in "${NODES[@]}" damp-by-wire; do
   [ -x "$bin_dir/$b" ] || die "$bin_dir/$b not found: build first (cargo build --workspace)"
 done
@@ -96,6 +106,8 @@ node_args() {
   [ -n "$duration" ] && a+=(-p "duration_s:=$duration")
   [ -n "$mode" ] && a+=(-p "graph.mode:=$mode")
   a+=(-p "graph.result_dir:=$run_dir")
+  # The recorder is an observer: every publisher waits for it before its first message.
+  [ -n "$record" ] && a+=(-p "graph.observers:=1")
   case "$node" in
     road_generator)
       [ -n "$road" ] && a+=(-p "profile:=$road")
@@ -105,6 +117,9 @@ node_args() {
     controller)
       [ -n "$damper" ] && a+=(-p "actuator:=$damper")
       [ -n "$controller" ] && a+=(-p "law:=$controller") ;;
+    recorder)
+      a+=(-p "output_dir:=$record")
+      [ -n "$record_topics" ] && a+=(-p "topics:=[${record_topics}]") ;;
   esac
   for s in "${sets[@]}"; do
     target="${s%%.*}"; rest="${s#*.}"
@@ -193,7 +208,25 @@ while [ "$remaining" -gt 0 ]; do
   fi
   if [ "$node" = quarter_car ]; then
     plant_done=1
-    # The plant has run every step: the others only linger for late readers now.
+    # The plant has run every step. A recorder finishes its bag once it has every
+    # message: give it that time (then SIGTERM, on which it finishes the file anyway).
+    rec_pid="${PID_OF[recorder]:-}"
+    if [ -n "$rec_pid" ] && [ -n "${NAME_OF[$rec_pid]:-}" ]; then
+      deadline=$((SECONDS + 60))
+      while kill -0 "$rec_pid" 2>/dev/null && [ "$SECONDS" -lt "$deadline" ]; do sleep 0.05; done
+      kill -TERM "$rec_pid" 2>/dev/null
+      wait "$rec_pid"
+      rstatus=$?
+      unset "NAME_OF[$rec_pid]"
+      remaining=$((remaining - 1))
+      if [ "$rstatus" -ne 0 ]; then
+        failed=recorder
+        echo "sim.sh: node recorder (pid $rec_pid) exited with status $rstatus; its last log lines ($run_dir/recorder.log):" >&2
+        tail -n 15 "$run_dir/recorder.log" | sed 's/^/  | /' >&2
+        break
+      fi
+    fi
+    # The others only linger for late readers now.
     kill_all TERM
   fi
 done
@@ -214,6 +247,9 @@ fi
 report=("$bin_dir/damp-by-wire" graph-report --indices "$run_dir/indices.json" "${scenario_flags[@]}")
 [ "$json" = 1 ] && report+=(--json)
 "${report[@]}" || exit 1
+if [ -n "$record" ] && [ "$json" = 0 ]; then
+  echo "recorded: $record (damp-by-wire bag-info $record)"
+fi
 if [ -s "$run_dir/latency.json" ] && [ "$json" = 0 ]; then
   echo "loop latency (real time): $(cat "$run_dir/latency.json")"
 fi

@@ -56,7 +56,7 @@ def test_lockstep_run(ros, launch):
 
     # Every message of every data topic, steps 0..N-1 in order, stamped t_k = k h.
     for t in topics:
-        msgs = rec.messages[t]
+        msgs = rec.messages(t)
         assert len(msgs) == N, f"{t}: {len(msgs)} messages, expected {N}"
         steps = [m.step for m in msgs]
         assert steps == list(range(N)), f"{t}: steps not 0..{N - 1} in order (first bad index "\
@@ -67,7 +67,7 @@ def test_lockstep_run(ros, launch):
                if stamp_ns(m.header.stamp) != m.step * 1_000_000]
         assert not bad, f"{t}: stamps differ from step*1 ms: {bad[:5]}"
 
-    clocks = [stamp_ns(m.clock) for m in rec.messages["/clock"]]
+    clocks = [stamp_ns(m.clock) for m in rec.messages("/clock")]
     assert clocks, "no /clock message"
     assert all(b > a for a, b in zip(clocks, clocks[1:])), "/clock not strictly increasing"
     assert clocks[-1] == (N - 1) * 1_000_000, f"last /clock {clocks[-1]} ns, expected 5.999 s"
@@ -92,8 +92,8 @@ def test_lockstep_run(ros, launch):
         assert out[key] == ref[key], f"{key}: graph {out[key]!r} != in-process {ref[key]!r}"
 
     # The probe's own indices from the car and damper states it received.
-    cars = rec.messages["/car_state"]
-    dampers = rec.messages["/damper_state"]
+    cars = rec.messages("/car_state")
+    dampers = rec.messages("/damper_state")
     used = [k for k in range(N) if k * h + 1e-12 >= settle]
     assert len(used) == 3000
     rms = lambda xs: math.sqrt(math.fsum(x * x for x in xs) / len(xs))  # noqa: E731

@@ -20,6 +20,7 @@ N = 12000
 AMPLITUDE_M = 0.005
 FREQ_HZ = 2.0
 FIT_FROM_S = 6.0
+LEAD_STEPS = 1000
 
 
 def expected_acceleration_gain(f_hz: float) -> float:
@@ -72,19 +73,37 @@ def test_outside_road(ros, launch):
                   "--duration-s", str(DURATION_S), "--set", "graph.observers:=1"])
     assert wait_until(lambda: pub.get_subscription_count() >= 1, 20.0), \
         "the plant never subscribed to /road_profile:\n" + run.diagnostics()
-    for k in range(N):
+
+    def sample(k: int):
         t = k * H
         m = RoadProfile()
         m.header.stamp = Time(sec=k // 1000, nanosec=(k % 1000) * 1_000_000)
         m.step = k
         m.z0_m = z0(t)
         m.z0_rate_m_s = (z0((k + 1) * H) - z0(t)) / H
-        pub.publish(m)
+        return m
 
+    # All N samples, at most LEAD_STEPS ahead of the last car state the probe has seen
+    # (so at most LEAD_STEPS ahead of the plant). The plant's road_profile reader keeps
+    # 10000 samples (KEEP_LAST): publishing all 12000 at once overflows it, and the plant
+    # then stops on the gap ("/road_profile: expected step 1042, received step 1857").
+    published = 0
+    deadline = time.monotonic() + 90.0
+    while published < N and run.popen.poll() is None and time.monotonic() < deadline:
+        limit = min(N, len(rec.raw["/car_state"]) + LEAD_STEPS)
+        while published < limit:
+            pub.publish(sample(published))
+            published += 1
+        time.sleep(0.002)
+    assert published == N, f"published {published} road samples:\n" + run.diagnostics()
+
+    published = time.monotonic()
     rc = run.wait(90.0)
     rec.drain(quiet_s=1.0)
-    assert rc == 0, run.diagnostics()
-    cars = rec.messages["/car_state"]
+    print(f"launcher exit {rc}, {time.monotonic() - published:.1f} s after the last road sample; "
+          f"probe counts {rec.counts()}")
+    assert rc == 0, f"probe counts {rec.counts()}\n" + run.diagnostics()
+    cars = rec.messages("/car_state")
     assert [m.step for m in cars] == list(range(N)), f"car states: {len(cars)}"
 
     times = np.array([m.step * H for m in cars])

@@ -10,7 +10,7 @@ use ros2_client::log::LogLevel;
 
 use crate::lockstep::{Shutdown, Stop, expect_step, linger};
 use crate::runtime::{Mode, NodeRuntime, data_qos, is_run_constant};
-use crate::wire::{command_to_wire, state_from_wire};
+use dbw_msgs::convert::{command_to_wire, state_from_wire};
 
 fn live(key: &str) -> bool {
     !is_run_constant(key) && key != "actuator"

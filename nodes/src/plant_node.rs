@@ -21,7 +21,7 @@ use crate::lockstep::{Shutdown, Stop, expect_step, linger, seconds_between, wall
 use crate::runtime::{
     GraphParams, Mode, NodeError, NodeRuntime, clock_qos, data_qos, is_run_constant,
 };
-use crate::wire::{damper_from_wire, road_from_wire, state_to_wire};
+use dbw_msgs::convert::{damper_from_wire, road_from_wire, state_to_wire};
 
 fn live(key: &str) -> bool {
     !is_run_constant(key)

@@ -14,7 +14,7 @@ use ros2_client::log::LogLevel;
 
 use crate::lockstep::{Shutdown, linger, wall_stamp};
 use crate::runtime::{Mode, NodeRuntime, clock_qos, data_qos};
-use crate::wire::road_to_wire;
+use dbw_msgs::convert::road_to_wire;
 
 /// No road parameter changes while a road is being generated.
 fn live(_key: &str) -> bool {

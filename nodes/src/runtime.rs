@@ -126,7 +126,7 @@ pub enum NodeError {
     Protocol(String),
     /// A message could not be converted.
     #[error(transparent)]
-    Wire(#[from] crate::wire::WireError),
+    Wire(#[from] dbw_msgs::convert::WireError),
     /// Publishing failed.
     #[error("cannot publish on {topic}: {message}")]
     Publish {

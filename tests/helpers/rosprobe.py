@@ -1,5 +1,11 @@
 """rclpy on its own Context per test: nodes, an executor spun in a thread, deep reliable
-QoS, and a recorder of every message a topic delivers."""
+QoS, and a recorder of every message a topic delivers.
+
+The executor is rclpy's EventsExecutor and the recorder takes serialized messages
+(raw=True), deserializing them after the run: a probe built on SingleThreadedExecutor
+with deserialization in the callback took about 6,000 messages/s here, too slow to follow
+a 12 s lockstep run on four topics; it lost the last few thousand messages of each topic
+when the graph's nodes exited (they linger only graph.linger_s = 1 s for late readers)."""
 
 from __future__ import annotations
 
@@ -8,9 +14,10 @@ import time
 
 import rclpy
 import rclpy.context
-from rclpy.executors import SingleThreadedExecutor
+from rclpy.experimental import EventsExecutor
 from rclpy.node import Node
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
+from rclpy.serialization import deserialize_message
 
 # Deeper than the graph's own 10000, so that the probe never evicts a sample it has not
 # taken yet.
@@ -34,7 +41,7 @@ class Ros:
         self.domain = domain
         self.ctx = rclpy.context.Context()
         rclpy.init(context=self.ctx, domain_id=domain)
-        self.executor = SingleThreadedExecutor(context=self.ctx)
+        self.executor = EventsExecutor(context=self.ctx)
         self.nodes: list[Node] = []
         self._stop = threading.Event()
         self._thread: threading.Thread | None = None
@@ -88,30 +95,41 @@ class Ros:
 
 
 class Recorder:
-    """Keeps every message of the topics it subscribes to, in arrival order, with the
-    monotonic time of arrival of the last one."""
+    """Keeps every message of the topics it subscribes to, in arrival order (serialized
+    in the callback, deserialized on first access), with the monotonic time of the last
+    arrival."""
 
     def __init__(self, node: Node):
         self.node = node
-        self.messages: dict[str, list] = {}
+        self.raw: dict[str, list[bytes]] = {}
+        self.types: dict[str, type] = {}
+        self._decoded: dict[str, list] = {}
         self.subscriptions = {}
         self.last_arrival = time.monotonic()
-        self._lock = threading.Lock()
 
     def subscribe(self, topic: str, msg_type, qos: QoSProfile | None = None) -> None:
-        self.messages[topic] = []
-        box = self.messages[topic]
+        self.raw[topic] = []
+        self.types[topic] = msg_type
+        box = self.raw[topic]
 
-        def callback(msg, box=box):
-            box.append(msg)
+        def callback(data, box=box):
+            box.append(data)
             self.last_arrival = time.monotonic()
 
         self.subscriptions[topic] = self.node.create_subscription(
-            msg_type, topic, callback, qos or deep_qos()
+            msg_type, topic, callback, qos or deep_qos(), raw=True
         )
 
     def counts(self) -> dict[str, int]:
-        return {t: len(m) for t, m in self.messages.items()}
+        return {t: len(m) for t, m in self.raw.items()}
+
+    def messages(self, topic: str) -> list:
+        """Every message received on `topic` so far, deserialized."""
+        done = self._decoded.setdefault(topic, [])
+        box = self.raw[topic]
+        for data in box[len(done) : len(box)]:
+            done.append(deserialize_message(data, self.types[topic]))
+        return done
 
     def drain(self, quiet_s: float = 1.0, timeout_s: float = 15.0) -> None:
         """Waits until no message has arrived for `quiet_s` (the spinning thread takes

@@ -1,5 +1,6 @@
 //! `damp-by-wire`: the in-process front end of the damp-by-wire toolkit.
 
+mod bag_cmd;
 mod bench;
 mod characteristics;
 mod coupling;
@@ -28,6 +29,10 @@ enum Command {
     Bench(bench::BenchArgs),
     /// The coupling error of exchanging values once per step, against the exchange rate.
     Coupling(coupling::CouplingArgs),
+    /// What a recorded bag holds: topics, types, counts, duration, and the indices.
+    BagInfo(bag_cmd::BagInfoArgs),
+    /// Rebuilds a bag whose recorder was killed (summary, indexes, metadata.yaml).
+    BagRecover(bag_cmd::BagRecoverArgs),
     /// Prints a graph run's indices (the plant's file) with its scenario, like simulate.
     GraphReport(graph_report::GraphReportArgs),
 }
@@ -39,6 +44,8 @@ fn run(cli: Cli) -> anyhow::Result<()> {
         Command::Bench(args) => bench::run(&args),
         Command::Coupling(args) => coupling::run(&args),
         Command::GraphReport(args) => graph_report::run(&args),
+        Command::BagInfo(args) => bag_cmd::info(&args),
+        Command::BagRecover(args) => bag_cmd::recover(&args),
     }
 }
 

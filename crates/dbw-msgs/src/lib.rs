@@ -10,6 +10,8 @@
 
 use serde::{Deserialize, Serialize};
 
+pub mod convert;
+
 /// A ROS 2 message type: its name and definition (the .msg text).
 pub trait RosMessage {
     /// Package, e.g. `suspension_msgs`.

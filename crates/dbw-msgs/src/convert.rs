@@ -2,7 +2,7 @@
 //! `suspension_msgs`. Model time is always `step × h`; the header stamp is what the graph
 //! puts on the message (sim time in lockstep, wall time in real time).
 
-use dbw_msgs as msg;
+use crate as msg;
 use dbw_physics::params::DamperKind;
 use dbw_physics::signals as model;
 
