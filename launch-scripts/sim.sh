@@ -20,6 +20,10 @@
 #   --record DIR                   also record the run as a rosbag2 bag (metadata.yaml +
 #                                  MCAP) in DIR, which must not exist or be empty
 #   --record-topics T,T,...        record only these topics (default: all of the graph's)
+#   --play BAG --topics T,T,...    publish these recorded topics from BAG in place of the
+#                                  node that made them (leave it out with --without);
+#                                  --set player.pace_topic:=damper_state when the player
+#                                  stands in for the plant
 # The node pids are written to RUN_DIR/pids as they start (one "node pid" per line).
 # DDS stays on the loopback: ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST is set for the nodes
 # unless --discovery-range SUBNET is given explicitly.
@@ -27,11 +31,11 @@ set -uo pipefail
 
 ROOT="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
 NODES=(road_generator quarter_car damper controller)
-PARAM_FILES=(simulation.yaml graph.yaml quarter_car.yaml road_generator.yaml damper.yaml controller.yaml recorder.yaml)
+PARAM_FILES=(simulation.yaml graph.yaml quarter_car.yaml road_generator.yaml damper.yaml controller.yaml recorder.yaml player.yaml)
 
 damper="" controller="" road="" speed="" duration="" seed="" mode="" namespace=""
 domain="${ROS_DOMAIN_ID:-0}" json=0 run_dir="" bin_dir="$ROOT/target/debug" range=LOCALHOST
-extra_params=() sets=() without=() record="" record_topics=""
+extra_params=() sets=() without=() record="" record_topics="" play="" play_topics=""
 
 die() { echo "sim.sh: $*" >&2; exit 2; }
 need() { [ $# -ge 2 ] && [ -n "$2" ] || die "$1 needs a value"; }
@@ -56,6 +60,8 @@ while [ $# -gt 0 ]; do
     --discovery-range) need "$@"; range="$2"; shift 2 ;;
     --record) need "$@"; record="$2"; shift 2 ;;
     --record-topics) need "$@"; record_topics="$2"; shift 2 ;;
+    --play) need "$@"; play="$(cd "$(dirname "$2")" 2>/dev/null && pwd)/$(basename "$2")"; shift 2 ;;
+    --topics) need "$@"; play_topics="$2"; shift 2 ;;
     -h|--help) sed -n '2,/^set -uo/p' "${BASH_SOURCE[0]}" | sed 's/^# \{0,1\}//' | head -n -1; exit 0 ;;
     *) die "unknown option $1 (see --help)" ;;
   esac
@@ -71,6 +77,11 @@ if [ -n "$record" ]; then
   NODES+=(recorder)
   mkdir -p "$(dirname "$record")" 2>/dev/null
   record="$(cd "$(dirname "$record")" 2>/dev/null && pwd)/$(basename "$record")" || die "--record $record: its parent directory cannot be made"
+fi
+if [ -n "$play" ]; then
+  [ -n "$play_topics" ] || die "--play needs --topics"
+  [ -r "$play/metadata.yaml" ] || die "--play $play: not a bag (no metadata.yaml)"
+  NODES+=(player)
 fi
 for b in "${NODES[@]}" damp-by-wire; do
   [ -x "$bin_dir/$b" ] || die "$bin_dir/$b not found: build first (cargo build --workspace)"
@@ -117,6 +128,8 @@ node_args() {
     controller)
       [ -n "$damper" ] && a+=(-p "actuator:=$damper")
       [ -n "$controller" ] && a+=(-p "law:=$controller") ;;
+    player)
+      a+=(-p "bag:=$play" -p "topics:=[${play_topics}]") ;;
     recorder)
       a+=(-p "output_dir:=$record")
       [ -n "$record_topics" ] && a+=(-p "topics:=[${record_topics}]") ;;

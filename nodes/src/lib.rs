@@ -14,6 +14,7 @@ pub mod controller_node;
 pub mod damper_node;
 pub mod lockstep;
 pub mod plant_node;
+pub mod player_node;
 pub mod recorder_node;
 pub mod road_node;
 pub mod runtime;

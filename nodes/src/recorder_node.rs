@@ -265,13 +265,14 @@ pub async fn run(args: Vec<String>) -> Result<()> {
                 pending.insert((r.stamp_ns, r.topic), r.data);
                 // Every topic delivers in stamp order, so nothing older than the slowest
                 // topic's last stamp can still come.
+                // Until every topic has delivered once, nothing is known to be complete.
                 let watermark = state_of
                     .values()
-                    .map(|p| p.last_stamp_ns.unwrap_or(0))
-                    .min()
-                    .unwrap_or(0);
+                    .map(|p| p.last_stamp_ns)
+                    .collect::<Option<Vec<u64>>>()
+                    .and_then(|v| v.into_iter().min());
                 while let Some(entry) = pending.first_entry() {
-                    if entry.key().0 > watermark {
+                    if watermark.is_none_or(|w| entry.key().0 > w) {
                         break;
                     }
                     let ((stamp, topic), data) = entry.remove_entry();
