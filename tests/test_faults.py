@@ -1,0 +1,94 @@
+"""Faults: a node killed, bad parameter files, Ctrl-C. The launcher must fail loudly,
+name the culprit, and leave no process behind."""
+
+from __future__ import annotations
+
+import os
+import signal
+import time
+
+from helpers.procs import NODES, is_alive, wait_until
+
+
+def wait_running(run, timeout_s: float = 15.0) -> dict[str, int]:
+    """Waits until RUN_DIR/pids lists the four nodes and the plant has started stepping."""
+    ok = wait_until(
+        lambda: set(run.pids()) == set(NODES) and "graph matched" in run.log("quarter_car")
+        and run.log("damper"),
+        timeout_s,
+    )
+    assert ok, "the graph did not come up:\n" + run.diagnostics()
+    return run.pids()
+
+
+def test_damper_killed(launch):
+    run = launch(["--duration-s", "120"])
+    pids = wait_running(run)
+    assert all(is_alive(p) for p in pids.values()), pids
+    os.kill(pids["damper"], signal.SIGKILL)
+    t0 = time.monotonic()
+    rc = run.wait(10.0)
+    took = time.monotonic() - t0
+    print(f"launcher exit {rc} {took:.2f} s after SIGKILL to the damper")
+    assert rc is not None, "the launcher still runs 10 s after the damper was killed"
+    assert rc != 0
+    err = run.stderr()
+    assert "damper" in err and "signal 9" in err, err
+    left = {n: p for n, p in run.pids().items() if is_alive(p)}
+    assert not left, f"still alive after the launcher exited: {left}"
+
+
+def write(tmp_path, name, text):
+    path = tmp_path / name
+    path.write_text(text)
+    return path
+
+
+def test_bad_parameter_value(launch, tmp_path):
+    path = write(tmp_path, "bad-coil.yaml",
+                 "damper:\n  ros__parameters:\n    mrd:\n      coil_time_constant_s: -0.01\n")
+    t0 = time.monotonic()
+    run = launch(["--duration-s", "5", "--params", str(path)])
+    rc = run.wait(20.0)
+    took = time.monotonic() - t0
+    err = run.stderr()
+    print(f"launcher exit {rc} after {took:.2f} s; stderr:\n{err}")
+    assert rc is not None and rc != 0, run.diagnostics()
+    assert took < 15.0
+    assert "damper" in err, err
+    assert "mrd.coil_time_constant_s" in err, err
+    assert str(path) in err, err
+    left = {n: p for n, p in run.pids().items() if is_alive(p)}
+    assert not left, f"still alive after the launcher exited: {left}"
+
+
+def test_unknown_parameter_key(launch, tmp_path):
+    path = write(tmp_path, "typo.yaml",
+                 "quarter_car:\n  ros__parameters:\n    sprung_mas_kg: 300\n")
+    t0 = time.monotonic()
+    run = launch(["--duration-s", "5", "--params", str(path)])
+    rc = run.wait(20.0)
+    took = time.monotonic() - t0
+    err = run.stderr()
+    print(f"launcher exit {rc} after {took:.2f} s; stderr:\n{err}")
+    assert rc is not None and rc != 0, run.diagnostics()
+    assert took < 15.0
+    assert "sprung_mas_kg" in err, err
+    assert "quarter_car" in err, err
+    assert str(path) in err, err
+    left = {n: p for n, p in run.pids().items() if is_alive(p)}
+    assert not left, f"still alive after the launcher exited: {left}"
+
+
+def test_sigint(launch):
+    run = launch(["--duration-s", "120"])
+    pids = wait_running(run)
+    os.kill(run.pid, signal.SIGINT)
+    t0 = time.monotonic()
+    rc = run.wait(10.0)
+    took = time.monotonic() - t0
+    print(f"launcher exit {rc} {took:.2f} s after SIGINT")
+    assert rc == 130, f"exit {rc}:\n" + run.diagnostics()
+    assert took < 8.0
+    left = {n: p for n, p in pids.items() if is_alive(p)}
+    assert not left, f"still alive after the launcher exited: {left}"
