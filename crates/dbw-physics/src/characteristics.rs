@@ -81,3 +81,40 @@ pub fn dissipated_energy_j(samples: &[BenchSample]) -> f64 {
         })
         .sum()
 }
+
+/// The Bingham plastic model the paper sets against its MRD model: a Coulomb yield force
+/// and a dashpot, F = α(i)·z_max·sign(ẋ) + c0(i)·ẋ + k0(i)·x + f0, with the MRD's own
+/// parameters: what eq 1-2 reduces to without the Bouc-Wen memory.
+pub fn bingham_force_n(p: &crate::params::MrdParams, current_a: f64, x_m: f64, v_m_s: f64) -> f64 {
+    let bw = crate::bouc_wen::BoucWen::new(&p.bouc_wen);
+    let i = current_a;
+    let sign = if v_m_s > 0.0 {
+        1.0
+    } else if v_m_s < 0.0 {
+        -1.0
+    } else {
+        0.0
+    };
+    (p.hysteretic_force_n_at_0a + p.hysteretic_force_n_per_a * i) * bw.bound() * sign
+        + (p.viscous_damping_n_s_per_m_at_0a + p.viscous_damping_n_s_per_m_per_a * i) * v_m_s
+        + (p.stiffness_n_per_m_at_0a + p.stiffness_n_per_m_per_a * i) * x_m
+        + p.gas_force_n
+}
+
+/// The Coulomb model the FD's degenerates into without its frictional memory:
+/// F = α(P_A)·z_max·sign(ẋ).
+pub fn coulomb_force_n(p: &crate::params::FdParams, actuator_pressure_pa: f64, v_m_s: f64) -> f64 {
+    let bw = crate::bouc_wen::BoucWen::new(&p.bouc_wen);
+    let alpha = p.friction_coefficient
+        * f64::from(p.pad_count)
+        * p.pad_piston_area_m2
+        * actuator_pressure_pa.max(0.0);
+    let sign = if v_m_s > 0.0 {
+        1.0
+    } else if v_m_s < 0.0 {
+        -1.0
+    } else {
+        0.0
+    };
+    alpha * bw.bound() * sign
+}

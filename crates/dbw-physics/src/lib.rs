@@ -12,6 +12,7 @@ pub mod bouc_wen;
 pub mod characteristics;
 pub mod controller;
 pub mod damper;
+pub mod drives;
 pub mod hydraulics;
 pub mod indices;
 pub mod linear;
