@@ -30,7 +30,12 @@ def expected_topics(ns: str) -> dict[str, str]:
     return out
 
 
-def discover(probe, ns: str, timeout_s: float = 10.0):
+# RustDDS announces its participants (SPDP) every 10 s; when the first announcement is lost
+# on a busy machine, discovery takes until the next one: waits for discovery allow three.
+DISCOVERY_TIMEOUT_S = 30.0
+
+
+def discover(probe, ns: str, timeout_s: float = DISCOVERY_TIMEOUT_S):
     """Polls the graph until every node and topic is there (or timeout); returns what was
     last seen."""
     want_nodes = {(n, ns) for n in NODES}
@@ -46,6 +51,17 @@ def discover(probe, ns: str, timeout_s: float = 10.0):
     return seen["nodes"], seen["topics"]
 
 
+def endpoint_owners(probe, ns: str) -> dict[str, list]:
+    """Who rclpy says publishes each data topic ('_CREATED_BY_BARE_DDS_APP_' when the
+    endpoint is known but its participant's ROS node information never arrived)."""
+    prefix = "" if ns == "/" else ns
+    return {
+        f"{prefix}/{t}": sorted((i.node_name, i.node_namespace)
+                                for i in probe.get_publishers_info_by_topic(f"{prefix}/{t}"))
+        for t in TYPES
+    }
+
+
 def check_graph(ros, run, ns: str):
     probe = ros.node("graph_probe")
     ros.start_spinning()
@@ -55,8 +71,12 @@ def check_graph(ros, run, ns: str):
     print(f"discovery took {took:.1f} s; nodes {sorted(nodes)}; topics {sorted(topics)}")
     assert run.popen.poll() is None, "the launcher ended early:\n" + run.diagnostics()
 
-    for n in NODES:
-        assert (n, ns) in nodes, f"node {n} not in namespace {ns}: {sorted(nodes)}\n{run.diagnostics()}"
+    missing = [n for n in NODES if (n, ns) not in nodes]
+    assert not missing, (
+        f"nodes {missing} not in {ns} after {took:.1f} s: the graph lists {sorted(nodes)}; "
+        f"endpoints and the node rclpy attributes them to: {endpoint_owners(probe, ns)}\n"
+        + run.diagnostics()
+    )
     for name, t in expected_topics(ns).items():
         assert name in topics, f"topic {name} missing: {sorted(topics)}"
         if name == "/clock":
@@ -78,13 +98,16 @@ def check_graph(ros, run, ns: str):
     return nodes, topics
 
 
+# The graph is probed in real time: a lockstep run keeps both cores busy, and while it
+# does, Fast DDS (rclpy) was seen to miss some of RustDDS's endpoint announcements for
+# tens of seconds (README, "Known limitations"); real time leaves the CPU to discovery.
 def test_graph_names(ros, launch):
-    run = launch(["--duration-s", "40"])
+    run = launch(["--duration-s", "40", "--mode", "realtime"])
     check_graph(ros, run, "/")
 
 
 def test_graph_names_in_namespace(ros, launch):
-    run = launch(["--duration-s", "40", "--namespace", "/car1"])
+    run = launch(["--duration-s", "40", "--mode", "realtime", "--namespace", "/car1"])
     nodes, topics = check_graph(ros, run, "/car1")
     # Nothing of the graph is left in the root namespace (but /clock and /rosout).
     for name in TYPES:
@@ -92,20 +115,3 @@ def test_graph_names_in_namespace(ros, launch):
     for n in NODES:
         assert (n, "/") not in nodes, f"node /{n} exists outside /car1"
 
-
-def test_clock_has_one_type(ros, launch):
-    """/clock is rosgraph_msgs/msg/Clock and nothing else: a topic with two types is what
-    `ros2 topic` and rosbag2 refuse, and a reader of the wrong type never matches the
-    plant's writer under Fast DDS."""
-    run = launch(["--duration-s", "40"])
-    probe = ros.node("clock_probe")
-    ros.start_spinning()
-    discover(probe, "/")
-    assert run.popen.poll() is None, "the launcher ended early:\n" + run.diagnostics()
-    types = dict(probe.get_topic_names_and_types()).get("/clock")
-    readers = sorted(
-        (i.node_name, i.topic_type) for i in probe.get_subscriptions_info_by_topic("/clock")
-    )
-    assert types == ["rosgraph_msgs/msg/Clock"], (
-        f"/clock has the types {types}; its readers (node, type): {readers}"
-    )

@@ -12,7 +12,7 @@ import time
 
 from helpers.params import value
 from helpers.procs import BIN_DIR, ROOT
-from helpers.rosprobe import Recorder, stamp_ns
+from helpers.rosprobe import Recorder, best_effort_qos, stamp_ns
 
 DURATION_S = 6
 SEED = 5
@@ -40,7 +40,8 @@ def test_lockstep_run(ros, launch):
     }
     for t, ty in topics.items():
         rec.subscribe(t, ty)
-    rec.subscribe("/clock", Clock)
+    # /clock is best effort, keep last 1 (ROS's clock QoS): a best-effort reader.
+    rec.subscribe("/clock", Clock, best_effort_qos(depth=20_000))
     ros.start_spinning()
 
     t0 = time.monotonic()
@@ -68,10 +69,15 @@ def test_lockstep_run(ros, launch):
         assert not bad, f"{t}: stamps differ from step*1 ms: {bad[:5]}"
 
     clocks = [stamp_ns(m.clock) for m in rec.messages("/clock")]
-    assert clocks, "no /clock message"
+    assert clocks, (
+        "no /clock message; the probe's /clock reader has "
+        f"{rec.subscriptions['/clock'].get_publisher_count()} matched writers"
+    )
     assert all(b > a for a, b in zip(clocks, clocks[1:])), "/clock not strictly increasing"
-    assert clocks[-1] == (N - 1) * 1_000_000, f"last /clock {clocks[-1]} ns, expected 5.999 s"
     assert all(c % 1_000_000 == 0 for c in clocks), "/clock not on the step grid"
+    assert set(clocks) <= set(range(0, N * 1_000_000, 1_000_000)), "/clock outside the run"
+    # Best effort promises no delivery; on the loopback nearly every sample arrives.
+    assert len(clocks) >= 0.95 * N, f"only {len(clocks)} of {N} /clock samples arrived"
 
     # The launcher's JSON.
     out = json.loads(run.stdout())

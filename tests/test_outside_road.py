@@ -12,7 +12,7 @@ import numpy as np
 
 from helpers.params import value
 from helpers.procs import wait_until
-from helpers.rosprobe import Recorder, deep_qos
+from helpers.rosprobe import Recorder, best_effort_qos, deep_qos
 
 H = 0.001
 DURATION_S = 12
@@ -64,7 +64,10 @@ def test_outside_road(ros, launch):
     # the probe must read all of them, not only /car_state.
     rec.subscribe("/damper_state", DamperState)
     rec.subscribe("/damper_command", DamperCommand)
-    rec.subscribe("/clock", Clock)
+    # Best effort: this test needs nothing of /clock, and a reliable /clock reader that
+    # falls behind (or never matches) stops the plant after 8192 steps
+    # (test_clock.py::test_stalled_clock_reader_does_not_stop_the_plant).
+    rec.subscribe("/clock", Clock, best_effort_qos())
     road = ros.node("outside_road")
     pub = road.create_publisher(RoadProfile, "/road_profile", deep_qos())
     ros.start_spinning()
@@ -97,10 +100,10 @@ def test_outside_road(ros, launch):
         time.sleep(0.002)
     assert published == N, f"published {published} road samples:\n" + run.diagnostics()
 
-    published = time.monotonic()
+    last_sample_at = time.monotonic()
     rc = run.wait(90.0)
     rec.drain(quiet_s=1.0)
-    print(f"launcher exit {rc}, {time.monotonic() - published:.1f} s after the last road sample; "
+    print(f"launcher exit {rc}, {time.monotonic() - last_sample_at:.1f} s after the last road sample; "
           f"probe counts {rec.counts()}")
     assert rc == 0, f"probe counts {rec.counts()}\n" + run.diagnostics()
     cars = rec.messages("/car_state")

@@ -7,6 +7,7 @@ from rcl_interfaces.msg import ParameterType
 from rclpy.parameter import Parameter
 from rclpy.parameter_client import AsyncParameterClient
 
+from test_graph_names import DISCOVERY_TIMEOUT_S
 from helpers.params import value
 from helpers.procs import wait_until
 
@@ -24,10 +25,14 @@ def param_value(pv):
 def test_parameters(ros, launch):
     node = ros.node("param_probe")
     ros.start_spinning()
-    run = launch(["--duration-s", "120"])
+    # Real time, for discovery's sake (see test_graph_names).
+    run = launch(["--duration-s", "120", "--mode", "realtime"])
     client = AsyncParameterClient(node, "controller")
-    assert client.wait_for_services(timeout_sec=15.0), \
-        "the /controller parameter services did not appear:\n" + run.diagnostics()
+    assert client.wait_for_services(timeout_sec=DISCOVERY_TIMEOUT_S), (
+        f"the /controller parameter services are not ready after {DISCOVERY_TIMEOUT_S} s; the graph lists the "
+        f"services {sorted(s for s, _ in node.get_service_names_and_types() if 'controller' in s)} "
+        f"and the nodes {sorted(node.get_node_names_and_namespaces())}\n" + run.diagnostics()
+    )
     # The node is running (its parameters are live only once it is up).
     assert wait_until(lambda: "graph matched" in run.log("quarter_car"), 15.0), run.diagnostics()
 
@@ -45,7 +50,7 @@ def test_parameters(ros, launch):
     assert gain.type == ParameterType.PARAMETER_DOUBLE
     assert gain.double_value == value("controller.yaml", "controller", "vsc.gain_delta")
     assert param_value(get("law")) == value("controller.yaml", "controller", "law")
-    assert param_value(get("graph.mode")) == "lockstep"
+    assert param_value(get("graph.mode")) == "realtime"
 
     def set_(name, ptype, v):
         results = ros.wait_future(client.set_parameters([Parameter(name, ptype, v)])).results
@@ -85,7 +90,7 @@ def test_parameters(ros, launch):
     assert d.type == ParameterType.PARAMETER_DOUBLE
 
     plant = AsyncParameterClient(node, "quarter_car")
-    assert plant.wait_for_services(timeout_sec=15.0)
+    assert plant.wait_for_services(timeout_sec=DISCOVERY_TIMEOUT_S)
     plant_listed = ros.wait_future(plant.list_parameters()).result.names
     assert "sprung_mass_kg" in plant_listed, sorted(plant_listed)
     mass = ros.wait_future(plant.get_parameters(["sprung_mass_kg"])).values[0]

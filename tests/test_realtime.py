@@ -3,7 +3,11 @@
 from __future__ import annotations
 
 import json
+import math
 import re
+import time
+
+from helpers.rosprobe import deep_qos
 
 
 def test_realtime(launch):
@@ -21,12 +25,41 @@ def test_realtime(launch):
     assert 0.0 < lat["median_s"] <= lat["p99_s"] < 0.1, lat
 
 
-def test_realtime_no_spurious_mismatch_warning(launch):
-    """MRD with the fuzzy controller: every command is a current, so the damper has no
-    reason to warn that a command's kind does not fit it."""
-    run = launch(["--mode", "realtime", "--duration-s", "3", "--damper", "mrd",
-                  "--controller", "fuzzy"])
+def test_realtime_no_false_mismatch_warning(ros, launch):
+    """Real time, MRD, an rclpy controller that sends only current commands (KIND_CURRENT),
+    starting 0.3 s after the first car state (a controller that is slow to start). The
+    damper never receives a command of the wrong kind, so it must not warn that one "does
+    not fit this damper"."""
+    from suspension_msgs.msg import CarState, DamperCommand
+
+    ctl = ros.node("late_controller")
+    pub = ctl.create_publisher(DamperCommand, "/damper_command", deep_qos())
+    first = []
+    kinds = []
+
+    def on_state(state):
+        now = time.monotonic()
+        if not first:
+            first.append(now)
+        if now - first[0] < 0.3:
+            return
+        cmd = DamperCommand()
+        cmd.header.stamp = state.header.stamp
+        cmd.step = state.step
+        cmd.kind = DamperCommand.KIND_CURRENT
+        cmd.current_demand_a = 0.5
+        cmd.pressure_demand_pa = 0.0
+        cmd.desired_force_n = math.nan
+        pub.publish(cmd)
+        kinds.append(cmd.kind)
+
+    ctl.create_subscription(CarState, "/car_state", on_state, deep_qos())
+    ros.start_spinning()
+    run = launch(["--mode", "realtime", "--duration-s", "2", "--damper", "mrd",
+                  "--without", "controller"])
     rc = run.wait(60.0)
-    assert rc == 0, run.diagnostics()
     log = run.log("damper")
+    print(f"launcher exit {rc}; {len(kinds)} commands sent, kinds {set(kinds)}\n{log}")
+    assert rc == 0, run.diagnostics()
+    assert len(kinds) > 100 and set(kinds) == {DamperCommand.KIND_CURRENT}, kinds[:5]
     assert "does not fit this damper" not in log, log

@@ -18,17 +18,17 @@ float64 force_n
 # force f0 of eq 1) [N]; the plant applies force_n - static_force_n.
 float64 static_force_n
 
-# Bouc-Wen evolutionary variable z at the end of the step (m for the MRD, dimensionless
-# for the FD; 0 for the passive damper).
+# Bouc-Wen evolutionary variable z at t_k, the start of the step (dimensionless, |z| <= 1
+# for the project's parameters; 0 for the passive damper).
 float64 hysteresis_z
 
-# MRD solenoid current at the end of the step [A] (0 for other dampers).
+# MRD solenoid current at t_k [A] (0 for other dampers).
 float64 current_a
 
-# FD valve spool position at the end of the step [m] (0 for other dampers).
+# FD valve spool position at t_k [m] (0 for other dampers).
 float64 spool_position_m
 
-# FD actuator pressure P_A and supply pressure P_s at the end of the step [Pa].
+# FD actuator pressure P_A and supply pressure P_s at t_k [Pa].
 float64 actuator_pressure_pa
 float64 supply_pressure_pa
 

@@ -92,7 +92,7 @@ pub async fn run(args: Vec<String>) -> Result<()> {
                 }
                 let (cmd, stamp) = match &command {
                     Some(c) => (command_from_wire(c, h)?, c.header.stamp),
-                    None => (DamperCommand::default(), s.header.stamp),
+                    None => (DamperCommand::idle_for(cfg.own.damper_type), s.header.stamp),
                 };
                 let record = damper.step(&state_from_wire(s, h), &cmd, h);
                 warn_mismatch(&rt, &damper, &mut warned);

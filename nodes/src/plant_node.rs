@@ -62,9 +62,7 @@ pub async fn run(args: Vec<String>) -> Result<()> {
         ),
     );
     rt.wait_for_readers(&out, cfg.graph.readers(2), t).await?;
-    // The controller and the damper read the car state; /clock has no required reader of
-    // the graph's (the road paces on it, but an outside road may not).
-    rt.wait_for_readers(&clock, cfg.graph.readers(0), t).await?;
+    // /clock is best effort (see clock_qos): no reader of it is waited for.
     rt.wait_for_writers(&roads, 1, t).await?;
     rt.wait_for_writers(&dampers, 1, t).await?;
     rt.log(LogLevel::Info, "graph matched; step 0");

@@ -98,6 +98,83 @@ pub fn extract_config<T: DeserializeOwned + Validate>(
     })
 }
 
+/// Every parameter of a node as (dotted key, value), from its typed parameters.
+pub fn declared_values<T: Serialize>(config: &Config<T>) -> Vec<(String, Value)> {
+    let mut out = Vec::new();
+    for (prefix, value) in [
+        ("", serde_norway::to_value(&config.own)),
+        ("", serde_norway::to_value(&config.shared)),
+        ("graph", serde_norway::to_value(&config.graph)),
+    ] {
+        if let Ok(value) = value {
+            flatten_value(prefix, value, &mut out);
+        }
+    }
+    out
+}
+
+fn flatten_value(prefix: &str, value: Value, out: &mut Vec<(String, Value)>) {
+    match value {
+        Value::Mapping(map) => {
+            for (k, v) in map {
+                if let Value::String(k) = k {
+                    let key = if prefix.is_empty() {
+                        k
+                    } else {
+                        format!("{prefix}.{k}")
+                    };
+                    flatten_value(&key, v, out);
+                }
+            }
+        }
+        leaf => out.push((prefix.to_string(), leaf)),
+    }
+}
+
+/// Publishes this process's node information on `ros_discovery_info` again every second.
+///
+/// ROS 2 tools learn node names from that topic (rmw_dds_common's graph cache), and
+/// ros2-client publishes it only when the process's entities change. Its writer is
+/// transient-local, but a Fast DDS reader that matched after the last change was seen to
+/// go without it for tens of seconds: `ros2 node list` missed our nodes, and rclpy's
+/// parameter clients never found their services. Repeating the same (idempotent) message
+/// closes the gap within a second.
+fn announce_periodically(context: &Context) -> Result<(), NodeError> {
+    use ros2_client::builtin_topics::ros_discovery;
+    let create = |what: &str, e: &dyn std::fmt::Debug| NodeError::Create {
+        what: what.to_string(),
+        message: format!("{e:?}"),
+    };
+    let participant = context.domain_participant();
+    let topic = participant
+        .create_topic(
+            ros_discovery::TOPIC_NAME.to_string(),
+            ros_discovery::TYPE_NAME.to_string(),
+            &ros_discovery::QOS_PUB,
+            rustdds::TopicKind::NoKey,
+        )
+        .map_err(|e| create("the ros_discovery_info topic", &e))?;
+    let publisher = participant
+        .create_publisher(&ros_discovery::QOS_PUB)
+        .map_err(|e| create("a ros_discovery_info publisher", &e))?;
+    let writer = publisher
+        .create_datawriter_no_key_cdr::<ros2_client::entities_info::ParticipantEntitiesInfo>(
+            &topic, None,
+        )
+        .map_err(|e| create("a ros_discovery_info writer", &e))?;
+    let context = context.clone();
+    tokio::spawn(async move {
+        let mut tick = tokio::time::interval(Duration::from_secs(1));
+        loop {
+            tick.tick().await;
+            if let Err(e) = writer.write(context.participant_entities_info(), None) {
+                eprintln!("cannot announce the node on ros_discovery_info: {e:?}");
+            }
+        }
+    });
+    Ok(())
+}
+
 /// Why a node stopped.
 #[derive(Debug, thiserror::Error)]
 pub enum NodeError {
@@ -179,7 +256,7 @@ impl NodeRuntime {
     /// `default_name` (or its `__node` remap), checks them with `check`, and starts the
     /// node with its parameter services on a DDS participant of the environment's domain.
     /// `live` says which keys may be set while it runs.
-    pub fn start<T: DeserializeOwned + Validate + 'static>(
+    pub fn start<T: DeserializeOwned + Serialize + Validate + 'static>(
         default_name: &str,
         args: Vec<String>,
         live: LiveKey,
@@ -204,9 +281,11 @@ impl NodeRuntime {
         let mut options = NodeOptions::new()
             .enable_rosout(true)
             .start_parameter_services(true);
-        for (key, entry) in set.entries() {
-            if let Some(value) = to_parameter(&entry.value) {
-                options = options.declare_parameter(key, value);
+        // Declared from the typed values, so that every parameter has its struct's type
+        // (a double given as `90` on the command line is still a double).
+        for (key, value) in declared_values(&config) {
+            if let Some(value) = to_parameter(&value) {
+                options = options.declare_parameter(&key, value);
             }
         }
         // The validator also sees the declarations at node creation: the run-time rules
@@ -265,6 +344,7 @@ impl NodeRuntime {
             let _ = node.set_parameter("use_sim_time", ParameterValue::Boolean(true));
         }
         running.store(true, Ordering::SeqCst);
+        announce_periodically(&context)?;
         let spinner = node.spinner().map_err(|e| NodeError::Create {
             what: "the node's spinner".into(),
             message: format!("{e:?}"),
@@ -537,11 +617,13 @@ pub fn data_qos() -> QosProfile {
         .durability(Durability::Volatile)
 }
 
-/// The QoS of `/clock`: reliable, keep last 1 (compatible with ROS's best-effort clock
-/// subscriptions too).
+/// The QoS of `/clock`: best effort, keep last 1, volatile, as ROS's own clock QoS. Sim
+/// time is a "latest value" signal: a reader that stalls (a paused `ros2 topic echo`) must
+/// not hold the plant back, and RustDDS would block a reliable writer after 8192
+/// unacknowledged samples whatever its history depth. Readers of `/clock` must ask for
+/// best effort (ROS tools do); nothing in the step protocol depends on every sample.
 pub fn clock_qos() -> QosProfile {
-    QosProfile::publisher_default()
-        .reliability_reliable(WhenFull::DEFAULT)
+    QosProfile::subscription_default()
         .history(History::KeepLast { depth: 1 })
         .durability(Durability::Volatile)
 }

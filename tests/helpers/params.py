@@ -3,6 +3,8 @@ PyYAML so that the tests take their expected values from the same files as the n
 
 from __future__ import annotations
 
+import copy
+import functools
 from pathlib import Path
 
 import yaml
@@ -10,11 +12,17 @@ import yaml
 PARAMS_DIR = Path(__file__).resolve().parents[2] / "params"
 
 
-def section(file: str, node: str) -> dict:
-    """The `ros__parameters` mapping of `node` in params/`file`."""
+@functools.lru_cache(maxsize=None)
+def _load(file: str, mtime_ns: int) -> dict:
     with open(PARAMS_DIR / file) as f:
-        doc = yaml.safe_load(f)
-    return doc[node]["ros__parameters"]
+        return yaml.safe_load(f)
+
+
+def section(file: str, node: str) -> dict:
+    """The `ros__parameters` mapping of `node` in params/`file` (a copy; the parsed file
+    is cached as long as it is not modified)."""
+    doc = _load(file, (PARAMS_DIR / file).stat().st_mtime_ns)
+    return copy.deepcopy(doc[node]["ros__parameters"])
 
 
 def value(file: str, node: str, dotted: str):

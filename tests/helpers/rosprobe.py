@@ -34,6 +34,16 @@ def deep_qos(depth: int = PROBE_DEPTH) -> QoSProfile:
     )
 
 
+def best_effort_qos(depth: int = 10) -> QoSProfile:
+    """Best effort, volatile, KEEP_LAST `depth`: a reader that never holds a writer back."""
+    return QoSProfile(
+        reliability=ReliabilityPolicy.BEST_EFFORT,
+        durability=DurabilityPolicy.VOLATILE,
+        history=HistoryPolicy.KEEP_LAST,
+        depth=depth,
+    )
+
+
 class Ros:
     """One rclpy Context on `domain`, its nodes and one executor."""
 

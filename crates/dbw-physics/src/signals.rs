@@ -82,6 +82,22 @@ pub struct DamperCommand {
     pub desired_force_n: f64,
 }
 
+impl DamperCommand {
+    /// A zero demand of the kind `damper` takes (what a drive holds before its first
+    /// command arrives).
+    pub fn idle_for(damper: DamperKind) -> DamperCommand {
+        DamperCommand {
+            kind: match damper {
+                DamperKind::Passive => CommandKind::None,
+                DamperKind::Mrd => CommandKind::Current,
+                DamperKind::Fd => CommandKind::Pressure,
+            },
+            desired_force_n: f64::NAN,
+            ..Default::default()
+        }
+    }
+}
+
 /// The damper at step k (damper → plant).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct DamperOutput {

@@ -41,7 +41,10 @@ fn messages(n: u64) -> Vec<Vec<u8>> {
 }
 
 fn main() -> std::process::ExitCode {
-    let n: u64 = std::env::args().nth(1).and_then(|a| a.parse().ok()).unwrap_or(300_000);
+    let n: u64 = std::env::args()
+        .nth(1)
+        .and_then(|a| a.parse().ok())
+        .unwrap_or(300_000);
     let data = messages(n);
     let bytes: usize = data.iter().map(Vec::len).sum();
     let dir = std::env::temp_dir().join(format!("dbw-bench-recorder-{}", std::process::id()));
@@ -53,14 +56,21 @@ fn main() -> std::process::ExitCode {
     let result = (|| -> Result<(f64, f64), Box<dyn std::error::Error>> {
         // Direct: the mcap crate with pre-serialised bytes.
         let t0 = Instant::now();
-        let file = std::io::BufWriter::with_capacity(1 << 16, std::fs::File::create(dir.join("direct.mcap"))?);
+        let file = std::io::BufWriter::with_capacity(
+            1 << 16,
+            std::fs::File::create(dir.join("direct.mcap"))?,
+        );
         let mut w = mcap::WriteOptions::new()
             .profile("ros2")
             .compression(Some(mcap::Compression::Zstd))
             .compression_threads(1)
             .chunk_size(Some(1 << 20))
             .create(file)?;
-        let schema = w.add_schema(&CarState::type_name(), "ros2msg", CarState::schema_text().as_bytes())?;
+        let schema = w.add_schema(
+            &CarState::type_name(),
+            "ros2msg",
+            CarState::schema_text().as_bytes(),
+        )?;
         let channel = w.add_channel(schema, "/car_state", "cdr", &BTreeMap::new())?;
         for (k, d) in data.iter().enumerate() {
             let t = k as u64 * 1_000_000;

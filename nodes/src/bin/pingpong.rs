@@ -25,7 +25,7 @@ impl dbw_msgs::RosMessage for Float64 {
 }
 
 /// No parameters of its own.
-#[derive(Debug, Clone, Deserialize)]
+#[derive(Debug, Clone, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 struct NoParams {}
 
