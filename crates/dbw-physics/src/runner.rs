@@ -179,10 +179,39 @@ pub struct RunSummary {
     pub mismatched_commands: u64,
 }
 
+/// Where a run's road samples come from.
+#[derive(Debug, Clone)]
+enum RoadFeed {
+    /// The road block itself.
+    Generator(RoadGenerator),
+    /// Samples made earlier (a recorded road, or one generated once for many runs).
+    Samples(std::sync::Arc<[RoadSample]>, usize),
+}
+
+impl RoadFeed {
+    fn next(&mut self) -> Option<RoadSample> {
+        match self {
+            RoadFeed::Generator(g) => Some(g.next_sample()),
+            RoadFeed::Samples(s, i) => {
+                let sample = s.get(*i).copied();
+                *i += 1;
+                sample
+            }
+        }
+    }
+}
+
+/// The road samples of a scenario, generated once: many runs on the same road (an
+/// optimiser's) can then share them through [`BlockSet::on_road`].
+pub fn road_samples(scenario: &Scenario) -> std::sync::Arc<[RoadSample]> {
+    let mut g = RoadGenerator::new(&scenario.road, scenario.period_s());
+    (0..=scenario.steps()).map(|_| g.next_sample()).collect()
+}
+
 /// The four blocks of a run, stepped one exchange step at a time.
 #[derive(Debug, Clone)]
 pub struct BlockSet {
-    road: RoadGenerator,
+    road: RoadFeed,
     plant: QuarterCar,
     controller: Controller,
     damper: Damper,
@@ -193,33 +222,48 @@ pub struct BlockSet {
 impl BlockSet {
     /// The blocks of `scenario`, at rest at t = 0.
     pub fn new(scenario: &Scenario) -> Self {
-        let h = scenario.period_s();
-        let mut road = RoadGenerator::new(&scenario.road, h);
+        let mut road = RoadGenerator::new(&scenario.road, scenario.period_s());
         let first = road.next_sample();
+        Self::assemble(scenario, RoadFeed::Generator(road), first)
+    }
+
+    /// The blocks of `scenario` on road samples made earlier (`samples[k]` is step k),
+    /// in place of the road block; None if there is no sample.
+    pub fn on_road(scenario: &Scenario, samples: std::sync::Arc<[RoadSample]>) -> Option<Self> {
+        let first = *samples.first()?;
+        Some(Self::assemble(
+            scenario,
+            RoadFeed::Samples(samples, 1),
+            first,
+        ))
+    }
+
+    fn assemble(scenario: &Scenario, road: RoadFeed, first: RoadSample) -> Self {
         BlockSet {
             plant: QuarterCar::at_rest_on(&scenario.vehicle, &first),
             controller: Controller::new(&scenario.controller),
             damper: Damper::new(&scenario.damper),
             road,
             pending_road: first,
-            h,
+            h: scenario.period_s(),
         }
     }
 
-    /// Runs exchange step k (the next one) and returns its record.
-    pub fn step(&mut self) -> StepRecord {
+    /// Runs exchange step k (the next one) and returns its record, or None when the road
+    /// samples have run out.
+    pub fn step(&mut self) -> Option<StepRecord> {
         let road = self.pending_road;
         let state = self.plant.output(&road);
         let command = self.controller.command(&state);
         let damper = self.damper.step(&state, &command, self.h);
         self.plant.advance(&road, &damper, self.h);
-        self.pending_road = self.road.next_sample();
-        StepRecord {
+        self.pending_road = self.road.next()?;
+        Some(StepRecord {
             road,
             state,
             command,
             damper,
-        }
+        })
     }
 
     /// The damper block.
@@ -231,14 +275,44 @@ impl BlockSet {
 /// Runs the blocks over the scenario, handing every step's record to `observer`.
 pub fn run_blocks(
     scenario: &Scenario,
-    mut observer: impl FnMut(&StepRecord),
+    observer: impl FnMut(&StepRecord),
 ) -> Result<RunSummary, SimError> {
     scenario.check()?;
-    let mut blocks = BlockSet::new(scenario);
+    run_block_set(scenario, BlockSet::new(scenario), observer)
+}
+
+/// [`run_blocks`] on road samples made earlier (see [`road_samples`]); they must cover
+/// the run (steps + 1 samples, for the last step's rate).
+pub fn run_blocks_on_road(
+    scenario: &Scenario,
+    samples: std::sync::Arc<[RoadSample]>,
+    observer: impl FnMut(&StepRecord),
+) -> Result<RunSummary, SimError> {
+    scenario.check()?;
+    let needed = scenario.steps() + 1;
+    if (samples.len() as u64) < needed {
+        return Err(SimError::Inconsistent(format!(
+            "{} road samples for a run of {} steps (it needs {needed})",
+            samples.len(),
+            scenario.steps()
+        )));
+    }
+    let blocks = BlockSet::on_road(scenario, samples)
+        .ok_or_else(|| SimError::Inconsistent("no road samples".into()))?;
+    run_block_set(scenario, blocks, observer)
+}
+
+fn run_block_set(
+    scenario: &Scenario,
+    mut blocks: BlockSet,
+    mut observer: impl FnMut(&StepRecord),
+) -> Result<RunSummary, SimError> {
     let mut acc = IndexAccumulator::new(scenario.simulation.settle_time_s);
     let steps = scenario.steps();
     for _ in 0..steps {
-        let rec = blocks.step();
+        let Some(rec) = blocks.step() else {
+            return Err(SimError::Inconsistent("the road samples ran out".into()));
+        };
         check_finite(&rec)?;
         acc.add(&rec.state, &rec.damper);
         observer(&rec);

@@ -78,3 +78,36 @@ fn seeded_runs_reproduce_their_golden_indices() {
         }
     }
 }
+
+#[test]
+fn a_road_generated_once_gives_the_same_run_as_the_road_block() {
+    use dbw_physics::runner::{road_samples, run_blocks_on_road};
+    for (damper, law, road) in [("mrd", "fuzzy", "A"), ("fd", "vsc", "B")] {
+        let sc = scenario_with(
+            damper,
+            law,
+            &[("road_generator", &format!("profile:={road}"))],
+            6.0,
+        );
+        let mut direct = Vec::new();
+        let a = run_blocks(&sc, |r| direct.push(*r)).expect("runs");
+        let samples = road_samples(&sc);
+        let mut reused = Vec::new();
+        let b = run_blocks_on_road(&sc, samples.clone(), |r| reused.push(*r)).expect("runs");
+        assert_eq!(a, b, "{damper} {law} road {road}: summaries differ");
+        // Debug text compares NaN (the fuzzy law's desired force) as equal, and prints
+        // floats exactly.
+        assert_eq!(direct.len(), reused.len());
+        for (k, (x, y)) in direct.iter().zip(&reused).enumerate() {
+            assert!(
+                format!("{x:?}") == format!("{y:?}"),
+                "{damper} {law} road {road}: step {k} differs"
+            );
+        }
+        let short = std::sync::Arc::from(&samples[..100]);
+        assert!(
+            run_blocks_on_road(&sc, short, |_| {}).is_err(),
+            "too few samples must be refused"
+        );
+    }
+}
