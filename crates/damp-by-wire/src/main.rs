@@ -5,6 +5,7 @@ mod bench;
 mod characteristics;
 mod coupling;
 mod graph_report;
+mod identify;
 mod plot;
 mod scenario_args;
 mod simulate;
@@ -35,6 +36,8 @@ enum Command {
     BagRecover(bag_cmd::BagRecoverArgs),
     /// Prints a graph run's indices (the plant's file) with its scenario, like simulate.
     GraphReport(graph_report::GraphReportArgs),
+    /// Fits the MRD or FD model to measured bench data and validates it on held-out tests.
+    Identify(identify::IdentifyArgs),
 }
 
 fn run(cli: Cli) -> anyhow::Result<()> {
@@ -46,6 +49,7 @@ fn run(cli: Cli) -> anyhow::Result<()> {
         Command::GraphReport(args) => graph_report::run(&args),
         Command::BagInfo(args) => bag_cmd::info(&args),
         Command::BagRecover(args) => bag_cmd::recover(&args),
+        Command::Identify(args) => identify::run(&args),
     }
 }
 

@@ -1,0 +1,250 @@
+//! The paper's MRD model (eq 1-2) as the simulator runs it: [`dbw_physics::damper::MrdModel`]
+//! with its current dependence α(i) = α0 + α1·i, c0(i) = c00 + c01·i, k0(i) = k00 + k01·i,
+//! and one Bouc-Wen shape for all currents, fitted jointly over every training test.
+//!
+//! The bench tests run at a constant coil current, so the coil's first-order lag has
+//! settled before the first sample and the actual current is the set one throughout.
+//!
+//! The Bouc-Wen gain α and the scale of z are redundant (z → s·z, α → α/s, A → s·A,
+//! β, γ → β/s^n, γ/s^n give the same force), so the fit ties A = β + γ: |z| ≤ 1 and α is
+//! the yield force in N, as in `params/damper.yaml`. The shape is searched as A, the
+//! fraction β/A and n; β = (β/A)·A and γ = A − β are reported and written.
+
+use dbw_physics::damper::MrdModel;
+use dbw_physics::params::{BoucWenParams, MrdParams};
+
+use crate::data::{Family, Test};
+use crate::model::{
+    Basis, FileKey, ForceModel, MAX_STEP_STIFFNESS, ParamSpec, Scale, integrate_z, tied_bouc_wen,
+};
+
+/// Index of α0 [N].
+pub const ALPHA0: usize = 0;
+/// Index of α1 [N/A].
+pub const ALPHA1: usize = 1;
+/// Index of c00 [N s/m].
+pub const C00: usize = 2;
+/// Index of c01 [N s/(m A)].
+pub const C01: usize = 3;
+/// Index of k00 [N/m].
+pub const K00: usize = 4;
+/// Index of k01 [N/(m A)].
+pub const K01: usize = 5;
+/// Index of f0 [N].
+pub const F0: usize = 6;
+/// Index of A [1/m].
+pub const A: usize = 7;
+/// Index of β/A [-].
+pub const BETA_FRACTION: usize = 8;
+/// Index of n [-].
+pub const N: usize = 9;
+
+/// The coil values the simulator needs but the bench fit does not touch (constant current).
+const COIL_TIME_CONSTANT_S: f64 = 0.010;
+const MAX_CURRENT_A: f64 = 2.0;
+const SUPPLY_VOLTAGE_V: f64 = 12.0;
+
+/// The MRD of eq 1-2 with linear current dependence.
+#[derive(Debug, Clone)]
+pub struct MrdIdent {
+    params: Vec<ParamSpec>,
+    max_step: f64,
+}
+
+impl Default for MrdIdent {
+    fn default() -> Self {
+        Self::new()
+    }
+}
+
+impl MrdIdent {
+    /// The model with the project's bounds. The bounds keep every value inside what
+    /// `MrdParams`'s checks accept (α, c ≥ 0, k00 ≥ 0, −γ < β ≤ γ, 1 ≤ n), so that any fit
+    /// can be written as a parameter file.
+    pub fn new() -> Self {
+        let params = vec![
+            ParamSpec::new("hysteretic_force_n_at_0a", "N", 0.0, 5000.0, Scale::Linear),
+            ParamSpec::new(
+                "hysteretic_force_n_per_a",
+                "N/A",
+                0.0,
+                10000.0,
+                Scale::Linear,
+            ),
+            ParamSpec::new(
+                "viscous_damping_n_s_per_m_at_0a",
+                "N s/m",
+                0.0,
+                50000.0,
+                Scale::Linear,
+            ),
+            ParamSpec::new(
+                "viscous_damping_n_s_per_m_per_a",
+                "N s/(m A)",
+                0.0,
+                100000.0,
+                Scale::Linear,
+            ),
+            ParamSpec::new(
+                "stiffness_n_per_m_at_0a",
+                "N/m",
+                0.0,
+                100000.0,
+                Scale::Linear,
+            ),
+            ParamSpec::new(
+                "stiffness_n_per_m_per_a",
+                "N/(m A)",
+                -100000.0,
+                100000.0,
+                Scale::Linear,
+            ),
+            ParamSpec::new("gas_force_n", "N", -1000.0, 1000.0, Scale::Linear),
+            // Pre-yield strokes from 0.05 mm to 10 mm.
+            ParamSpec::new("bouc_wen.a_per_m", "1/m", 100.0, 20000.0, Scale::Log),
+            // β ≤ γ (dissipative, bounded) is β/A ≤ 0.5 when A = β + γ; β > −γ holds for any
+            // β/A < 1. Below −4 the unloading branch would be nine times stiffer than A.
+            ParamSpec::new("bouc_wen.beta_fraction", "-", -1.0, 0.5, Scale::Linear),
+            ParamSpec::new("bouc_wen.n", "-", 1.0, 4.0, Scale::Linear),
+        ];
+        MrdIdent {
+            params,
+            max_step: MAX_STEP_STIFFNESS,
+        }
+    }
+
+    /// The same model integrated with another sub-step bound (for convergence checks).
+    pub fn with_max_step(mut self, max_step: f64) -> Self {
+        self.max_step = max_step;
+        self
+    }
+
+    /// The Bouc-Wen shape of `p` (A = β + γ).
+    pub fn bouc_wen_params(p: &[f64]) -> BoucWenParams {
+        tied_bouc_wen(p[A], p[BETA_FRACTION], p[N])
+    }
+
+    /// The simulator's parameter struct for `p`.
+    pub fn mrd_params(p: &[f64]) -> MrdParams {
+        MrdParams {
+            hysteretic_force_n_at_0a: p[ALPHA0],
+            hysteretic_force_n_per_a: p[ALPHA1],
+            viscous_damping_n_s_per_m_at_0a: p[C00],
+            viscous_damping_n_s_per_m_per_a: p[C01],
+            stiffness_n_per_m_at_0a: p[K00],
+            stiffness_n_per_m_per_a: p[K01],
+            gas_force_n: p[F0],
+            bouc_wen: Self::bouc_wen_params(p),
+            coil_time_constant_s: COIL_TIME_CONSTANT_S,
+            max_current_a: MAX_CURRENT_A,
+            supply_voltage_v: SUPPLY_VOLTAGE_V,
+        }
+    }
+
+    fn z_trace(&self, p: &[f64], test: &Test, end: usize) -> Vec<f64> {
+        let params = Self::mrd_params(p);
+        let model = MrdModel::new(&params);
+        integrate_z(model.bouc_wen(), &params.bouc_wen, test, end, self.max_step)
+    }
+}
+
+impl ForceModel for MrdIdent {
+    fn name(&self) -> &str {
+        "mrd"
+    }
+
+    fn params(&self) -> &[ParamSpec] {
+        &self.params
+    }
+
+    fn accepts(&self, test: &Test) -> bool {
+        test.family == Family::Mrd && test.current_a().is_some()
+    }
+
+    fn simulate(&self, p: &[f64], test: &Test, end: usize) -> Vec<f64> {
+        let params = Self::mrd_params(p);
+        let model = MrdModel::new(&params);
+        let i = test.current_a().unwrap_or(0.0);
+        let z = integrate_z(model.bouc_wen(), &params.bouc_wen, test, end, self.max_step);
+        z.iter()
+            .enumerate()
+            .map(|(k, &zk)| model.force(test.displacement_m[k], test.velocity_m_s[k], zk, i))
+            .collect()
+    }
+
+    fn linear_params(&self) -> Vec<usize> {
+        vec![ALPHA0, ALPHA1, C00, C01, K00, K01, F0]
+    }
+
+    fn basis(&self, p: &[f64], test: &Test, end: usize) -> Option<Basis> {
+        // Eq 1 term by term, as MrdModel::force adds them (a test checks the two agree).
+        let i = test.current_a()?;
+        let z = self.z_trace(p, test, end);
+        let n = z.len();
+        let x = &test.displacement_m[..n];
+        let v = &test.velocity_m_s[..n];
+        let columns = vec![
+            z.clone(),
+            z.iter().map(|zk| i * zk).collect(),
+            v.to_vec(),
+            v.iter().map(|vk| i * vk).collect(),
+            x.to_vec(),
+            x.iter().map(|xk| i * xk).collect(),
+            vec![1.0; n],
+        ];
+        Some(Basis {
+            columns,
+            rest: vec![0.0; n],
+        })
+    }
+
+    fn derived(&self, p: &[f64]) -> Vec<(String, String, f64)> {
+        let bw = Self::bouc_wen_params(p);
+        vec![
+            ("bouc_wen.beta_per_m".into(), "1/m".into(), bw.beta_per_m),
+            ("bouc_wen.gamma_per_m".into(), "1/m".into(), bw.gamma_per_m),
+            ("pre_yield_stroke_mm".into(), "mm".into(), 1e3 / bw.a_per_m),
+        ]
+    }
+
+    fn file_keys(&self, p: &[f64]) -> Vec<FileKey> {
+        let bw = Self::bouc_wen_params(p);
+        let key = |key: &str, value: f64, comment: &str| FileKey {
+            key: format!("mrd.{key}"),
+            value,
+            comment: comment.into(),
+        };
+        vec![
+            key(
+                "hysteretic_force_n_at_0a",
+                p[ALPHA0],
+                "alpha0 [N]: yield force at 0 A (|z| <= 1).",
+            ),
+            key(
+                "hysteretic_force_n_per_a",
+                p[ALPHA1],
+                "alpha1 [N/A]: its growth with current.",
+            ),
+            key(
+                "viscous_damping_n_s_per_m_at_0a",
+                p[C00],
+                "c00 [N s/m]: post-yield viscous slope at 0 A.",
+            ),
+            key(
+                "viscous_damping_n_s_per_m_per_a",
+                p[C01],
+                "c01 [N s/(m A)]: its growth with current.",
+            ),
+            key("stiffness_n_per_m_at_0a", p[K00], "k00 [N/m]."),
+            key("stiffness_n_per_m_per_a", p[K01], "k01 [N/(m A)]."),
+            key(
+                "bouc_wen.a_per_m",
+                bw.a_per_m,
+                "A [1/m] = beta + gamma, so |z| <= 1; 1/A is the pre-yield stroke.",
+            ),
+            key("bouc_wen.beta_per_m", bw.beta_per_m, "beta [1/m]."),
+            key("bouc_wen.gamma_per_m", bw.gamma_per_m, "gamma [1/m]."),
+            key("bouc_wen.n", bw.n, "n [-]."),
+        ]
+    }
+}
