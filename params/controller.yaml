@@ -9,7 +9,7 @@ controller:
     # BIG of Table 1 for the MRD [A]: the paper's i_max = 2 A.
     max_current_a: 2.0
     # BIG for the FD [Pa]: the supply pressure, the most eq 9 can give.
-    max_pressure_pa: 3.0e6
+    max_pressure_pa: 1.0e6
     # The passive law's constant commands [A], [Pa].
     passive_current_a: 0.0
     passive_pressure_pa: 0.0
@@ -21,10 +21,10 @@ controller:
       # The controller's calibration of the damper, used to turn the force of eq 10 into
       # a current or a pressure. They equal the damper's own parameters (damper.yaml);
       # a test keeps the two files in step.
-      mrd_force_n_at_0a: 100.0
-      mrd_force_n_per_a: 1000.0
-      mrd_viscous_n_s_per_m_at_0a: 600.0
-      mrd_viscous_n_s_per_m_per_a: 1200.0
+      mrd_force_n_at_0a: 10.0
+      mrd_force_n_per_a: 70.0
+      mrd_viscous_n_s_per_m_at_0a: 250.0
+      mrd_viscous_n_s_per_m_per_a: 750.0
       # mu * pads * piston area [N/Pa].
       fd_force_n_per_pa: 4.949e-4
     fuzzy:

@@ -11,29 +11,33 @@ damper:
       # Linear damping coefficient c [N s/m]; the Table 2 optimisation replaces it.
       damping_n_s_per_m: 1500.0
     mrd:
-      # alpha(i) = alpha0 + alpha1 i [N] with z dimensionless and |z| <= 1: the yield force.
-      # Scaled to the paper's Fig 6 (about 1 kN at 0.6 A, 1.5 Hz) and to the measured MR
-      # damper of shared/data/utfsm-mr-damper (about 200 N at 0 A, 1.5 kN at 1 A at
-      # 60-80 mm/s); linear in current as in Spencer et al. (1997).
-      hysteretic_force_n_at_0a: 100.0
-      hysteretic_force_n_per_a: 1000.0
-      # c0(i) = c00 + c01 i [N s/m]: the post-yield viscous slope, growing with current as
-      # in Spencer et al. (1997); 600 N s/m at 0 A is a soft off-state for comfort.
-      viscous_damping_n_s_per_m_at_0a: 600.0
-      viscous_damping_n_s_per_m_per_a: 1200.0
+      # alpha(i) = alpha0 + alpha1 i [N] (z dimensionless): the yield force; c0(i) = c00 + c01 i
+      # [N s/m]: the post-yield viscous slope; both linear in current as in Spencer et al.
+      # (1997). Sized for this car, not for a test rig: at the fuzzy controller's mid current
+      # (1 A) the damper is close to the comfort-optimal passive damper (about 1 kN s/m),
+      # at 0 A soft (250 N s/m) and at 2 A stiff (1.75 kN s/m), with the yield force a small
+      # part of the force, in the proportion of the measured MR damper's fit
+      # (damp-by-wire identify on data/utfsm-mr-damper: c0/alpha about 12 s/m). The paper's
+      # Fig 6 scale (about 1 kN at 0.6 A) over-damps this car at the controller's mid
+      # current; see docs/model-choices.md.
+      hysteretic_force_n_at_0a: 10.0
+      hysteretic_force_n_per_a: 70.0
+      viscous_damping_n_s_per_m_at_0a: 250.0
+      viscous_damping_n_s_per_m_per_a: 750.0
       # k0(i) [N/m]: the gas accumulator's stiffness, independent of current.
       stiffness_n_per_m_at_0a: 2000.0
       stiffness_n_per_m_per_a: 0.0
       # f0 [N]: the accumulator's force (about 20 bar on an 11 mm rod).
       gas_force_n: 200.0
       bouc_wen:
-        # A = beta + gamma, so |z| <= 1; 1/A = 2 mm of pre-yield stroke, which makes the
-        # low-velocity hysteresis visible at the paper's 1.5 Hz bench test.
-        a_per_m: 500.0
-        beta_per_m: 250.0
-        gamma_per_m: 250.0
-        # n = 2 (Spencer et al. 1997).
-        n: 2.0
+        # The shape identified from the measured MR damper (damp-by-wire identify --model
+        # mrd, current rule): A = 6850 /m (0.146 mm of pre-yield stroke), beta = -A,
+        # gamma = 2A (so A = beta + gamma and |z| <= 1), n = 1. Stable with RK4 at 0.1 ms up
+        # to about 1.3 m/s of stroke velocity.
+        a_per_m: 6850.0
+        beta_per_m: -6850.0
+        gamma_per_m: 13700.0
+        n: 1.0
       # The paper: first order, 10 ms (Carlson et al. 1996).
       coil_time_constant_s: 0.010
       # The paper: a 12 V, 2 A supply (24 W); i_max = 2 A.
@@ -44,8 +48,8 @@ damper:
       friction_coefficient: 0.35
       # Two diametrically opposed pistons carry the pads (the paper's Fig 2).
       pad_count: 2
-      # 30 mm pistons [m^2]: with mu and 30 bar the sliding force reaches about 1.5 kN,
-      # the MRD's range at 1-2 A.
+      # 30 mm pistons [m^2]: with mu and the 10 bar supply the sliding force reaches about
+      # 0.5 kN, which is what this car can use: more friction locks the suspension.
       pad_piston_area_m2: 7.07e-4
       bouc_wen:
         # A = beta + gamma, |z| <= 1; 1/A = 0.5 mm of pre-sliding stroke (pad and
@@ -57,12 +61,11 @@ damper:
       # linearised or nonlinear.
       drive: linearised
       supply:
-        # Nominal supply pressure [Pa]: 30 bar (the paper's bench test used 10 bar; the car
-        # needs the larger force).
-        pressure_pa: 3.0e6
-        # Fixed-displacement pump, 10 L/min [m^3/s]: at 30 bar it delivers the paper's
+        # Nominal supply pressure [Pa]: the paper's 10 bar (its bench test).
+        pressure_pa: 1.0e6
+        # Fixed-displacement pump, 30 L/min [m^3/s]: at 10 bar it delivers the paper's
         # "about 500 W per damper".
-        pump_flow_m3_per_s: 1.667e-4
+        pump_flow_m3_per_s: 5.0e-4
       valve:
         # Bore D [m] and underlap u [m] of a small proportional valve.
         bore_diameter_m: 0.005
@@ -83,11 +86,11 @@ damper:
         bulk_modulus_pa: 2.0e8
         # Actuator chamber and the line through the rod [m^3]: chosen so that the
         # nonlinear actuator node linearised at mid-spool has the paper's 40 ms time
-        # constant with the valve above (a test checks it).
-        actuator_volume_m3: 6.0e-5
+        # constant with the valve above at 10 bar (a test checks it).
+        actuator_volume_m3: 1.04e-4
         # Supply line between pump and valve [m^3].
         supply_line_volume_m3: 2.0e-5
         # Relief valve [m^3/(s Pa)]: the whole pump flow passes at 2 bar above cracking.
-        relief_gain_m3_per_s_per_pa: 8.335e-10
+        relief_gain_m3_per_s_per_pa: 2.5e-9
         # Below 0.01 bar of pressure difference the orifice flow is taken as laminar.
         laminar_transition_pa: 1000.0

@@ -9,6 +9,7 @@ mod identify;
 mod plot;
 mod scenario_args;
 mod simulate;
+mod table2;
 
 use clap::{Parser, Subcommand};
 
@@ -34,6 +35,8 @@ enum Command {
     BagInfo(bag_cmd::BagInfoArgs),
     /// Rebuilds a bag whose recorder was killed (summary, indexes, metadata.yaml).
     BagRecover(bag_cmd::BagRecoverArgs),
+    /// The paper's Table 2 with its optimisation, beside the paper's numbers.
+    Table2(table2::Table2Args),
     /// Prints a graph run's indices (the plant's file) with its scenario, like simulate.
     GraphReport(graph_report::GraphReportArgs),
     /// Fits the MRD or FD model to measured bench data and validates it on held-out tests.
@@ -47,6 +50,7 @@ fn run(cli: Cli) -> anyhow::Result<()> {
         Command::Bench(args) => bench::run(&args),
         Command::Coupling(args) => coupling::run(&args),
         Command::GraphReport(args) => graph_report::run(&args),
+        Command::Table2(args) => table2::run(&args),
         Command::BagInfo(args) => bag_cmd::info(&args),
         Command::BagRecover(args) => bag_cmd::recover(&args),
         Command::Identify(args) => identify::run(&args),

@@ -105,6 +105,34 @@ fn replace_line(text: &str, from: &str, to: &str) -> String {
     edit_line(text, from, Some(to))
 }
 
+/// [`replace_line`] for the first line starting with `from` after the line starting with
+/// `section` (e.g. the `mrd:` section's `n:`, which the `fd:` section has too). Panics if
+/// there is none, so that a change of the project's files shows up here.
+fn replace_in_section(text: &str, section: &str, from: &str, to: &str) -> String {
+    let mut out = String::new();
+    let mut in_section = false;
+    let mut done = false;
+    for line in text.lines() {
+        if line.trim_start().starts_with(section) {
+            in_section = true;
+        }
+        if in_section && !done && line.trim_start().starts_with(from) {
+            let indent = &line[..line.len() - line.trim_start().len()];
+            for new_line in to.lines() {
+                out.push_str(indent);
+                out.push_str(new_line);
+                out.push('\n');
+            }
+            done = true;
+            continue;
+        }
+        out.push_str(line);
+        out.push('\n');
+    }
+    assert!(done, "no line starting with `{from}` after `{section}` in the parameter file");
+    out
+}
+
 fn delete_line(text: &str, from: &str) -> String {
     edit_line(text, from, None)
 }
@@ -219,7 +247,7 @@ fn typo_in_a_quarter_car_key_is_an_unknown_key() {
 fn unknown_nested_key_is_reported_with_its_dotted_name() {
     let dir = TempDir::new("nested_unknown_key");
     // Keep `n` and add `nn` beside it, in the MRD's Bouc-Wen section.
-    let text = replace_line(&real("damper.yaml"), "n: 2.0", "n: 2.0\nnn: 2.0");
+    let text = replace_in_section(&real("damper.yaml"), "mrd:", "n: 1.0", "n: 1.0\nnn: 2.0");
     let file = dir.write("damper.yaml", &text);
     let err = expect_err(load_own::<DamperParams>(
         node::DAMPER,
@@ -288,7 +316,7 @@ fn unknown_key_blames_the_file_that_set_it() {
 #[test]
 fn unknown_key_message_states_the_allowed_keys_once() {
     let dir = TempDir::new("unknown_key_expected_text");
-    let text = replace_line(&real("damper.yaml"), "n: 2.0", "n: 2.0\nnn: 2.0");
+    let text = replace_in_section(&real("damper.yaml"), "mrd:", "n: 1.0", "n: 1.0\nnn: 2.0");
     let file = dir.write("damper.yaml", &text);
     let err = expect_err(load_own::<DamperParams>(
         node::DAMPER,
@@ -388,7 +416,7 @@ fn negative_mass_is_out_of_range() {
 #[test]
 fn bouc_wen_exponent_below_one_is_out_of_range() {
     let dir = TempDir::new("bouc_wen_n");
-    let text = replace_line(&real("damper.yaml"), "n: 2.0", "n: 0.5");
+    let text = replace_in_section(&real("damper.yaml"), "mrd:", "n: 1.0", "n: 0.5");
     let file = dir.write("damper.yaml", &text);
     let err = expect_err(load_own::<DamperParams>(
         node::DAMPER,

@@ -141,8 +141,16 @@ proptest! {
 fn fuzzy_controller_gives_table_1_at_the_corners() {
     // Table 1: (x neg, ẋ neg) SMALL; (neg, pos) BIG; (pos, neg) BIG; (pos, pos) SMALL;
     // SMALL = 0, BIG = i_max (MRD) or P_max (FD). Inputs beyond the scales saturate.
-    for (damper, big) in [("mrd", 2.0), ("fd", 3.0e6)] {
+    for damper in ["mrd", "fd"] {
         let sc = scenario_with(damper, "fuzzy", &[], 1.0);
+        // BIG is the paper's i_max = 2 A for the MRD and the supply pressure for the FD.
+        let big = if damper == "mrd" {
+            assert_eq!(sc.controller.max_current_a, 2.0);
+            sc.controller.max_current_a
+        } else {
+            assert_eq!(sc.controller.max_pressure_pa, sc.damper.fd.supply.pressure_pa);
+            sc.controller.max_pressure_pa
+        };
         let ctl = Controller::new(&sc.controller);
         let xs = sc.controller.fuzzy.deflection_scale_m;
         let vs = sc.controller.fuzzy.velocity_scale_m_per_s;

@@ -1,0 +1,785 @@
+//! `damp-by-wire table2`: the paper's Table 2, with its optimisation, side by side with the
+//! paper's numbers.
+//!
+//! For every cell (passive, MRD, FD; 50 and 90 km/h; poor road B and good road A) the
+//! parameters that minimise the comfort index σ(ẍ1) are found first, as the paper did, on
+//! a fixed set of training seeds: the passive damping coefficient (golden-section search
+//! on log c), or the fuzzy controller's two normalisation scales (a coarse grid, then
+//! Nelder-Mead on their logarithms). The indices are then measured on held-out seeds the
+//! optimiser never saw. Vehicle, road and damper parameters are the project's, the same for
+//! every cell.
+
+use std::io::Write;
+use std::path::{Path, PathBuf};
+use std::sync::Arc;
+use std::sync::atomic::{AtomicUsize, Ordering};
+
+use anyhow::{Context, Result};
+use clap::Args;
+use dbw_physics::indices::Indices;
+use dbw_physics::runner::{Scenario, road_samples, run_blocks_on_road};
+use dbw_physics::signals::RoadSample;
+use serde::Serialize;
+
+use crate::plot::{Series, line_plot};
+use crate::scenario_args::ScenarioArgs;
+
+/// Flags of `table2`.
+#[derive(Debug, Clone, Args)]
+pub struct Table2Args {
+    /// Held-out seeds per cell for the reported indices.
+    #[arg(long, default_value_t = 5)]
+    pub seeds: u32,
+    /// Training seeds per cell for the optimiser.
+    #[arg(long = "train-seeds", default_value_t = 3)]
+    pub train_seeds: u32,
+    /// Simulated time of each training run [s].
+    #[arg(long = "train-duration-s", default_value_t = 30.0)]
+    pub train_duration_s: f64,
+    /// Simulated time of each held-out run [s].
+    #[arg(long = "duration-s", default_value_t = 60.0)]
+    pub duration_s: f64,
+    /// Write table2.csv, table2.json, the plots and a parameter file per cell here.
+    #[arg(long)]
+    pub out: Option<PathBuf>,
+    /// Print one JSON object instead of the table.
+    #[arg(long)]
+    pub json: bool,
+    /// Worker threads [default: the machine's cores].
+    #[arg(long)]
+    pub threads: Option<usize>,
+}
+
+/// The systems of Table 2.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
+#[serde(rename_all = "lowercase")]
+pub enum System {
+    /// The optimised linear passive damper.
+    Passive,
+    /// The MRD with the fuzzy VSC.
+    Mrd,
+    /// The FD with the fuzzy VSC.
+    Fd,
+}
+
+/// The roads of Table 2.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
+#[serde(rename_all = "lowercase")]
+pub enum Road {
+    /// Road B.
+    Poor,
+    /// Road A.
+    Good,
+}
+
+/// The paper's Table 2: (system, speed, road) → (σ(ẍ1) m/s², σ(x2−z0) mm).
+pub const PAPER: [(System, u32, Road, f64, f64); 12] = [
+    (System::Passive, 50, Road::Poor, 1.40, 2.8),
+    (System::Passive, 90, Road::Poor, 1.82, 3.5),
+    (System::Passive, 50, Road::Good, 0.49, 0.9),
+    (System::Passive, 90, Road::Good, 0.60, 1.1),
+    (System::Mrd, 50, Road::Poor, 0.69, 2.4),
+    (System::Mrd, 90, Road::Poor, 0.73, 3.4),
+    (System::Mrd, 50, Road::Good, 0.36, 0.9),
+    (System::Mrd, 90, Road::Good, 0.48, 1.1),
+    (System::Fd, 50, Road::Poor, 0.65, 3.0),
+    (System::Fd, 90, Road::Poor, 0.65, 4.1),
+    (System::Fd, 50, Road::Good, 0.38, 0.9),
+    (System::Fd, 90, Road::Good, 0.48, 1.1),
+];
+
+/// One row of the output.
+#[derive(Debug, Clone, Serialize)]
+pub struct Cell {
+    /// passive, mrd or fd.
+    pub system: System,
+    /// Speed [km/h].
+    pub speed_kmh: u32,
+    /// poor or good.
+    pub road: Road,
+    /// Mean σ(ẍ1) over the held-out seeds [m/s²].
+    pub comfort_ms2: f64,
+    /// Mean σ(x2 − z0) [mm].
+    pub road_holding_mm: f64,
+    /// Standard deviation of σ(ẍ1) over the held-out seeds [m/s²].
+    pub comfort_spread_ms2: f64,
+    /// Standard deviation of σ(x2 − z0) [mm].
+    pub road_holding_spread_mm: f64,
+    /// Mean r.m.s. travel [mm].
+    pub travel_mm: f64,
+    /// Mean drive power [W].
+    pub power_w: f64,
+    /// The paper's σ(ẍ1) [m/s²].
+    pub paper_comfort_ms2: f64,
+    /// The paper's σ(x2 − z0) [mm].
+    pub paper_road_holding_mm: f64,
+    /// The optimised parameters, name → value.
+    pub optimised: Vec<(String, f64)>,
+    /// Mean training comfort at the optimum [m/s²].
+    pub training_comfort_ms2: f64,
+    /// Runs the optimiser made.
+    pub evaluations: u32,
+}
+
+impl Cell {
+    /// Our semi-active/passive ratio of σ(ẍ1), given the passive cell of the same speed
+    /// and road.
+    fn ratios(&self, passive: &Cell) -> (f64, f64, f64, f64) {
+        (
+            self.comfort_ms2 / passive.comfort_ms2,
+            self.paper_comfort_ms2 / passive.paper_comfort_ms2,
+            self.road_holding_mm / passive.road_holding_mm,
+            self.paper_road_holding_mm / passive.paper_road_holding_mm,
+        )
+    }
+}
+
+/// The overrides that set up a cell.
+fn cell_sets(system: System, speed: u32, road: Road) -> ScenarioArgs {
+    let (damper, controller) = match system {
+        System::Passive => ("passive", "passive"),
+        System::Mrd => ("mrd", "fuzzy"),
+        System::Fd => ("fd", "fuzzy"),
+    };
+    ScenarioArgs {
+        damper: Some(damper.into()),
+        controller: Some(controller.into()),
+        road: Some(match road {
+            Road::Poor => "B".into(),
+            Road::Good => "A".into(),
+        }),
+        speed_kmh: Some(f64::from(speed)),
+        duration_s: None,
+        seed: None,
+        params: Vec::new(),
+        no_default_params: false,
+        params_dir: None,
+        set: Vec::new(),
+    }
+}
+
+/// The optimised variables of a system: (key under its node, lower, upper bound).
+fn variables(system: System) -> Vec<(&'static str, f64, f64)> {
+    match system {
+        System::Passive => vec![("damper.passive.damping_n_s_per_m", 300.0, 8000.0)],
+        System::Mrd | System::Fd => vec![
+            ("controller.fuzzy.deflection_scale_m", 5e-4, 0.2),
+            ("controller.fuzzy.velocity_scale_m_per_s", 5e-3, 3.0),
+        ],
+    }
+}
+
+/// Sets the variables of a scenario (the keys are `node.key`).
+fn apply(scenario: &mut Scenario, keys: &[(&str, f64, f64)], x: &[f64]) {
+    for ((key, _, _), v) in keys.iter().zip(x) {
+        match *key {
+            "damper.passive.damping_n_s_per_m" => scenario.damper.passive.damping_n_s_per_m = *v,
+            "controller.fuzzy.deflection_scale_m" => scenario.controller.fuzzy.deflection_scale_m = *v,
+            "controller.fuzzy.velocity_scale_m_per_s" => {
+                scenario.controller.fuzzy.velocity_scale_m_per_s = *v
+            }
+            other => unreachable!("no such optimised variable {other}"),
+        }
+    }
+}
+
+/// A cell's runs on fixed roads.
+struct Runner {
+    base: Scenario,
+    train: Vec<(Scenario, Arc<[RoadSample]>)>,
+    keys: Vec<(&'static str, f64, f64)>,
+    evaluations: u32,
+}
+
+impl Runner {
+    fn new(args: &Table2Args, system: System, speed: u32, road: Road) -> Result<Runner> {
+        let base = cell_sets(system, speed, road).scenario()?;
+        let train = (0..args.train_seeds)
+            .map(|i| {
+                let mut sc = base.clone();
+                sc.road.seed = 1 + u64::from(i);
+                sc.simulation.duration_s = args.train_duration_s;
+                let road = road_samples(&sc);
+                (sc, road)
+            })
+            .collect();
+        Ok(Runner {
+            base,
+            train,
+            keys: variables(system),
+            evaluations: 0,
+        })
+    }
+
+    /// Mean training comfort at the log-space point `u`.
+    fn cost(&mut self, u: &[f64]) -> f64 {
+        let x: Vec<f64> = u.iter().map(|v| v.exp()).collect();
+        let mut total = 0.0;
+        for (sc, road) in &self.train {
+            let mut sc = sc.clone();
+            apply(&mut sc, &self.keys, &x);
+            self.evaluations += 1;
+            total += match run_blocks_on_road(&sc, road.clone(), |_| {}) {
+                Ok(s) => s.indices.comfort_ms2,
+                // A diverging setting is no candidate.
+                Err(_) => f64::INFINITY,
+            };
+        }
+        total / self.train.len() as f64
+    }
+
+    fn bounds(&self) -> Vec<(f64, f64)> {
+        self.keys.iter().map(|(_, lo, hi)| (lo.ln(), hi.ln())).collect()
+    }
+}
+
+/// Golden-section search of a unimodal cost on [a, b].
+fn golden(mut f: impl FnMut(f64) -> f64, mut a: f64, mut b: f64, iterations: u32) -> (f64, f64) {
+    let r = (5f64.sqrt() - 1.0) / 2.0;
+    let mut c = b - r * (b - a);
+    let mut d = a + r * (b - a);
+    let (mut fc, mut fd) = (f(c), f(d));
+    for _ in 0..iterations {
+        if fc < fd {
+            b = d;
+            d = c;
+            fd = fc;
+            c = b - r * (b - a);
+            fc = f(c);
+        } else {
+            a = c;
+            c = d;
+            fc = fd;
+            d = a + r * (b - a);
+            fd = f(d);
+        }
+    }
+    if fc < fd { (c, fc) } else { (d, fd) }
+}
+
+/// Nelder-Mead from `start` with initial step `step`, kept inside `bounds`.
+fn nelder_mead(
+    mut f: impl FnMut(&[f64]) -> f64,
+    start: &[f64],
+    step: f64,
+    bounds: &[(f64, f64)],
+    iterations: u32,
+) -> (Vec<f64>, f64) {
+    let clamp = |x: Vec<f64>| -> Vec<f64> {
+        x.iter()
+            .zip(bounds)
+            .map(|(v, (lo, hi))| v.clamp(*lo, *hi))
+            .collect()
+    };
+    let n = start.len();
+    let mut simplex: Vec<(Vec<f64>, f64)> = Vec::with_capacity(n + 1);
+    simplex.push((start.to_vec(), f(start)));
+    for i in 0..n {
+        let mut x = start.to_vec();
+        x[i] += step;
+        let x = clamp(x);
+        let fx = f(&x);
+        simplex.push((x, fx));
+    }
+    for _ in 0..iterations {
+        simplex.sort_by(|a, b| a.1.total_cmp(&b.1));
+        let worst = simplex[n].clone();
+        let centroid: Vec<f64> = (0..n)
+            .map(|j| simplex[..n].iter().map(|(x, _)| x[j]).sum::<f64>() / n as f64)
+            .collect();
+        let along = |t: f64| -> Vec<f64> {
+            clamp(
+                centroid
+                    .iter()
+                    .zip(&worst.0)
+                    .map(|(c, w)| c + t * (c - w))
+                    .collect(),
+            )
+        };
+        let reflected = along(1.0);
+        let fr = f(&reflected);
+        if fr < simplex[0].1 {
+            let expanded = along(2.0);
+            let fe = f(&expanded);
+            simplex[n] = if fe < fr { (expanded, fe) } else { (reflected, fr) };
+        } else if fr < simplex[n - 1].1 {
+            simplex[n] = (reflected, fr);
+        } else {
+            let contracted = along(-0.5);
+            let fc = f(&contracted);
+            if fc < worst.1 {
+                simplex[n] = (contracted, fc);
+            } else {
+                let best = simplex[0].0.clone();
+                for s in simplex.iter_mut().skip(1) {
+                    let x: Vec<f64> = s.0.iter().zip(&best).map(|(v, b)| b + 0.5 * (v - b)).collect();
+                    let fx = f(&x);
+                    *s = (x, fx);
+                }
+            }
+        }
+    }
+    simplex.sort_by(|a, b| a.1.total_cmp(&b.1));
+    simplex.swap_remove(0)
+}
+
+/// Optimises one cell and measures it on the held-out seeds.
+fn run_cell(args: &Table2Args, system: System, speed: u32, road: Road) -> Result<(Cell, Scenario)> {
+    let mut runner = Runner::new(args, system, speed, road)?;
+    let bounds = runner.bounds();
+    let (u, training) = if bounds.len() == 1 {
+        let (lo, hi) = bounds[0];
+        let (u, f) = golden(|u| runner.cost(&[u]), lo, hi, 18);
+        (vec![u], f)
+    } else {
+        // A coarse grid finds the basin; Nelder-Mead refines it.
+        let mut best = (vec![0.0; bounds.len()], f64::INFINITY);
+        let grid = 5;
+        for i in 0..grid {
+            for j in 0..grid {
+                let u = vec![
+                    bounds[0].0 + (bounds[0].1 - bounds[0].0) * (i as f64 + 0.5) / grid as f64,
+                    bounds[1].0 + (bounds[1].1 - bounds[1].0) * (j as f64 + 0.5) / grid as f64,
+                ];
+                let f = runner.cost(&u);
+                if f < best.1 {
+                    best = (u, f);
+                }
+            }
+        }
+        nelder_mead(|u| runner.cost(u), &best.0, 0.6, &bounds, 24)
+    };
+    let x: Vec<f64> = u.iter().map(|v| v.exp()).collect();
+    let mut optimum = runner.base.clone();
+    apply(&mut optimum, &runner.keys, &x);
+    // Held-out seeds, never seen by the optimiser.
+    let mut held_out = Vec::new();
+    for i in 0..args.seeds {
+        let mut sc = optimum.clone();
+        sc.road.seed = 101 + u64::from(i);
+        sc.simulation.duration_s = args.duration_s;
+        let road = road_samples(&sc);
+        held_out.push(run_blocks_on_road(&sc, road, |_| {})?.indices);
+    }
+    let stat = |f: fn(&Indices) -> f64| {
+        let v: Vec<f64> = held_out.iter().map(f).collect();
+        let mean = v.iter().sum::<f64>() / v.len() as f64;
+        let var = v.iter().map(|x| (x - mean).powi(2)).sum::<f64>() / (v.len().max(2) - 1) as f64;
+        (mean, var.sqrt())
+    };
+    let (comfort, comfort_sd) = stat(|i| i.comfort_ms2);
+    let (holding, holding_sd) = stat(|i| i.road_holding_mm);
+    let (travel, _) = stat(|i| i.travel_mm);
+    let (power, _) = stat(|i| i.power_w);
+    let paper = PAPER
+        .iter()
+        .find(|p| p.0 == system && p.1 == speed && p.2 == road)
+        .context("a cell of Table 2")?;
+    optimum.simulation.duration_s = args.duration_s;
+    Ok((
+        Cell {
+            system,
+            speed_kmh: speed,
+            road,
+            comfort_ms2: comfort,
+            road_holding_mm: holding,
+            comfort_spread_ms2: comfort_sd,
+            road_holding_spread_mm: holding_sd,
+            travel_mm: travel,
+            power_w: power,
+            paper_comfort_ms2: paper.3,
+            paper_road_holding_mm: paper.4,
+            optimised: runner
+                .keys
+                .iter()
+                .zip(&x)
+                .map(|((k, _, _), v)| (k.to_string(), *v))
+                .collect(),
+            training_comfort_ms2: training,
+            evaluations: runner.evaluations,
+        },
+        optimum,
+    ))
+}
+
+/// What `table2` found, with how it was found.
+#[derive(Debug, Clone, Serialize)]
+pub struct Table2 {
+    /// The cells, in the order of [`PAPER`].
+    pub cells: Vec<Cell>,
+    /// The index minimised.
+    pub minimised: String,
+    /// Training seeds.
+    pub training_seeds: Vec<u64>,
+    /// Held-out seeds.
+    pub held_out_seeds: Vec<u64>,
+    /// Training run length [s].
+    pub training_duration_s: f64,
+    /// Held-out run length [s].
+    pub duration_s: f64,
+    /// The checks of the issue, each with its verdict.
+    pub checks: Vec<Check>,
+    /// Wall time [s].
+    pub wall_s: f64,
+    /// Simulated seconds in all.
+    pub simulated_s: f64,
+}
+
+/// One requirement and whether it holds.
+#[derive(Debug, Clone, Serialize)]
+pub struct Check {
+    /// What is required.
+    pub requirement: String,
+    /// What we have.
+    pub measured: String,
+    /// Whether it holds.
+    pub holds: bool,
+}
+
+/// Runs every cell (on `threads` threads) and returns the table with the optimised
+/// scenario of each cell.
+pub fn compute(args: &Table2Args) -> Result<(Table2, Vec<Scenario>)> {
+    let started = std::time::Instant::now();
+    let threads = args
+        .threads
+        .unwrap_or_else(|| std::thread::available_parallelism().map_or(2, |n| n.get()))
+        .max(1);
+    let next = AtomicUsize::new(0);
+    let results: Vec<std::sync::Mutex<Option<Result<(Cell, Scenario)>>>> =
+        PAPER.iter().map(|_| std::sync::Mutex::new(None)).collect();
+    std::thread::scope(|scope| {
+        for _ in 0..threads {
+            scope.spawn(|| {
+                loop {
+                    let i = next.fetch_add(1, Ordering::SeqCst);
+                    let Some(&(system, speed, road, _, _)) = PAPER.get(i) else { break };
+                    let r = run_cell(args, system, speed, road);
+                    if let Ok(mut slot) = results[i].lock() {
+                        *slot = Some(r);
+                    }
+                }
+            });
+        }
+    });
+    let mut cells = Vec::new();
+    let mut scenarios = Vec::new();
+    for slot in results {
+        let (cell, sc) = slot
+            .into_inner()
+            .ok()
+            .flatten()
+            .context("a cell was not computed")??;
+        cells.push(cell);
+        scenarios.push(sc);
+    }
+    let evaluations: u32 = cells.iter().map(|c| c.evaluations).sum();
+    let simulated_s = f64::from(evaluations) * args.train_duration_s + 12.0 * f64::from(args.seeds) * args.duration_s;
+    let checks = checks(&cells);
+    Ok((
+        Table2 {
+            minimised: "comfort sigma(x1'') [m/s^2], the mean over the training seeds (the paper's controller aims at comfort; the passive damper is optimised for the same index)".into(),
+            training_seeds: (1..=u64::from(args.train_seeds)).collect(),
+            held_out_seeds: (101..101 + u64::from(args.seeds)).collect(),
+            training_duration_s: args.train_duration_s,
+            duration_s: args.duration_s,
+            checks,
+            wall_s: started.elapsed().as_secs_f64(),
+            simulated_s,
+            cells,
+        },
+        scenarios,
+    ))
+}
+
+fn find(cells: &[Cell], system: System, speed: u32, road: Road) -> Option<&Cell> {
+    cells
+        .iter()
+        .find(|c| c.system == system && c.speed_kmh == speed && c.road == road)
+}
+
+/// The requirements of the issue, checked on the held-out seeds.
+fn checks(cells: &[Cell]) -> Vec<Check> {
+    let mut out = Vec::new();
+    for c in cells.iter().filter(|c| c.system == System::Passive) {
+        let (ec, eh) = (
+            c.comfort_ms2 / c.paper_comfort_ms2 - 1.0,
+            c.road_holding_mm / c.paper_road_holding_mm - 1.0,
+        );
+        out.push(Check {
+            requirement: format!(
+                "passive, {} km/h, {:?} road: within 15 % of the paper",
+                c.speed_kmh, c.road
+            ),
+            measured: format!("comfort {:+.1} %, road holding {:+.1} %", 100.0 * ec, 100.0 * eh),
+            holds: ec.abs() <= 0.15 && eh.abs() <= 0.15,
+        });
+    }
+    for c in cells.iter().filter(|c| c.system != System::Passive) {
+        let Some(p) = find(cells, System::Passive, c.speed_kmh, c.road) else { continue };
+        let (ours, paper, ours_h, paper_h) = c.ratios(p);
+        out.push(Check {
+            requirement: format!(
+                "{:?}, {} km/h, {:?} road: comfort ratio within 0.10 and road-holding ratio within 0.15 of the paper's",
+                c.system, c.speed_kmh, c.road
+            ),
+            measured: format!(
+                "comfort ratio {ours:.2} (paper {paper:.2}), road-holding ratio {ours_h:.2} (paper {paper_h:.2})"
+            ),
+            holds: (ours - paper).abs() <= 0.10 && (ours_h - paper_h).abs() <= 0.15,
+        });
+    }
+    for speed in [50, 90] {
+        for system in [System::Mrd, System::Fd] {
+            if let (Some(c), Some(p)) = (
+                find(cells, system, speed, Road::Poor),
+                find(cells, System::Passive, speed, Road::Poor),
+            ) {
+                let r = c.comfort_ms2 / p.comfort_ms2;
+                out.push(Check {
+                    requirement: format!(
+                        "{system:?} about halves the comfort index on the poor road at {speed} km/h (ratio 0.4-0.6)"
+                    ),
+                    measured: format!("ratio {r:.2}"),
+                    holds: (0.4..=0.6).contains(&r),
+                });
+            }
+        }
+        if let (Some(m), Some(f)) = (
+            find(cells, System::Mrd, speed, Road::Poor),
+            find(cells, System::Fd, speed, Road::Poor),
+        ) {
+            out.push(Check {
+                requirement: format!("the MRD's road holding is better than the FD's (poor road, {speed} km/h)"),
+                measured: format!("MRD {:.2} mm, FD {:.2} mm", m.road_holding_mm, f.road_holding_mm),
+                holds: m.road_holding_mm < f.road_holding_mm,
+            });
+        }
+    }
+    out
+}
+
+/// The table in the paper's layout, each cell with the paper's value beside ours.
+pub fn render(t: &Table2) -> String {
+    let mut s = String::new();
+    s.push_str("Table 2: ours (held-out seeds: mean ± s.d.) [paper]; semi-active/passive ratio ours [paper]\n");
+    s.push_str(&format!(
+        "{:<8} {:>26} {:>22} {:>26} {:>22}\n",
+        "speed", "poor: sigma(x1'') m/s^2", "sigma(x2-z0) mm", "good: sigma(x1'') m/s^2", "sigma(x2-z0) mm"
+    ));
+    for (system, title) in [
+        (System::Passive, "Passive damper"),
+        (System::Mrd, "Semi-active MRD (fuzzy VSC)"),
+        (System::Fd, "Semi-active FD (fuzzy VSC)"),
+    ] {
+        s.push_str(&format!("{title}\n"));
+        for speed in [50, 90] {
+            let mut line = format!("{speed:<8}");
+            let mut ratios = format!("{:<8}", "  ratio");
+            for road in [Road::Poor, Road::Good] {
+                if let Some(c) = find(&t.cells, system, speed, road) {
+                    line.push_str(&format!(
+                        " {:>13.2}±{:<5.2}[{:>4.2}] {:>10.2}±{:<4.2}[{:>3.1}]",
+                        c.comfort_ms2,
+                        c.comfort_spread_ms2,
+                        c.paper_comfort_ms2,
+                        c.road_holding_mm,
+                        c.road_holding_spread_mm,
+                        c.paper_road_holding_mm
+                    ));
+                    if let Some(p) = find(&t.cells, System::Passive, speed, road)
+                        && system != System::Passive
+                    {
+                        let (a, b, ch, dh) = c.ratios(p);
+                        ratios.push_str(&format!(" {:>19.2} [{:>4.2}] {:>15.2} [{:>4.2}]", a, b, ch, dh));
+                    }
+                }
+            }
+            s.push_str(&line);
+            s.push('\n');
+            if system != System::Passive {
+                s.push_str(&ratios);
+                s.push('\n');
+            }
+        }
+    }
+    s.push_str("\noptimised (index minimised: comfort on the training seeds):\n");
+    for c in &t.cells {
+        s.push_str(&format!(
+            "  {:<8} {} km/h {:<5} {}; training comfort {:.3} m/s^2 after {} runs; travel {:.1} mm; drive power {:.1} W\n",
+            format!("{:?}", c.system).to_lowercase(),
+            c.speed_kmh,
+            format!("{:?}", c.road).to_lowercase(),
+            c.optimised
+                .iter()
+                .map(|(k, v)| format!("{} = {:.4}", k.rsplit('.').next().unwrap_or(k), v))
+                .collect::<Vec<_>>()
+                .join(", "),
+            c.training_comfort_ms2,
+            c.evaluations,
+            c.travel_mm,
+            c.power_w
+        ));
+    }
+    s.push_str("\nchecks:\n");
+    for c in &t.checks {
+        s.push_str(&format!(
+            "  [{}] {}: {}\n",
+            if c.holds { "holds" } else { "FAILS" },
+            c.requirement,
+            c.measured
+        ));
+    }
+    s.push_str(&format!(
+        "\n{:.0} s simulated in {:.1} s wall; training seeds {:?} ({} s runs), held-out seeds {:?} ({} s runs)\n",
+        t.simulated_s, t.wall_s, t.training_seeds, t.training_duration_s, t.held_out_seeds, t.duration_s
+    ));
+    s
+}
+
+/// Writes table2.csv, table2.json, table2.txt, the comparison plot and one parameter
+/// file per cell into `dir`.
+pub fn write(dir: &Path, t: &Table2, scenarios: &[Scenario]) -> Result<()> {
+    std::fs::create_dir_all(dir).with_context(|| format!("cannot create {}", dir.display()))?;
+    let mut csv = String::from(
+        "system,speed_kmh,road,comfort_ms2,comfort_spread_ms2,paper_comfort_ms2,road_holding_mm,road_holding_spread_mm,paper_road_holding_mm,travel_mm,power_w,optimised\n",
+    );
+    for c in &t.cells {
+        csv.push_str(&format!(
+            "{:?},{},{:?},{:?},{:?},{},{:?},{:?},{},{:?},{:?},{}\n",
+            c.system,
+            c.speed_kmh,
+            c.road,
+            c.comfort_ms2,
+            c.comfort_spread_ms2,
+            c.paper_comfort_ms2,
+            c.road_holding_mm,
+            c.road_holding_spread_mm,
+            c.paper_road_holding_mm,
+            c.travel_mm,
+            c.power_w,
+            c.optimised
+                .iter()
+                .map(|(k, v)| format!("{k}={v:?}"))
+                .collect::<Vec<_>>()
+                .join(";")
+        ));
+    }
+    let csv = csv.replace("Passive,", "passive,").replace("Mrd,", "mrd,").replace("Fd,", "fd,").replace(",Poor,", ",poor,").replace(",Good,", ",good,");
+    std::fs::write(dir.join("table2.csv"), csv)?;
+    std::fs::write(dir.join("table2.json"), serde_json::to_string_pretty(t)?)?;
+    std::fs::write(dir.join("table2.txt"), render(t))?;
+    for (c, sc) in t.cells.iter().zip(scenarios) {
+        let name = format!(
+            "{}-{}kmh-{}.yaml",
+            format!("{:?}", c.system).to_lowercase(),
+            c.speed_kmh,
+            format!("{:?}", c.road).to_lowercase()
+        );
+        let mut f = std::fs::File::create(dir.join(&name))?;
+        writeln!(f, "# Table 2 cell: the optimised parameters (read after params/).")?;
+        match c.system {
+            System::Passive => writeln!(
+                f,
+                "damper:\n  ros__parameters:\n    passive:\n      damping_n_s_per_m: {:?}",
+                sc.damper.passive.damping_n_s_per_m
+            )?,
+            _ => writeln!(
+                f,
+                "controller:\n  ros__parameters:\n    fuzzy:\n      deflection_scale_m: {:?}\n      velocity_scale_m_per_s: {:?}",
+                sc.controller.fuzzy.deflection_scale_m, sc.controller.fuzzy.velocity_scale_m_per_s
+            )?,
+        }
+    }
+    let comfort: Vec<(f64, f64)> = t.cells.iter().map(|c| (c.paper_comfort_ms2, c.comfort_ms2)).collect();
+    let diagonal = vec![(0.0, 0.0), (2.0, 2.0)];
+    line_plot(
+        &dir.join("table2-comfort.svg"),
+        "Table 2, comfort: ours against the paper (each cross a cell)",
+        "paper sigma(x1'') [m/s^2]",
+        "ours sigma(x1'') [m/s^2]",
+        &[
+            Series { label: "ours = paper", points: diagonal },
+            Series { label: "cells", points: markers(&comfort, 0.02) },
+        ],
+    )?;
+    let holding: Vec<(f64, f64)> = t.cells.iter().map(|c| (c.paper_road_holding_mm, c.road_holding_mm)).collect();
+    line_plot(
+        &dir.join("table2-road-holding.svg"),
+        "Table 2, road holding: ours against the paper",
+        "paper sigma(x2-z0) [mm]",
+        "ours sigma(x2-z0) [mm]",
+        &[
+            Series { label: "ours = paper", points: vec![(0.0, 0.0), (5.0, 5.0)] },
+            Series { label: "cells", points: markers(&holding, 0.06) },
+        ],
+    )?;
+    Ok(())
+}
+
+/// Small crosses at the points, drawn as one polyline that returns to each centre.
+fn markers(points: &[(f64, f64)], size: f64) -> Vec<(f64, f64)> {
+    let mut out = Vec::new();
+    for &(x, y) in points {
+        out.extend([
+            (x - size, y - size),
+            (x + size, y + size),
+            (x, y),
+            (x - size, y + size),
+            (x + size, y - size),
+            (x, y),
+        ]);
+    }
+    out
+}
+
+/// `table2`.
+pub fn run(args: &Table2Args) -> Result<()> {
+    let (t, scenarios) = compute(args)?;
+    if let Some(dir) = &args.out {
+        write(dir, &t, &scenarios)?;
+    }
+    if args.json {
+        println!("{}", serde_json::to_string(&t)?);
+    } else {
+        print!("{}", render(&t));
+    }
+    Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn golden_section_finds_a_parabola_minimum() {
+        let (x, f) = golden(|x| (x - 1.3).powi(2) + 2.0, -5.0, 5.0, 40);
+        assert!((x - 1.3).abs() < 1e-6 && (f - 2.0).abs() < 1e-10);
+    }
+
+    #[test]
+    fn nelder_mead_finds_a_bowl_minimum_inside_bounds() {
+        let (x, f) = nelder_mead(
+            |u| (u[0] - 0.4).powi(2) + 3.0 * (u[1] + 0.2).powi(2),
+            &[1.5, 1.0],
+            0.5,
+            &[(-2.0, 2.0), (-2.0, 2.0)],
+            200,
+        );
+        assert!((x[0] - 0.4).abs() < 1e-3 && (x[1] + 0.2).abs() < 1e-3, "{x:?} {f}");
+        // A minimum outside the box ends on its edge.
+        let (x, _) = nelder_mead(|u| (u[0] - 9.0).powi(2) + u[1].powi(2), &[0.0, 0.5], 0.5, &[(-2.0, 2.0), (-2.0, 2.0)], 200);
+        assert!((x[0] - 2.0).abs() < 1e-6, "{x:?}");
+    }
+
+    #[test]
+    fn the_paper_table_has_every_cell_once() {
+        for system in [System::Passive, System::Mrd, System::Fd] {
+            for speed in [50, 90] {
+                for road in [Road::Poor, Road::Good] {
+                    let n = PAPER.iter().filter(|p| p.0 == system && p.1 == speed && p.2 == road).count();
+                    assert_eq!(n, 1);
+                }
+            }
+        }
+    }
+}
