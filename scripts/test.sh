@@ -20,6 +20,9 @@ echo "== format and lints"
 cargo fmt --all -- --check
 cargo clippy --workspace --all-targets --locked -- -D warnings
 
+echo "== build (the node binaries the integration tests start; the same profile as the tests)"
+cargo build --workspace --locked
+
 echo "== Rust tests (full log: build/rust-tests.log)"
 set +e
 cargo test --workspace --locked 2>&1 | tee build/rust-tests.log \

@@ -48,6 +48,21 @@ pub struct Table2Args {
     /// Worker threads [default: the machine's cores].
     #[arg(long)]
     pub threads: Option<usize>,
+    /// The index minimised: `combined` (the paper's "performance indices": σ(ẍ1) and
+    /// σ(x2 − z0), each divided by its value for the reference passive damper of
+    /// params/damper.yaml on the same road, summed) or `comfort` (σ(ẍ1) alone).
+    #[arg(long, value_enum, default_value_t = Index::Combined)]
+    pub index: Index,
+}
+
+/// What the optimiser minimises.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, clap::ValueEnum)]
+#[serde(rename_all = "lowercase")]
+pub enum Index {
+    /// σ(ẍ1)/σ0(ẍ1) + σ(x2 − z0)/σ0(x2 − z0), σ0 of the reference passive damper.
+    Combined,
+    /// σ(ẍ1).
+    Comfort,
 }
 
 /// The systems of Table 2.
@@ -115,8 +130,8 @@ pub struct Cell {
     pub paper_road_holding_mm: f64,
     /// The optimised parameters, name → value.
     pub optimised: Vec<(String, f64)>,
-    /// Mean training comfort at the optimum [m/s²].
-    pub training_comfort_ms2: f64,
+    /// The minimised index at the optimum, mean over the training seeds.
+    pub training_index: f64,
     /// Runs the optimiser made.
     pub evaluations: u32,
 }
@@ -174,7 +189,9 @@ fn apply(scenario: &mut Scenario, keys: &[(&str, f64, f64)], x: &[f64]) {
     for ((key, _, _), v) in keys.iter().zip(x) {
         match *key {
             "damper.passive.damping_n_s_per_m" => scenario.damper.passive.damping_n_s_per_m = *v,
-            "controller.fuzzy.deflection_scale_m" => scenario.controller.fuzzy.deflection_scale_m = *v,
+            "controller.fuzzy.deflection_scale_m" => {
+                scenario.controller.fuzzy.deflection_scale_m = *v
+            }
             "controller.fuzzy.velocity_scale_m_per_s" => {
                 scenario.controller.fuzzy.velocity_scale_m_per_s = *v
             }
@@ -189,12 +206,15 @@ struct Runner {
     train: Vec<(Scenario, Arc<[RoadSample]>)>,
     keys: Vec<(&'static str, f64, f64)>,
     evaluations: u32,
+    index: Index,
+    /// Comfort and road holding of the reference passive damper on each training road.
+    reference: Vec<(f64, f64)>,
 }
 
 impl Runner {
     fn new(args: &Table2Args, system: System, speed: u32, road: Road) -> Result<Runner> {
         let base = cell_sets(system, speed, road).scenario()?;
-        let train = (0..args.train_seeds)
+        let train: Vec<(Scenario, Arc<[RoadSample]>)> = (0..args.train_seeds)
             .map(|i| {
                 let mut sc = base.clone();
                 sc.road.seed = 1 + u64::from(i);
@@ -203,11 +223,23 @@ impl Runner {
                 (sc, road)
             })
             .collect();
+        // The reference passive damper (params/damper.yaml) on the same roads.
+        let reference_base = cell_sets(System::Passive, speed, road).scenario()?;
+        let mut reference = Vec::new();
+        for (sc, road) in &train {
+            let mut r = reference_base.clone();
+            r.road = sc.road.clone();
+            r.simulation = sc.simulation.clone();
+            let ix = run_blocks_on_road(&r, road.clone(), |_| {})?.indices;
+            reference.push((ix.comfort_ms2, ix.road_holding_mm));
+        }
         Ok(Runner {
             base,
             train,
             keys: variables(system),
             evaluations: 0,
+            index: args.index,
+            reference,
         })
     }
 
@@ -215,12 +247,15 @@ impl Runner {
     fn cost(&mut self, u: &[f64]) -> f64 {
         let x: Vec<f64> = u.iter().map(|v| v.exp()).collect();
         let mut total = 0.0;
-        for (sc, road) in &self.train {
+        for ((sc, road), (c0, h0)) in self.train.iter().zip(&self.reference) {
             let mut sc = sc.clone();
             apply(&mut sc, &self.keys, &x);
             self.evaluations += 1;
             total += match run_blocks_on_road(&sc, road.clone(), |_| {}) {
-                Ok(s) => s.indices.comfort_ms2,
+                Ok(s) => match self.index {
+                    Index::Comfort => s.indices.comfort_ms2,
+                    Index::Combined => s.indices.comfort_ms2 / c0 + s.indices.road_holding_mm / h0,
+                },
                 // A diverging setting is no candidate.
                 Err(_) => f64::INFINITY,
             };
@@ -229,7 +264,10 @@ impl Runner {
     }
 
     fn bounds(&self) -> Vec<(f64, f64)> {
-        self.keys.iter().map(|(_, lo, hi)| (lo.ln(), hi.ln())).collect()
+        self.keys
+            .iter()
+            .map(|(_, lo, hi)| (lo.ln(), hi.ln()))
+            .collect()
     }
 }
 
@@ -301,7 +339,11 @@ fn nelder_mead(
         if fr < simplex[0].1 {
             let expanded = along(2.0);
             let fe = f(&expanded);
-            simplex[n] = if fe < fr { (expanded, fe) } else { (reflected, fr) };
+            simplex[n] = if fe < fr {
+                (expanded, fe)
+            } else {
+                (reflected, fr)
+            };
         } else if fr < simplex[n - 1].1 {
             simplex[n] = (reflected, fr);
         } else {
@@ -312,7 +354,11 @@ fn nelder_mead(
             } else {
                 let best = simplex[0].0.clone();
                 for s in simplex.iter_mut().skip(1) {
-                    let x: Vec<f64> = s.0.iter().zip(&best).map(|(v, b)| b + 0.5 * (v - b)).collect();
+                    let x: Vec<f64> =
+                        s.0.iter()
+                            .zip(&best)
+                            .map(|(v, b)| b + 0.5 * (v - b))
+                            .collect();
                     let fx = f(&x);
                     *s = (x, fx);
                 }
@@ -395,7 +441,7 @@ fn run_cell(args: &Table2Args, system: System, speed: u32, road: Road) -> Result
                 .zip(&x)
                 .map(|((k, _, _), v)| (k.to_string(), *v))
                 .collect(),
-            training_comfort_ms2: training,
+            training_index: training,
             evaluations: runner.evaluations,
         },
         optimum,
@@ -452,7 +498,9 @@ pub fn compute(args: &Table2Args) -> Result<(Table2, Vec<Scenario>)> {
             scope.spawn(|| {
                 loop {
                     let i = next.fetch_add(1, Ordering::SeqCst);
-                    let Some(&(system, speed, road, _, _)) = PAPER.get(i) else { break };
+                    let Some(&(system, speed, road, _, _)) = PAPER.get(i) else {
+                        break;
+                    };
                     let r = run_cell(args, system, speed, road);
                     if let Ok(mut slot) = results[i].lock() {
                         *slot = Some(r);
@@ -473,11 +521,15 @@ pub fn compute(args: &Table2Args) -> Result<(Table2, Vec<Scenario>)> {
         scenarios.push(sc);
     }
     let evaluations: u32 = cells.iter().map(|c| c.evaluations).sum();
-    let simulated_s = f64::from(evaluations) * args.train_duration_s + 12.0 * f64::from(args.seeds) * args.duration_s;
+    let simulated_s = f64::from(evaluations) * args.train_duration_s
+        + 12.0 * f64::from(args.seeds) * args.duration_s;
     let checks = checks(&cells);
     Ok((
         Table2 {
-            minimised: "comfort sigma(x1'') [m/s^2], the mean over the training seeds (the paper's controller aims at comfort; the passive damper is optimised for the same index)".into(),
+            minimised: match args.index {
+                Index::Comfort => "comfort sigma(x1'') [m/s^2], the mean over the training seeds".into(),
+                Index::Combined => "sigma(x1'')/sigma0(x1'') + sigma(x2-z0)/sigma0(x2-z0), sigma0 of the reference passive damper (params/damper.yaml) on the same road, the mean over the training seeds: the paper minimised 'the performance indices' for every system without saying how it combined them".into(),
+            },
             training_seeds: (1..=u64::from(args.train_seeds)).collect(),
             held_out_seeds: (101..101 + u64::from(args.seeds)).collect(),
             training_duration_s: args.train_duration_s,
@@ -510,12 +562,18 @@ fn checks(cells: &[Cell]) -> Vec<Check> {
                 "passive, {} km/h, {:?} road: within 15 % of the paper",
                 c.speed_kmh, c.road
             ),
-            measured: format!("comfort {:+.1} %, road holding {:+.1} %", 100.0 * ec, 100.0 * eh),
+            measured: format!(
+                "comfort {:+.1} %, road holding {:+.1} %",
+                100.0 * ec,
+                100.0 * eh
+            ),
             holds: ec.abs() <= 0.15 && eh.abs() <= 0.15,
         });
     }
     for c in cells.iter().filter(|c| c.system != System::Passive) {
-        let Some(p) = find(cells, System::Passive, c.speed_kmh, c.road) else { continue };
+        let Some(p) = find(cells, System::Passive, c.speed_kmh, c.road) else {
+            continue;
+        };
         let (ours, paper, ours_h, paper_h) = c.ratios(p);
         out.push(Check {
             requirement: format!(
@@ -549,8 +607,13 @@ fn checks(cells: &[Cell]) -> Vec<Check> {
             find(cells, System::Fd, speed, Road::Poor),
         ) {
             out.push(Check {
-                requirement: format!("the MRD's road holding is better than the FD's (poor road, {speed} km/h)"),
-                measured: format!("MRD {:.2} mm, FD {:.2} mm", m.road_holding_mm, f.road_holding_mm),
+                requirement: format!(
+                    "the MRD's road holding is better than the FD's (poor road, {speed} km/h)"
+                ),
+                measured: format!(
+                    "MRD {:.2} mm, FD {:.2} mm",
+                    m.road_holding_mm, f.road_holding_mm
+                ),
                 holds: m.road_holding_mm < f.road_holding_mm,
             });
         }
@@ -564,7 +627,11 @@ pub fn render(t: &Table2) -> String {
     s.push_str("Table 2: ours (held-out seeds: mean ± s.d.) [paper]; semi-active/passive ratio ours [paper]\n");
     s.push_str(&format!(
         "{:<8} {:>26} {:>22} {:>26} {:>22}\n",
-        "speed", "poor: sigma(x1'') m/s^2", "sigma(x2-z0) mm", "good: sigma(x1'') m/s^2", "sigma(x2-z0) mm"
+        "speed",
+        "poor: sigma(x1'') m/s^2",
+        "sigma(x2-z0) mm",
+        "good: sigma(x1'') m/s^2",
+        "sigma(x2-z0) mm"
     ));
     for (system, title) in [
         (System::Passive, "Passive damper"),
@@ -590,7 +657,10 @@ pub fn render(t: &Table2) -> String {
                         && system != System::Passive
                     {
                         let (a, b, ch, dh) = c.ratios(p);
-                        ratios.push_str(&format!(" {:>19.2} [{:>4.2}] {:>15.2} [{:>4.2}]", a, b, ch, dh));
+                        ratios.push_str(&format!(
+                            " {:>19.2} [{:>4.2}] {:>15.2} [{:>4.2}]",
+                            a, b, ch, dh
+                        ));
                     }
                 }
             }
@@ -602,10 +672,10 @@ pub fn render(t: &Table2) -> String {
             }
         }
     }
-    s.push_str("\noptimised (index minimised: comfort on the training seeds):\n");
+    s.push_str(&format!("\nindex minimised: {}\noptimised:\n", t.minimised));
     for c in &t.cells {
         s.push_str(&format!(
-            "  {:<8} {} km/h {:<5} {}; training comfort {:.3} m/s^2 after {} runs; travel {:.1} mm; drive power {:.1} W\n",
+            "  {:<8} {} km/h {:<5} {}; training index {:.3} after {} runs; travel {:.1} mm; drive power {:.1} W\n",
             format!("{:?}", c.system).to_lowercase(),
             c.speed_kmh,
             format!("{:?}", c.road).to_lowercase(),
@@ -614,7 +684,7 @@ pub fn render(t: &Table2) -> String {
                 .map(|(k, v)| format!("{} = {:.4}", k.rsplit('.').next().unwrap_or(k), v))
                 .collect::<Vec<_>>()
                 .join(", "),
-            c.training_comfort_ms2,
+            c.training_index,
             c.evaluations,
             c.travel_mm,
             c.power_w
@@ -664,7 +734,12 @@ pub fn write(dir: &Path, t: &Table2, scenarios: &[Scenario]) -> Result<()> {
                 .join(";")
         ));
     }
-    let csv = csv.replace("Passive,", "passive,").replace("Mrd,", "mrd,").replace("Fd,", "fd,").replace(",Poor,", ",poor,").replace(",Good,", ",good,");
+    let csv = csv
+        .replace("Passive,", "passive,")
+        .replace("Mrd,", "mrd,")
+        .replace("Fd,", "fd,")
+        .replace(",Poor,", ",poor,")
+        .replace(",Good,", ",good,");
     std::fs::write(dir.join("table2.csv"), csv)?;
     std::fs::write(dir.join("table2.json"), serde_json::to_string_pretty(t)?)?;
     std::fs::write(dir.join("table2.txt"), render(t))?;
@@ -676,7 +751,10 @@ pub fn write(dir: &Path, t: &Table2, scenarios: &[Scenario]) -> Result<()> {
             format!("{:?}", c.road).to_lowercase()
         );
         let mut f = std::fs::File::create(dir.join(&name))?;
-        writeln!(f, "# Table 2 cell: the optimised parameters (read after params/).")?;
+        writeln!(
+            f,
+            "# Table 2 cell: the optimised parameters (read after params/)."
+        )?;
         match c.system {
             System::Passive => writeln!(
                 f,
@@ -690,7 +768,11 @@ pub fn write(dir: &Path, t: &Table2, scenarios: &[Scenario]) -> Result<()> {
             )?,
         }
     }
-    let comfort: Vec<(f64, f64)> = t.cells.iter().map(|c| (c.paper_comfort_ms2, c.comfort_ms2)).collect();
+    let comfort: Vec<(f64, f64)> = t
+        .cells
+        .iter()
+        .map(|c| (c.paper_comfort_ms2, c.comfort_ms2))
+        .collect();
     let diagonal = vec![(0.0, 0.0), (2.0, 2.0)];
     line_plot(
         &dir.join("table2-comfort.svg"),
@@ -698,19 +780,35 @@ pub fn write(dir: &Path, t: &Table2, scenarios: &[Scenario]) -> Result<()> {
         "paper sigma(x1'') [m/s^2]",
         "ours sigma(x1'') [m/s^2]",
         &[
-            Series { label: "ours = paper", points: diagonal },
-            Series { label: "cells", points: markers(&comfort, 0.02) },
+            Series {
+                label: "ours = paper",
+                points: diagonal,
+            },
+            Series {
+                label: "cells",
+                points: markers(&comfort, 0.02),
+            },
         ],
     )?;
-    let holding: Vec<(f64, f64)> = t.cells.iter().map(|c| (c.paper_road_holding_mm, c.road_holding_mm)).collect();
+    let holding: Vec<(f64, f64)> = t
+        .cells
+        .iter()
+        .map(|c| (c.paper_road_holding_mm, c.road_holding_mm))
+        .collect();
     line_plot(
         &dir.join("table2-road-holding.svg"),
         "Table 2, road holding: ours against the paper",
         "paper sigma(x2-z0) [mm]",
         "ours sigma(x2-z0) [mm]",
         &[
-            Series { label: "ours = paper", points: vec![(0.0, 0.0), (5.0, 5.0)] },
-            Series { label: "cells", points: markers(&holding, 0.06) },
+            Series {
+                label: "ours = paper",
+                points: vec![(0.0, 0.0), (5.0, 5.0)],
+            },
+            Series {
+                label: "cells",
+                points: markers(&holding, 0.06),
+            },
         ],
     )?;
     Ok(())
@@ -765,9 +863,18 @@ mod tests {
             &[(-2.0, 2.0), (-2.0, 2.0)],
             200,
         );
-        assert!((x[0] - 0.4).abs() < 1e-3 && (x[1] + 0.2).abs() < 1e-3, "{x:?} {f}");
+        assert!(
+            (x[0] - 0.4).abs() < 1e-3 && (x[1] + 0.2).abs() < 1e-3,
+            "{x:?} {f}"
+        );
         // A minimum outside the box ends on its edge.
-        let (x, _) = nelder_mead(|u| (u[0] - 9.0).powi(2) + u[1].powi(2), &[0.0, 0.5], 0.5, &[(-2.0, 2.0), (-2.0, 2.0)], 200);
+        let (x, _) = nelder_mead(
+            |u| (u[0] - 9.0).powi(2) + u[1].powi(2),
+            &[0.0, 0.5],
+            0.5,
+            &[(-2.0, 2.0), (-2.0, 2.0)],
+            200,
+        );
         assert!((x[0] - 2.0).abs() < 1e-6, "{x:?}");
     }
 
@@ -776,7 +883,10 @@ mod tests {
         for system in [System::Passive, System::Mrd, System::Fd] {
             for speed in [50, 90] {
                 for road in [Road::Poor, Road::Good] {
-                    let n = PAPER.iter().filter(|p| p.0 == system && p.1 == speed && p.2 == road).count();
+                    let n = PAPER
+                        .iter()
+                        .filter(|p| p.0 == system && p.1 == speed && p.2 == road)
+                        .count();
                     assert_eq!(n, 1);
                 }
             }
