@@ -482,6 +482,9 @@ pub struct Check {
     pub holds: bool,
 }
 
+/// Where a worker leaves one cell's result.
+type CellSlot = std::sync::Mutex<Option<Result<(Cell, Scenario)>>>;
+
 /// Runs every cell (on `threads` threads) and returns the table with the optimised
 /// scenario of each cell.
 pub fn compute(args: &Table2Args) -> Result<(Table2, Vec<Scenario>)> {
@@ -491,8 +494,7 @@ pub fn compute(args: &Table2Args) -> Result<(Table2, Vec<Scenario>)> {
         .unwrap_or_else(|| std::thread::available_parallelism().map_or(2, |n| n.get()))
         .max(1);
     let next = AtomicUsize::new(0);
-    let results: Vec<std::sync::Mutex<Option<Result<(Cell, Scenario)>>>> =
-        PAPER.iter().map(|_| std::sync::Mutex::new(None)).collect();
+    let results: Vec<CellSlot> = PAPER.iter().map(|_| std::sync::Mutex::new(None)).collect();
     std::thread::scope(|scope| {
         for _ in 0..threads {
             scope.spawn(|| {

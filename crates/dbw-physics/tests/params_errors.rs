@@ -129,7 +129,10 @@ fn replace_in_section(text: &str, section: &str, from: &str, to: &str) -> String
         out.push_str(line);
         out.push('\n');
     }
-    assert!(done, "no line starting with `{from}` after `{section}` in the parameter file");
+    assert!(
+        done,
+        "no line starting with `{from}` after `{section}` in the parameter file"
+    );
     out
 }
 

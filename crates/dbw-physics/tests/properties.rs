@@ -148,7 +148,10 @@ fn fuzzy_controller_gives_table_1_at_the_corners() {
             assert_eq!(sc.controller.max_current_a, 2.0);
             sc.controller.max_current_a
         } else {
-            assert_eq!(sc.controller.max_pressure_pa, sc.damper.fd.supply.pressure_pa);
+            assert_eq!(
+                sc.controller.max_pressure_pa,
+                sc.damper.fd.supply.pressure_pa
+            );
             sc.controller.max_pressure_pa
         };
         let ctl = Controller::new(&sc.controller);
