@@ -7,6 +7,7 @@ mod coupling;
 mod graph_report;
 mod identify;
 mod plot;
+mod report;
 mod scenario_args;
 mod simulate;
 mod table2;
@@ -35,6 +36,8 @@ enum Command {
     BagInfo(bag_cmd::BagInfoArgs),
     /// Rebuilds a bag whose recorder was killed (summary, indexes, metadata.yaml).
     BagRecover(bag_cmd::BagRecoverArgs),
+    /// Writes report/: Table 2, the characteristics, the drives and the choices, for a person.
+    Report(report::ReportArgs),
     /// The paper's Table 2 with its optimisation, beside the paper's numbers.
     Table2(table2::Table2Args),
     /// Prints a graph run's indices (the plant's file) with its scenario, like simulate.
@@ -51,6 +54,7 @@ fn run(cli: Cli) -> anyhow::Result<()> {
         Command::Coupling(args) => coupling::run(&args),
         Command::GraphReport(args) => graph_report::run(&args),
         Command::Table2(args) => table2::run(&args),
+        Command::Report(args) => report::run(&args),
         Command::BagInfo(args) => bag_cmd::info(&args),
         Command::BagRecover(args) => bag_cmd::recover(&args),
         Command::Identify(args) => identify::run(&args),

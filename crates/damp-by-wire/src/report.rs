@@ -1,0 +1,387 @@
+//! `damp-by-wire report`: the paper's results reproduced in one directory a person reads:
+//! Table 2 beside the paper's, the dampers' bench characteristics beside the Bingham and
+//! Coulomb models, the drives' step and frequency responses, the drive power of every
+//! cell, and a short text of the choices made.
+
+use std::fmt::Write as _;
+use std::path::PathBuf;
+
+use anyhow::{Context, Result};
+use clap::Args;
+use dbw_physics::characteristics::{
+    BenchSample, BenchSpec, bingham_force_n, coulomb_force_n, dissipated_energy_j, run_bench,
+};
+use dbw_physics::drives::{frequency_response, step_response};
+use dbw_physics::params::{DamperKind, DamperParams};
+use dbw_physics::signals::{CommandKind, DamperCommand};
+
+use crate::plot::{Series, line_plot};
+use crate::scenario_args::ScenarioArgs;
+use crate::table2::{self, Road, System, Table2Args};
+
+/// Flags of `report`.
+#[derive(Debug, Clone, Args)]
+pub struct ReportArgs {
+    /// Output directory.
+    #[arg(long, default_value = "report")]
+    pub out: PathBuf,
+    /// Table 2's settings.
+    #[command(flatten)]
+    pub table: ReportTableArgs,
+}
+
+/// Table 2's settings in the report.
+#[derive(Debug, Clone, Args)]
+pub struct ReportTableArgs {
+    /// Held-out seeds per cell.
+    #[arg(long, default_value_t = 5)]
+    pub seeds: u32,
+    /// Training seeds per cell.
+    #[arg(long = "train-seeds", default_value_t = 3)]
+    pub train_seeds: u32,
+    /// Training run length [s].
+    #[arg(long = "train-duration-s", default_value_t = 30.0)]
+    pub train_duration_s: f64,
+    /// Held-out run length [s].
+    #[arg(long = "duration-s", default_value_t = 60.0)]
+    pub duration_s: f64,
+}
+
+fn damper_params(kind: DamperKind, extra: &[&str]) -> Result<DamperParams> {
+    let mut set: Vec<String> = extra.iter().map(|s| s.to_string()).collect();
+    set.push(format!("damper.damper_type:={}", kind.as_str()));
+    let sc = ScenarioArgs {
+        damper: Some(kind.as_str().into()),
+        controller: Some("passive".into()),
+        road: None,
+        speed_kmh: None,
+        duration_s: None,
+        seed: None,
+        params: Vec::new(),
+        no_default_params: false,
+        params_dir: None,
+        set,
+    }
+    .scenario()?;
+    Ok(sc.damper)
+}
+
+/// The bench loops of one damper with the simple model beside it, written as SVG.
+fn characteristics(out: &std::path::Path, text: &mut String) -> Result<()> {
+    let mrd = damper_params(DamperKind::Mrd, &[])?;
+    let fd = damper_params(DamperKind::Fd, &["damper.fd.supply.pressure_pa:=1.0e6"])?;
+    let cases: [(&str, &DamperParams, DamperCommand, &str); 2] = [
+        (
+            "mrd",
+            &mrd,
+            DamperCommand {
+                kind: CommandKind::Current,
+                current_demand_a: 0.6,
+                ..Default::default()
+            },
+            "MRD at 0.6 A (the paper's Fig 6 test)",
+        ),
+        (
+            "fd",
+            &fd,
+            DamperCommand {
+                kind: CommandKind::Pressure,
+                pressure_demand_pa: 1.0e6,
+                ..Default::default()
+            },
+            "FD at 10 bar supply (the paper's Fig 7 test)",
+        ),
+    ];
+    writeln!(text, "## Damper characteristics (1.5 Hz, 25 mm stroke)\n")?;
+    for (name, params, command, title) in cases {
+        let spec = BenchSpec {
+            frequency_hz: 1.5,
+            amplitude_m: 0.025,
+            warmup_cycles: 3,
+            samples_per_cycle: 2000,
+            command,
+        };
+        let samples: Vec<BenchSample> = run_bench(params, &spec);
+        // The drive has settled: its state at the end is what the simple model uses.
+        let simple: Vec<f64> = samples
+            .iter()
+            .map(|s| match name {
+                "mrd" => bingham_force_n(&params.mrd, 0.6, s.displacement_m, s.velocity_m_s),
+                _ => coulomb_force_n(&params.fd, settled_pressure(params), s.velocity_m_s),
+            })
+            .collect();
+        let simple_name = if name == "mrd" { "Bingham" } else { "Coulomb" };
+        for (axis, label, f) in [
+            (
+                "velocity",
+                "velocity [m/s]",
+                (|s: &BenchSample| s.velocity_m_s) as fn(&BenchSample) -> f64,
+            ),
+            ("displacement", "displacement [mm]", |s: &BenchSample| {
+                s.displacement_m * 1e3
+            }),
+        ] {
+            line_plot(
+                &out.join(format!("{name}-force-{axis}.svg")),
+                title,
+                label,
+                "force [kN]",
+                &[
+                    Series {
+                        label: "Bouc-Wen model (eq 1-4)",
+                        points: samples.iter().map(|s| (f(s), s.force_n * 1e-3)).collect(),
+                    },
+                    Series {
+                        label: simple_name,
+                        points: samples
+                            .iter()
+                            .zip(&simple)
+                            .map(|(s, b)| (f(s), b * 1e-3))
+                            .collect(),
+                    },
+                ],
+            )?;
+        }
+        let (lo, hi) = samples.iter().fold((f64::MAX, f64::MIN), |(a, b), s| {
+            (a.min(s.force_n), b.max(s.force_n))
+        });
+        writeln!(
+            text,
+            "- {title}: force {:.2} to {:.2} kN, {:.1} J dissipated per cycle; \
+             [force-velocity]({name}-force-velocity.svg), [force-displacement]({name}-force-displacement.svg). \
+             The {simple_name} model beside it has no loop at low velocity: the Bouc-Wen memory is what draws it.",
+            lo * 1e-3,
+            hi * 1e-3,
+            dissipated_energy_j(&samples)
+        )?;
+    }
+    writeln!(text)?;
+    Ok(())
+}
+
+/// The actuator pressure the FD's drive settles to under a full-supply demand.
+fn settled_pressure(params: &DamperParams) -> f64 {
+    let samples = step_response(params, params.fd.supply.pressure_pa, 0.5, 1e-3);
+    samples.last().map_or(0.0, |s| s.output)
+}
+
+/// Step and frequency responses of the drives.
+fn drives(out: &std::path::Path, text: &mut String) -> Result<()> {
+    writeln!(text, "## Drives\n")?;
+    let mrd = damper_params(DamperKind::Mrd, &[])?;
+    let fd_lin = damper_params(DamperKind::Fd, &["damper.fd.drive:=linearised"])?;
+    let fd_nl = damper_params(DamperKind::Fd, &["damper.fd.drive:=nonlinear"])?;
+    let coil = step_response(&mrd, 1.0, 0.06, 2e-4);
+    let ps = fd_lin.fd.supply.pressure_pa;
+    let lin = step_response(&fd_lin, 0.5 * ps, 0.2, 2e-4);
+    let nl = step_response(&fd_nl, 0.5 * ps, 0.2, 2e-4);
+    line_plot(
+        &out.join("drive-step-mrd.svg"),
+        "MRD coil: step of 1 A (first order, 10 ms)",
+        "time [s]",
+        "current [A]",
+        &[Series {
+            label: "coil current",
+            points: coil.iter().map(|s| (s.time_s, s.output)).collect(),
+        }],
+    )?;
+    line_plot(
+        &out.join("drive-step-fd.svg"),
+        "FD drive: pressure step to half the supply",
+        "time [s]",
+        "actuator pressure [bar]",
+        &[
+            Series {
+                label: "linearised (105 Hz spool, 40 ms hydraulics)",
+                points: lin.iter().map(|s| (s.time_s, s.output * 1e-5)).collect(),
+            },
+            Series {
+                label: "nonlinear (eqs 5-8)",
+                points: nl.iter().map(|s| (s.time_s, s.output * 1e-5)).collect(),
+            },
+        ],
+    )?;
+    let freqs: Vec<f64> = (0..=24).map(|i| 10f64.powf(i as f64 / 12.0)).collect();
+    let coil_f = frequency_response(&mrd, 1.0, 0.2, &freqs);
+    let lin_f = frequency_response(&fd_lin, 0.5 * ps, 0.05 * ps, &freqs);
+    let nl_f = frequency_response(&fd_nl, 0.5 * ps, 0.05 * ps, &freqs);
+    let db = |g: f64| 20.0 * g.max(1e-9).log10();
+    line_plot(
+        &out.join("drive-frequency-gain.svg"),
+        "Drives: gain of the output against a sinusoidal demand",
+        "log10 frequency [Hz]",
+        "gain [dB]",
+        &[
+            Series {
+                label: "MRD coil",
+                points: coil_f
+                    .iter()
+                    .map(|p| (p.frequency_hz.log10(), db(p.gain)))
+                    .collect(),
+            },
+            Series {
+                label: "FD linearised",
+                points: lin_f
+                    .iter()
+                    .map(|p| (p.frequency_hz.log10(), db(p.gain)))
+                    .collect(),
+            },
+            Series {
+                label: "FD nonlinear",
+                points: nl_f
+                    .iter()
+                    .map(|p| (p.frequency_hz.log10(), db(p.gain)))
+                    .collect(),
+            },
+        ],
+    )?;
+    line_plot(
+        &out.join("drive-frequency-phase.svg"),
+        "Drives: phase of the output against a sinusoidal demand",
+        "log10 frequency [Hz]",
+        "phase [deg]",
+        &[
+            Series {
+                label: "MRD coil",
+                points: coil_f
+                    .iter()
+                    .map(|p| (p.frequency_hz.log10(), p.phase_deg))
+                    .collect(),
+            },
+            Series {
+                label: "FD linearised",
+                points: lin_f
+                    .iter()
+                    .map(|p| (p.frequency_hz.log10(), p.phase_deg))
+                    .collect(),
+            },
+            Series {
+                label: "FD nonlinear",
+                points: nl_f
+                    .iter()
+                    .map(|p| (p.frequency_hz.log10(), p.phase_deg))
+                    .collect(),
+            },
+        ],
+    )?;
+    let bandwidth = |pts: &[dbw_physics::drives::FrequencyPoint]| {
+        pts.iter()
+            .find(|p| p.gain < std::f64::consts::FRAC_1_SQRT_2)
+            .map_or("above 100 Hz".to_string(), |p| {
+                format!("{:.1} Hz", p.frequency_hz)
+            })
+    };
+    let t63 = |samples: &[dbw_physics::drives::DriveSample], target: f64| {
+        samples
+            .iter()
+            .find(|s| s.output >= 0.632 * target)
+            .map_or(f64::NAN, |s| s.time_s * 1e3)
+    };
+    writeln!(
+        text,
+        "- MRD coil: 63 % of a 1 A step after {:.1} ms, -3 dB at {} ([step](drive-step-mrd.svg)).\n\
+         - FD drive, linearised: 63 % of a step to half the supply after {:.1} ms, -3 dB at {}; \
+         nonlinear: {:.1} ms, -3 dB at {} ([step](drive-step-fd.svg), [gain](drive-frequency-gain.svg), [phase](drive-frequency-phase.svg)).\n\
+         The MRD's drive is an order of magnitude faster than the FD's: the paper's reason for the MRD's better road holding.\n",
+        t63(&coil, 1.0),
+        bandwidth(&coil_f),
+        t63(&lin, 0.5 * ps),
+        bandwidth(&lin_f),
+        t63(&nl, 0.5 * ps),
+        bandwidth(&nl_f),
+    )?;
+    Ok(())
+}
+
+/// `report`.
+pub fn run(args: &ReportArgs) -> Result<()> {
+    let out = &args.out;
+    std::fs::create_dir_all(out).with_context(|| format!("cannot create {}", out.display()))?;
+    let t = &args.table;
+    let table_args = Table2Args {
+        seeds: t.seeds,
+        train_seeds: t.train_seeds,
+        train_duration_s: t.train_duration_s,
+        duration_s: t.duration_s,
+        out: Some(out.clone()),
+        json: false,
+        threads: None,
+        index: table2::Index::Combined,
+    };
+    let (table, scenarios) = table2::compute(&table_args)?;
+    table2::write(out, &table, &scenarios)?;
+    let mut text = String::new();
+    writeln!(
+        text,
+        "# damp-by-wire: the paper reproduced\n\n\
+         Generated by `damp-by-wire report` from the parameter files of `params/` \
+         (choices and their reasons: `docs/model-choices.md`).\n\n\
+         ## Table 2\n\n```\n{}```\n\nAlso [table2.csv](table2.csv), [table2.json](table2.json), \
+         [comfort against the paper](table2-comfort.svg), [road holding against the paper](table2-road-holding.svg), \
+         and the optimised parameters of every cell (`*-kmh-*.yaml`, read after `params/`).\n",
+        table2::render(&table)
+    )?;
+    writeln!(
+        text,
+        "## Drive power\n\n| cell | mean drive power [W] | the paper |\n|---|---|---|"
+    )?;
+    for c in &table.cells {
+        if c.system == System::Passive {
+            continue;
+        }
+        writeln!(
+            text,
+            "| {:?}, {} km/h, {} road | {:.1} | {} |",
+            c.system,
+            c.speed_kmh,
+            if c.road == Road::Poor { "poor" } else { "good" },
+            c.power_w,
+            if c.system == System::Mrd {
+                "24 W (12 V, 2 A supply)"
+            } else {
+                "about 500 W"
+            }
+        )?;
+    }
+    writeln!(
+        text,
+        "\nThe MRD's power is the current driver's draw from its 12 V supply (12 V x the coil current); \
+         the FD's is the fixed-displacement pump's output at the supply pressure, whatever the valve does.\n"
+    )?;
+    characteristics(out, &mut text)?;
+    drives(out, &mut text)?;
+    writeln!(text, "{}", FINDINGS)?;
+    let held: Vec<&table2::Check> = table.checks.iter().filter(|c| c.holds).collect();
+    writeln!(
+        text,
+        "Checks that hold ({} of {}):\n",
+        held.len(),
+        table.checks.len()
+    )?;
+    for c in held {
+        writeln!(text, "- {}: {}", c.requirement, c.measured)?;
+    }
+    std::fs::write(out.join("README.md"), &text)?;
+    print!("{}", table2::render(&table));
+    println!("wrote the report to {}", out.join("README.md").display());
+    Ok(())
+}
+
+/// Why the semi-active rows of Table 2 are not reproduced, as measured.
+const FINDINGS: &str = "## What does not reproduce, and why\n\n\
+- **Passive rows.** The vehicle is one documented saloon corner for every cell. Its passive \
+comfort on the poor road is the paper's (1.40 m/s² at 50 km/h), but its road-holding index is \
+higher than the paper's everywhere, and its good-road comfort lower: no single car in the \
+literature ranges gives all four passive rows within 15 % (a search over m1, m2, k_s, k_t, c2 \
+and c found the best worst-cell error near 20 %). The paper does not give its car.\n\
+- **Semi-active rows.** The paper's semi-active dampers halve the comfort index on the poor \
+road. No semi-active damper on this quarter car comes close: even an ideal force actuator \
+running the crisp VSC of eq 10 (no drive lag, no Bouc-Wen pre-yield, no residual damping) \
+reaches a comfort ratio of about 0.7 against the comfort-optimal passive damper (0.96 against 1.37 m/s² on road B at 50 km/h), as the \
+project's reading notes found independently. With the Bouc-Wen pre-yield of a real MR damper \
+the VSC's force arrives late after every reversal, and the fuzzified VSC of Table 1 commands \
+half its maximum wherever x·ẋ = 0 (the output of two complementary rule pairs there), so it \
+works as a modulated passive damper: our best is a ratio of about 0.9 on the poor road and \
+worse than passive on the good road. Dampers sized to the paper's Fig 6 (about 1 kN at 0.6 A) \
+double the comfort index instead.\n\
+- **What holds** is listed among the checks above: the rows marked `holds`.\n";
