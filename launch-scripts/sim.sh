@@ -38,6 +38,12 @@ domain="${ROS_DOMAIN_ID:-0}" json=0 run_dir="" bin_dir="$ROOT/target/debug" rang
 extra_params=() sets=() without=() record="" record_topics="" play="" play_topics=""
 
 die() { echo "sim.sh: $*" >&2; exit 2; }
+# The absolute path of $1, whose parent directory must exist.
+absolute() {
+  local parent
+  parent="$(cd "$(dirname "$1")" 2>/dev/null && pwd)" || return 1
+  printf '%s/%s\n' "$parent" "$(basename "$1")"
+}
 need() { [ $# -ge 2 ] && [ -n "$2" ] || die "$1 needs a value"; }
 
 while [ $# -gt 0 ]; do
@@ -48,7 +54,7 @@ while [ $# -gt 0 ]; do
     --speed-kmh) need "$@"; speed="$2"; shift 2 ;;
     --duration-s) need "$@"; duration="$2"; shift 2 ;;
     --seed) need "$@"; seed="$2"; shift 2 ;;
-    --params) need "$@"; extra_params+=("$(cd "$(dirname "$2")" 2>/dev/null && pwd)/$(basename "$2")"); shift 2 ;;
+    --params) need "$@"; f="$(absolute "$2")" || die "--params $2: no such directory"; extra_params+=("$f"); shift 2 ;;
     --set) need "$@"; sets+=("$2"); shift 2 ;;
     --mode) need "$@"; mode="$2"; shift 2 ;;
     --namespace) need "$@"; namespace="$2"; shift 2 ;;
@@ -60,7 +66,7 @@ while [ $# -gt 0 ]; do
     --discovery-range) need "$@"; range="$2"; shift 2 ;;
     --record) need "$@"; record="$2"; shift 2 ;;
     --record-topics) need "$@"; record_topics="$2"; shift 2 ;;
-    --play) need "$@"; play="$(cd "$(dirname "$2")" 2>/dev/null && pwd)/$(basename "$2")"; shift 2 ;;
+    --play) need "$@"; play="$(absolute "$2")" || die "--play $2: no such directory"; shift 2 ;;
     --topics) need "$@"; play_topics="$2"; shift 2 ;;
     -h|--help) sed -n '2,/^set -uo/p' "${BASH_SOURCE[0]}" | sed 's/^# \{0,1\}//' | head -n -1; exit 0 ;;
     *) die "unknown option $1 (see --help)" ;;
@@ -75,8 +81,8 @@ for w in "${without[@]}"; do
 done
 if [ -n "$record" ]; then
   NODES+=(recorder)
-  mkdir -p "$(dirname "$record")" 2>/dev/null
-  record="$(cd "$(dirname "$record")" 2>/dev/null && pwd)/$(basename "$record")" || die "--record $record: its parent directory cannot be made"
+  mkdir -p "$(dirname "$record")" 2>/dev/null || die "--record $record: its parent directory cannot be made"
+  record="$(absolute "$record")" || die "--record $record: its parent directory cannot be made"
 fi
 if [ -n "$play" ]; then
   [ -n "$play_topics" ] || die "--play needs --topics"
@@ -119,6 +125,7 @@ node_args() {
   a+=(-p "graph.result_dir:=$run_dir")
   # The recorder is an observer: every publisher waits for it before its first message.
   [ -n "$record" ] && a+=(-p "graph.observers:=1")
+  a+=(-p "graph.clock_readers:=$clock_readers" -p "graph.state_readers:=$state_readers")
   case "$node" in
     road_generator)
       [ -n "$road" ] && a+=(-p "profile:=$road")
@@ -151,6 +158,22 @@ for s in "${sets[@]}"; do
   # graph-report loads the scenario: it takes the physics nodes' keys and the shared ones.
   [ "$target" = graph ] || scenario_flags+=(--set "$s")
 done
+
+# The nodes of this graph that pace on /clock: the plant waits for them before step 0.
+clock_readers=0
+[[ " ${without[*]} " == *" road_generator "* ]] || clock_readers=$((clock_readers + 1))
+if [ -n "$play" ]; then
+  pace=/clock
+  for s in "${sets[@]}"; do
+    case "$s" in player.pace_topic:=*) pace="${s#player.pace_topic:=}" ;; esac
+  done
+  [ "${pace#/}" = clock ] && clock_readers=$((clock_readers + 1))
+fi
+
+# Readers of car_state: the controller and the damper, or their outside replacements;
+# recorded commands played in place of the controller read no car state.
+state_readers=2
+[[ ",${play_topics}," == *",damper_command,"* || ",${play_topics}," == *",/damper_command,"* ]] && state_readers=1
 
 export ROS_DOMAIN_ID="$domain" ROS_AUTOMATIC_DISCOVERY_RANGE="$range"
 

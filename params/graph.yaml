@@ -16,6 +16,13 @@
       # Readers beyond the graph's own (rclpy probes, a recorder) that every publisher waits
       # for before its first message, so that they miss nothing.
       observers: 0
+      # Readers of /clock the plant waits for before step 0: the nodes that pace on it (the
+      # road generator; a player pacing on /clock). The launcher sets it from the graph it
+      # starts; an outside road that does not read /clock needs 0.
+      clock_readers: 1
+      # Readers of car_state the plant waits for before step 0: the controller and the
+      # damper (the launcher sets 1 when recorded commands stand in for the controller).
+      state_readers: 2
       # Road samples published ahead of the plant (the profile is fixed in advance).
       road_lead_steps: 100
       # Where the plant writes indices.json (and in real time latency.json) at the end of a

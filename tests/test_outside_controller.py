@@ -109,18 +109,39 @@ def run_outside_controller(ros, launch):
     }
 
 
-def force_residual(d, end_x, end_v):
-    """max |force_n(k) - (F_k + F_k+1)/2| over t_k > 0.1 s, with eq 1 at t_k from the
-    reported states and at t_k+1 on the given stroke end; also the step and the r.m.s."""
-    t, i, z, force = d["t"], d["i"], d["z"], d["force"]
-    start = eq1(d["x"][:-1], d["v"][:-1], z[:-1], i[:-1])
-    end = eq1(end_x, end_v, z[1:], i[1:])
-    trapezoid = 0.5 * (start + end)
-    rms_force = math.sqrt(float(np.mean(force**2)))
-    sel = t[:-1] > 0.1
-    diff = np.abs(force[:-1] - trapezoid)
-    worst = int(np.flatnonzero(sel)[np.argmax(diff[sel])])
-    return diff[worst], worst, rms_force, float(diff[sel].mean()), trapezoid
+def bouc_wen_rate(z, v):
+    """Eq 2 with the shape of params/damper.yaml: dz/dt = A v - beta v |z|^n - gamma |v| z |z|^(n-1)."""
+    a, beta = mrd("bouc_wen.a_per_m"), mrd("bouc_wen.beta_per_m")
+    gamma, n = mrd("bouc_wen.gamma_per_m"), mrd("bouc_wen.n")
+    zn = np.abs(z) ** n
+    return a * v - zn * (gamma * np.abs(v) * np.sign(z) + beta * v)
+
+
+def step_means(d, substeps=200):
+    """For every step k: eq 1 averaged over [t_k, t_k+1], and z at t_k+1, integrated here
+    (RK4, `substeps` per step: 20 times finer than the damper) from the reported z and
+    current at t_k along the stroke the damper integrates on (README, lockstep step 4):
+    x + v tau + a tau^2/2 from the car state of step k, a = sprung - unsprung
+    acceleration, with the coil lag di/dt = (demand - i)/tau_coil."""
+    h = H / substeps
+    tau_coil = mrd("coil_time_constant_s")
+    x0, v0, acc = d["x"][:-1], d["v"][:-1], d["a"][:-1]
+    demand_a = np.array([demand(k) for k in range(len(x0))])
+
+    def rates(t, y):
+        z, i = y[0], y[1]
+        x, v = x0 + v0 * t + 0.5 * acc * t * t, v0 + acc * t
+        return np.array([bouc_wen_rate(z, v), (demand_a - i) / tau_coil, eq1(x, v, z, i)])
+
+    y = np.array([d["z"][:-1], d["i"][:-1], np.zeros_like(x0)])
+    for j in range(substeps):
+        t = j * h
+        k1 = rates(t, y)
+        k2 = rates(t + h / 2, y + h / 2 * k1)
+        k3 = rates(t + h / 2, y + h / 2 * k2)
+        k4 = rates(t + h, y + h * k3)
+        y = y + h / 6 * (k1 + 2 * k2 + 2 * k3 + k4)
+    return y[2] / H, y[0]
 
 
 def test_outside_controller(ros, launch):
@@ -137,16 +158,22 @@ def test_outside_controller(ros, launch):
           f"(measured {i_meas[worst]!r}, expected {i_exp[worst]!r}); i(4 s) = {i_meas[-1]:.9f} A")
     assert i_err.max() < 1e-6, f"coil current off by {i_err.max():.3e} A at step {worst}"
 
-    # (b) eq 1: force_n of step k is the mean over [t_k, t_k+1] of eq 1 along the stroke
-    # the damper integrates on (README, lockstep step 4): x + v tau + a tau^2/2 from the
-    # car state of step k, a = sprung - unsprung acceleration. Trapezoid of its ends.
-    h = H
-    end_x = d["x"][:-1] + d["v"][:-1] * h + 0.5 * d["a"][:-1] * h * h
-    end_v = d["v"][:-1] + d["a"][:-1] * h
-    err, k, rms_force, mean_err, trap = force_residual(d, end_x, end_v)
-    print(f"force vs eq 1 on the damper's stroke: max |difference| {err:.3f} N at step {k} = "
-          f"{100 * err / rms_force:.3f} % of the r.m.s. force {rms_force:.1f} N; mean {mean_err:.3f} N")
-    assert err < 0.02 * rms_force, f"step {k}: force_n {force[k]} vs eq 1 trapezoid {trap[k]}"
+    # (b) eq 1: force_n of step k is the mean over [t_k, t_k+1] of eq 1, integrated here
+    # independently of the damper from the reported state at t_k; the reported z of
+    # step k+1 is where eq 2 takes z over the step.
+    mean_force, z_end = step_means(d)
+    rms_force = math.sqrt(float(np.mean(force**2)))
+    sel = np.flatnonzero(t[:-1] > 0.1)
+    diff = np.abs(force[:-1] - mean_force)[sel]
+    k = int(sel[np.argmax(diff)])
+    z_diff = np.abs(d["z"][1:] - z_end)[sel]
+    kz = int(sel[np.argmax(z_diff)])
+    print(f"force vs eq 1 over the step: max |difference| {diff.max():.3e} N at step {k} = "
+          f"{100 * diff.max() / rms_force:.2e} % of the r.m.s. force {rms_force:.1f} N; "
+          f"z at the step's end: max |difference| {z_diff.max():.3e} at step {kz}")
+    assert diff.max() < 1e-3 * rms_force, \
+        f"step {k}: force_n {force[k]} vs eq 1 over the step {mean_force[k]}"
+    assert z_diff.max() < 1e-3, f"step {kz + 1}: z {d['z'][kz + 1]} vs eq 2 {z_end[kz]}"
 
     # (c) the field makes the force stronger.
     f0 = mrd("gas_force_n")

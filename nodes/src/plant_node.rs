@@ -55,14 +55,18 @@ pub async fn run(args: Vec<String>) -> Result<()> {
         &format!(
             "{n} steps of {h} s, {:?} mode; waiting for {} readers of {} and writers of {} and {}",
             cfg.graph.mode,
-            cfg.graph.readers(2),
+            cfg.graph.readers(cfg.graph.state_readers as usize),
             out.topic,
             roads.topic,
             dampers.topic
         ),
     );
-    rt.wait_for_readers(&out, cfg.graph.readers(2), t).await?;
-    // /clock is best effort (see clock_qos): no reader of it is waited for.
+    rt.wait_for_readers(&out, cfg.graph.readers(cfg.graph.state_readers as usize), t)
+        .await?;
+    // The nodes that pace on /clock must hear it from step 0 on (it is best effort, see
+    // clock_qos); other readers of it are not waited for.
+    rt.wait_for_readers(&clock, cfg.graph.clock_readers as usize, t)
+        .await?;
     rt.wait_for_writers(&roads, 1, t).await?;
     rt.wait_for_writers(&dampers, 1, t).await?;
     rt.log(LogLevel::Info, "graph matched; step 0");

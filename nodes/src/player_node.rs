@@ -18,7 +18,7 @@ use ros2_client::log::LogLevel;
 use serde::{Deserialize, Serialize};
 
 use crate::lockstep::{Shutdown, linger};
-use crate::runtime::{Mode, NodeRuntime, Out, clock_qos, data_qos};
+use crate::runtime::{In, Mode, NodeRuntime, Out, clock_qos, data_qos};
 use crate::topics::{GraphMessage, GraphTopic};
 
 /// The player's parameters (section `player`).
@@ -171,6 +171,38 @@ fn load<M: GraphMessage>(
     ))
 }
 
+/// The one topic the player follows the graph on.
+enum Pace {
+    Clock(In<msg::Clock>),
+    Road(In<msg::RoadProfile>),
+    State(In<msg::CarState>),
+    Command(In<msg::DamperCommand>),
+    Damper(In<msg::DamperState>),
+}
+
+impl Pace {
+    fn subscribe(rt: &mut NodeRuntime, topic: GraphTopic) -> Result<Pace> {
+        Ok(match topic {
+            GraphTopic::Clock => Pace::Clock(rt.subscription(topic.name(), &clock_qos())?),
+            GraphTopic::Road => Pace::Road(rt.subscription(topic.name(), &data_qos())?),
+            GraphTopic::State => Pace::State(rt.subscription(topic.name(), &data_qos())?),
+            GraphTopic::Command => Pace::Command(rt.subscription(topic.name(), &data_qos())?),
+            GraphTopic::Damper => Pace::Damper(rt.subscription(topic.name(), &data_qos())?),
+        })
+    }
+
+    /// The step of the next message on the pace topic.
+    async fn next_step(&self, h: f64) -> Result<u64> {
+        Ok(match self {
+            Pace::Clock(i) => (i.next().await?.clock.as_seconds() / h).round() as u64,
+            Pace::Road(i) => i.next().await?.step,
+            Pace::State(i) => i.next().await?.step,
+            Pace::Command(i) => i.next().await?.step,
+            Pace::Damper(i) => i.next().await?.step,
+        })
+    }
+}
+
 /// Runs the node.
 pub async fn run(args: Vec<String>) -> Result<()> {
     let (mut rt, cfg) = NodeRuntime::start::<PlayerParams>("player", args, live)?;
@@ -180,7 +212,6 @@ pub async fn run(args: Vec<String>) -> Result<()> {
     let bag_ns = bag.custom("namespace").unwrap_or("/").to_string();
     let mut tracks = Tracks::default();
     let mut counts = BTreeMap::new();
-    let readers = cfg.graph.readers(1);
     let topics: Vec<GraphTopic> = cfg
         .own
         .topics
@@ -230,26 +261,33 @@ pub async fn run(args: Vec<String>) -> Result<()> {
             cfg.graph.mode
         ),
     );
-    // The pace subscriptions exist before the first message goes out, so that the graph
-    // cannot run ahead of the player unseen.
-    let pace = GraphTopic::parse(&cfg.own.pace_topic).context("pace_topic")?;
-    let clock_in = rt.subscription::<msg::Clock>("/clock", &clock_qos())?;
-    let state_in = rt.subscription::<msg::CarState>("car_state", &data_qos())?;
-    let command_in = rt.subscription::<msg::DamperCommand>("damper_command", &data_qos())?;
-    let damper_in = rt.subscription::<msg::DamperState>("damper_state", &data_qos())?;
-    let road_in = rt.subscription::<msg::RoadProfile>("road_profile", &data_qos())?;
+    // The pace subscription exists before the first message goes out, so that the graph
+    // cannot run ahead of the player unseen. It is the player's only subscription: any
+    // other would count as a reader of someone else's topic.
+    let pace_topic = GraphTopic::parse(&cfg.own.pace_topic).context("pace_topic")?;
+    let pace = Pace::subscribe(&mut rt, pace_topic)?;
     let t = cfg.graph.start_timeout_s;
+    // Each topic waits for the readers the graph has of it (the car state: controller and
+    // damper), plus the observers.
     if let Some(tr) = &tracks.road {
-        rt.wait_for_readers(&tr.out, readers, t).await?;
+        rt.wait_for_readers(&tr.out, cfg.graph.readers(1), t)
+            .await?;
     }
     if let Some(tr) = &tracks.state {
-        rt.wait_for_readers(&tr.out, readers, t).await?;
+        rt.wait_for_readers(
+            &tr.out,
+            cfg.graph.readers(cfg.graph.state_readers as usize),
+            t,
+        )
+        .await?;
     }
     if let Some(tr) = &tracks.command {
-        rt.wait_for_readers(&tr.out, readers, t).await?;
+        rt.wait_for_readers(&tr.out, cfg.graph.readers(1), t)
+            .await?;
     }
     if let Some(tr) = &tracks.damper {
-        rt.wait_for_readers(&tr.out, readers, t).await?;
+        rt.wait_for_readers(&tr.out, cfg.graph.readers(1), t)
+            .await?;
     }
     let mut shutdown = Shutdown::new()?;
     match cfg.graph.mode {
@@ -258,17 +296,13 @@ pub async fn run(args: Vec<String>) -> Result<()> {
             tracks.publish_until(lead)?;
             while !tracks.done() {
                 let step = tokio::select! {
-                    m = clock_in.next(), if pace == GraphTopic::Clock => (m?.clock.as_seconds() / h).round() as u64,
-                    m = state_in.next(), if pace == GraphTopic::State => m?.step,
-                    m = command_in.next(), if pace == GraphTopic::Command => m?.step,
-                    m = damper_in.next(), if pace == GraphTopic::Damper => m?.step,
-                    m = road_in.next(), if pace == GraphTopic::Road => m?.step,
+                    step = pace.next_step(h) => step?,
                     _ = shutdown.recv() => {
                         rt.log(LogLevel::Info, "interrupted");
                         return Ok(());
                     }
                     _ = tokio::time::sleep(std::time::Duration::from_secs_f64(cfg.graph.step_timeout_s)) => {
-                        bail!("nothing on {} for {} s", rt.topic_name(pace.name()), cfg.graph.step_timeout_s);
+                        bail!("nothing on {} for {} s", rt.topic_name(pace_topic.name()), cfg.graph.step_timeout_s);
                     }
                 };
                 tracks.publish_until(step + 1 + lead)?;

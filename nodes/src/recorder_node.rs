@@ -166,7 +166,7 @@ pub async fn run(args: Vec<String>) -> Result<()> {
     std::fs::write(dir.join("custom_data.yaml"), custom_text)
         .with_context(|| format!("cannot write {}", dir.join("custom_data.yaml").display()))?;
     let qos = [QosProfile::reliable(DATA_DEPTH as u32)];
-    let clock_qos_meta = [QosProfile::reliable(1)];
+    let clock_qos_meta = [QosProfile::best_effort(1)];
     let mut ids = BTreeMap::new();
     for t in &topics {
         let name = rt.topic_name(t.name());
@@ -180,20 +180,51 @@ pub async fn run(args: Vec<String>) -> Result<()> {
             bag.add_topic(&name, &t.type_name(), &t.schema_text(), q)?,
         );
     }
-    let road = rt.subscription::<msg::RoadProfile>(GraphTopic::Road.name(), &data_qos())?;
-    let state = rt.subscription::<msg::CarState>(GraphTopic::State.name(), &data_qos())?;
-    let command = rt.subscription::<msg::DamperCommand>(GraphTopic::Command.name(), &data_qos())?;
-    let damper = rt.subscription::<msg::DamperState>(GraphTopic::Damper.name(), &data_qos())?;
-    let clock = rt.subscription::<msg::Clock>(GraphTopic::Clock.name(), &clock_qos())?;
+    // In lockstep /clock is t_k at every step by the protocol, and it is best effort on
+    // the wire (a sample can be lost under load): the recorder writes it from the steps of
+    // the data topics, so that the bag is complete and the same for the same seed. It
+    // subscribes to every data topic, recorded or not: it is an observer of the graph
+    // (`graph.observers`), and every publisher counts it as one of its readers.
+    let data_topics = topics.iter().any(|t| *t != GraphTopic::Clock);
+    let synthesise_clock =
+        cfg.graph.mode == Mode::Lockstep && data_topics && topics.contains(&GraphTopic::Clock);
+    let wants = |t: GraphTopic| {
+        if t == GraphTopic::Clock {
+            topics.contains(&t) && !synthesise_clock
+        } else {
+            true
+        }
+    };
+    let road = wants(GraphTopic::Road)
+        .then(|| rt.subscription::<msg::RoadProfile>(GraphTopic::Road.name(), &data_qos()))
+        .transpose()?;
+    let state = wants(GraphTopic::State)
+        .then(|| rt.subscription::<msg::CarState>(GraphTopic::State.name(), &data_qos()))
+        .transpose()?;
+    let command = wants(GraphTopic::Command)
+        .then(|| rt.subscription::<msg::DamperCommand>(GraphTopic::Command.name(), &data_qos()))
+        .transpose()?;
+    let damper = wants(GraphTopic::Damper)
+        .then(|| rt.subscription::<msg::DamperState>(GraphTopic::Damper.name(), &data_qos()))
+        .transpose()?;
+    let clock = wants(GraphTopic::Clock)
+        .then(|| rt.subscription::<msg::Clock>(GraphTopic::Clock.name(), &clock_qos()))
+        .transpose()?;
     let mut streams: Vec<Incoming<'_>> = Vec::new();
-    for t in &topics {
-        streams.push(match t {
-            GraphTopic::Road => stream_of(*t, &road),
-            GraphTopic::State => stream_of(*t, &state),
-            GraphTopic::Command => stream_of(*t, &command),
-            GraphTopic::Damper => stream_of(*t, &damper),
-            GraphTopic::Clock => stream_of(*t, &clock),
-        });
+    if let Some(i) = &road {
+        streams.push(stream_of(GraphTopic::Road, i));
+    }
+    if let Some(i) = &state {
+        streams.push(stream_of(GraphTopic::State, i));
+    }
+    if let Some(i) = &command {
+        streams.push(stream_of(GraphTopic::Command, i));
+    }
+    if let Some(i) = &damper {
+        streams.push(stream_of(GraphTopic::Damper, i));
+    }
+    if let Some(i) = &clock {
+        streams.push(stream_of(GraphTopic::Clock, i));
     }
     let mut incoming = select_all(streams);
     let mut shutdown = Shutdown::new()?;
@@ -222,6 +253,7 @@ pub async fn run(args: Vec<String>) -> Result<()> {
         std::time::Duration::from_secs_f64(cfg.graph.start_timeout_s + cfg.graph.step_timeout_s);
     let started = std::time::Instant::now();
     let mut interrupted = false;
+    let mut complete = false;
     loop {
         let item = tokio::select! {
             item = incoming.next() => item,
@@ -233,6 +265,10 @@ pub async fn run(args: Vec<String>) -> Result<()> {
         };
         let Some(item) = item else { break };
         let r = item?;
+        if !topics.contains(&r.topic) {
+            // Observed, not recorded.
+            continue;
+        }
         let progress = state_of.get_mut(&r.topic).context("a topic not recorded")?;
         if let Some(step) = r.step {
             let expected = progress.next_step;
@@ -263,6 +299,18 @@ pub async fn run(args: Vec<String>) -> Result<()> {
         match cfg.graph.mode {
             Mode::Lockstep => {
                 pending.insert((r.stamp_ns, r.topic), r.data);
+                if synthesise_clock {
+                    let clock = msg::Clock {
+                        clock: msg::Time::from_nanos(i64::try_from(r.stamp_ns).unwrap_or(i64::MAX)),
+                    };
+                    pending
+                        .entry((r.stamp_ns, GraphTopic::Clock))
+                        .or_insert(cdr::encode(&clock).context("cannot serialise /clock")?);
+                    if let Some(p) = state_of.get_mut(&GraphTopic::Clock) {
+                        p.last_stamp_ns =
+                            Some(p.last_stamp_ns.map_or(r.stamp_ns, |s| s.max(r.stamp_ns)));
+                    }
+                }
                 // Every topic delivers in stamp order, so nothing older than the slowest
                 // topic's last stamp can still come.
                 // Until every topic has delivered once, nothing is known to be complete.
@@ -287,6 +335,7 @@ pub async fn run(args: Vec<String>) -> Result<()> {
                     _ => p.next_step >= n,
                 });
                 if done {
+                    complete = true;
                     break;
                 }
             }
@@ -326,6 +375,21 @@ pub async fn run(args: Vec<String>) -> Result<()> {
     );
     if gaps > 0 {
         bail!("the recording missed {gaps} messages");
+    }
+    // In lockstep a bag is complete when every topic reached the last step; a recorder
+    // stopped before that (a signal of its own, the graph stalling) has finished a valid
+    // but partial bag, and says so with its exit status, which stops the launcher's run.
+    if cfg.graph.mode == Mode::Lockstep && !complete {
+        bail!(
+            "the recording stopped before the run ended{}: the bag holds {} of {n} steps",
+            if interrupted { " (signal)" } else { "" },
+            state_of
+                .iter()
+                .filter(|(t, _)| **t != GraphTopic::Clock)
+                .map(|(_, p)| p.next_step)
+                .min()
+                .unwrap_or(0)
+        );
     }
     Ok(())
 }

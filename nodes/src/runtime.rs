@@ -51,6 +51,14 @@ pub struct GraphParams {
     /// Readers beyond the graph's own (probes, a recorder) that every publisher waits for
     /// before its first message, so that they miss nothing.
     pub observers: u32,
+    /// Readers of `/clock` the plant waits for before step 0: the nodes that pace on it
+    /// (the road generator, a player). Best effort cannot repair what a reader that
+    /// matched late missed, and a node that never hears the clock stalls the graph.
+    pub clock_readers: u32,
+    /// Readers of `car_state` the plant (or a player standing in for it) waits for before
+    /// step 0: the controller and the damper; one fewer when recorded commands stand in
+    /// for the controller. The launcher sets it from the graph it starts.
+    pub state_readers: u32,
     /// How many samples the road generator may publish ahead of the plant.
     pub road_lead_steps: u32,
     /// Where the plant writes `indices.json` (and in real time `latency.json`) at the end
@@ -72,6 +80,8 @@ impl Validate for GraphParams {
         c.positive("step_timeout_s", self.step_timeout_s);
         c.non_negative("linger_s", self.linger_s);
         c.count_within("observers", self.observers.into(), 0, 64);
+        c.count_within("clock_readers", self.clock_readers.into(), 0, 64);
+        c.count_within("state_readers", self.state_readers.into(), 0, 64);
         c.count_within("road_lead_steps", self.road_lead_steps.into(), 1, 100_000);
     }
 }
@@ -129,6 +139,27 @@ fn flatten_value(prefix: &str, value: Value, out: &mut Vec<(String, Value)>) {
         }
         leaf => out.push((prefix.to_string(), leaf)),
     }
+}
+
+/// Sets `flag` at the first SIGINT or SIGTERM.
+fn watch_signals(flag: Arc<AtomicBool>) -> Result<(), NodeError> {
+    use tokio::signal::unix::{SignalKind, signal};
+    let install = |kind| {
+        signal(kind).map_err(|e| NodeError::Create {
+            what: "a signal handler".into(),
+            message: e.to_string(),
+        })
+    };
+    let mut interrupt = install(SignalKind::interrupt())?;
+    let mut terminate = install(SignalKind::terminate())?;
+    tokio::spawn(async move {
+        tokio::select! {
+            _ = interrupt.recv() => {}
+            _ = terminate.recv() => {}
+        }
+        flag.store(true, Ordering::SeqCst);
+    });
+    Ok(())
 }
 
 /// Publishes this process's node information on `ros_discovery_info` again every second.
@@ -198,6 +229,9 @@ pub enum NodeError {
     /// The graph did not come together in time.
     #[error("{0}")]
     NotMatched(String),
+    /// SIGINT or SIGTERM arrived while the node was waiting to start.
+    #[error("stopped by a signal while waiting for the graph")]
+    Interrupted,
     /// An input of the lockstep protocol is late, missing or out of order.
     #[error("lockstep protocol: {0}")]
     Protocol(String),
@@ -243,6 +277,7 @@ pub struct NodeRuntime {
     remaps: Vec<(String, String)>,
     params: Arc<Mutex<ParamSet>>,
     changed: Arc<AtomicBool>,
+    signalled: Arc<AtomicBool>,
     /// The domain the node is on.
     pub domain: u16,
     /// The discovery range in use.
@@ -275,6 +310,11 @@ impl NodeRuntime {
             set.apply_override(o)?;
         }
         let config: Config<T> = extract_config(&set)?;
+        // SIGINT and SIGTERM are watched from the start, so that a node still waiting for
+        // the graph stops at once (the step loops listen for them themselves too: every
+        // tokio signal listener is told).
+        let signalled = Arc::new(AtomicBool::new(false));
+        watch_signals(Arc::clone(&signalled))?;
         let (context, domain, range) = make_context()?;
         let params = Arc::new(Mutex::new(set.clone()));
         let changed = Arc::new(AtomicBool::new(false));
@@ -362,6 +402,7 @@ impl NodeRuntime {
                 remaps: ros.remaps,
                 params,
                 changed,
+                signalled,
                 domain,
                 range,
                 _context: context,
@@ -533,6 +574,9 @@ impl NodeRuntime {
         loop {
             if ready() {
                 return Ok(());
+            }
+            if self.signalled.load(Ordering::SeqCst) {
+                return Err(NodeError::Interrupted);
             }
             if tokio::time::Instant::now() >= deadline {
                 return Err(NodeError::NotMatched(why()));
@@ -712,6 +756,10 @@ where
     };
     match runtime.block_on(body(args)) {
         Ok(()) => std::process::ExitCode::SUCCESS,
+        Err(e) if matches!(e.downcast_ref::<NodeError>(), Some(NodeError::Interrupted)) => {
+            eprintln!("[INFO] [{program}]: stopped by a signal before step 0");
+            std::process::ExitCode::SUCCESS
+        }
         Err(e) => {
             eprintln!("[FATAL] [{program}]: {e:#}");
             std::process::ExitCode::FAILURE

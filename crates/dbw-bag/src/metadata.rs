@@ -157,6 +157,16 @@ impl QosProfile {
     }
 }
 
+impl QosProfile {
+    /// Best effort, volatile, keep last `depth`: ROS's clock QoS.
+    pub fn best_effort(depth: u32) -> QosProfile {
+        QosProfile {
+            reliability: "best_effort".into(),
+            ..QosProfile::reliable(depth)
+        }
+    }
+}
+
 /// A list of profiles as the YAML text rosbag2 keeps in the MCAP channel metadata.
 pub fn qos_yaml(profiles: &[QosProfile]) -> String {
     serde_norway::to_string(profiles)

@@ -113,7 +113,7 @@ impl BagWriter {
         };
         let mcap_err = |e: mcap::McapError| BagError::Mcap {
             path: file_path.clone(),
-            message: e.to_string(),
+            message: with_sources(&e),
         };
         let mcap = mcap::WriteOptions::new()
             .profile("ros2")
@@ -138,7 +138,7 @@ impl BagWriter {
     fn mcap_error(&self, e: mcap::McapError) -> BagError {
         BagError::Mcap {
             path: self.file_path.clone(),
-            message: e.to_string(),
+            message: with_sources(&e),
         }
     }
 
@@ -314,6 +314,21 @@ impl BagWriter {
             ros_distro: Some(self.distro.clone()),
         }
     }
+}
+
+/// An error's message followed by its causes ("... : No space left on device").
+pub fn with_sources(e: &dyn std::error::Error) -> String {
+    let mut text = e.to_string();
+    let mut cause = e.source();
+    while let Some(c) = cause {
+        let more = c.to_string();
+        if !text.contains(&more) {
+            text.push_str(": ");
+            text.push_str(&more);
+        }
+        cause = c.source();
+    }
+    text
 }
 
 /// Writes `metadata.yaml` through a temporary file and a rename, so that a crash leaves

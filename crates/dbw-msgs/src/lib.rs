@@ -97,6 +97,14 @@ impl Time {
         }
     }
 
+    /// The time `nanos` nanoseconds after the epoch.
+    pub fn from_nanos(nanos: i64) -> Time {
+        Time {
+            sec: nanos.div_euclid(1_000_000_000) as i32,
+            nanosec: nanos.rem_euclid(1_000_000_000) as u32,
+        }
+    }
+
     /// Nanoseconds since the epoch.
     pub fn as_nanos(&self) -> i64 {
         i64::from(self.sec) * 1_000_000_000 + i64::from(self.nanosec)
