@@ -33,7 +33,11 @@ damper:
         # The shape identified from the measured MR damper (damp-by-wire identify --model
         # mrd, current rule): A = 6850 /m (0.146 mm of pre-yield stroke), beta = -A,
         # gamma = 2A (so A = beta + gamma and |z| <= 1), n = 1. Stable with RK4 at 0.1 ms up
-        # to about 1.3 m/s of stroke velocity.
+        # to about 1.3 m/s of stroke velocity (h * 3A * v <= 2.78). That fit compared the
+        # model with the publishers' smoothed force unsmoothed; passing the model through
+        # the same filter (as identify now does) gives A = 8180 /m (0.122 mm), beta = -A,
+        # n = 1. Kept at 6850 /m here until the Table 2 report is regenerated with it: at
+        # 8180 /m the stability limit falls to about 1.1 m/s.
         a_per_m: 6850.0
         beta_per_m: -6850.0
         gamma_per_m: 13700.0

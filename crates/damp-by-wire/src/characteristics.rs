@@ -69,6 +69,17 @@ pub fn run(args: &CharacteristicsArgs) -> Result<()> {
         }
     };
     let params: DamperParams = extract_own(&set)?;
+    // The coil driver clips its demand to [0, i_max]: a current outside it would be run at
+    // the limit while the plots said otherwise.
+    if kind == DamperKind::Mrd
+        && !(args.current_a >= 0.0 && args.current_a <= params.mrd.max_current_a)
+    {
+        bail!(
+            "--current-a {}: expected 0 to the coil's maximum, damper.mrd.max_current_a = {} A",
+            args.current_a,
+            params.mrd.max_current_a
+        );
+    }
     let spec = BenchSpec {
         frequency_hz: args.freq_hz,
         amplitude_m: args.amplitude_mm * 1e-3,

@@ -508,3 +508,22 @@ fn coupling_prints_a_table() {
         );
     }
 }
+
+/// Regression: `--current-a 5` ran the coil at its 2 A limit while the plots said 5 A.
+#[test]
+fn characteristics_refuses_a_current_beyond_the_coils_maximum() {
+    for bad in ["--current-a=5", "--current-a=-0.1"] {
+        let stderr = run_fail(&[
+            "characteristics",
+            "--damper",
+            "mrd",
+            bad,
+            "--out",
+            "/nonexistent/never-written",
+        ]);
+        assert!(
+            stderr.contains("--current-a") && stderr.contains("max_current_a"),
+            "{bad}: {stderr}"
+        );
+    }
+}

@@ -126,9 +126,23 @@ pub struct Test {
     pub force_n: Vec<f64>,
     /// Where the velocity comes from.
     pub velocity_source: VelocitySource,
+    /// The publisher's smoothing of the force column: a moving average over this many
+    /// samples (1: none). A model's force is passed through the same filter
+    /// ([`Test::as_measured`]) before it is compared with the measured one, so that a
+    /// sharp feature the filter blunted in the data is not counted as model error.
+    pub force_smoothing_samples: usize,
 }
 
 impl Test {
+    /// A modelled force trace (samples `0..f.len()`) as the publisher's instrument chain
+    /// would have recorded it: the centred moving average of
+    /// [`Test::force_smoothing_samples`] samples, the window shortened symmetrically at the
+    /// ends. A centred filter is right whether the publisher's was centred or trailing,
+    /// because their delay is then in the displacement column too and the model follows it.
+    pub fn as_measured(&self, f: &[f64]) -> Vec<f64> {
+        centred_moving_average(f, self.force_smoothing_samples)
+    }
+
     /// Number of samples.
     pub fn len(&self) -> usize {
         self.time_s.len()
@@ -428,7 +442,7 @@ pub fn load_utfsm_sinusoid(path: &Path) -> Result<Test> {
     // Re-centre: the column at k is (x_k - x_(k-1))/dt, the slope over the interval before
     // t_k; the mean of the slopes either side of t_k is the central difference at t_k.
     let n = v.len();
-    let recentred: Vec<f64> = (0..n)
+    let mut recentred: Vec<f64> = (0..n)
         .map(|k| {
             if k + 1 < n {
                 0.5 * (v[k] + v[k + 1])
@@ -437,6 +451,16 @@ pub fn load_utfsm_sinusoid(path: &Path) -> Result<Test> {
             }
         })
         .collect();
+    // The publishers smoothed displacement and force over a tenth of a period (data
+    // README). On a sinusoid that filter only scales the stroke (by its gain at the test
+    // frequency) and delays it: dividing by the gain gives back the stroke the machine
+    // imposed, which is what drives the model; its force then goes through the same filter.
+    let dt = if t.len() > 1 { t[1] - t[0] } else { 0.0 };
+    let window = smoothing_window(freq_hz, dt);
+    let gain = moving_average_gain(freq_hz, dt, window);
+    for xv in x.iter_mut().chain(recentred.iter_mut()) {
+        *xv /= gain;
+    }
     Ok(Test {
         name,
         file: path.to_path_buf(),
@@ -452,7 +476,63 @@ pub fn load_utfsm_sinusoid(path: &Path) -> Result<Test> {
         velocity_m_s: recentred,
         force_n: f,
         velocity_source: VelocitySource::ColumnRecentred,
+        force_smoothing_samples: window,
     })
+}
+
+/// The moving-average length of the UTFSM earthquake record's force [samples at 1 kHz].
+pub const EARTHQUAKE_SMOOTHING_SAMPLES: usize = 300;
+
+/// The UTFSM sinusoids' smoothing window: a tenth of a period at sampling interval `dt_s`
+/// [samples], at least 1.
+pub fn smoothing_window(frequency_hz: f64, dt_s: f64) -> usize {
+    if frequency_hz <= 0.0 || dt_s <= 0.0 {
+        return 1;
+    }
+    ((0.1 / (frequency_hz * dt_s)).round() as usize).max(1)
+}
+
+/// The gain of an `n`-sample moving average at `dt_s` on a sinusoid of `frequency_hz`:
+/// sin(π f n dt) / (n sin(π f dt)).
+pub fn moving_average_gain(frequency_hz: f64, dt_s: f64, n: usize) -> f64 {
+    let w = std::f64::consts::PI * frequency_hz * dt_s;
+    if n <= 1 || w == 0.0 {
+        return 1.0;
+    }
+    (w * n as f64).sin() / (n as f64 * w.sin())
+}
+
+/// The centred moving average of `x` over `n` samples (odd `n` centres on the sample; even
+/// `n` takes one more sample after it than before), the window shortened symmetrically
+/// near the ends so that the average stays centred.
+pub fn centred_moving_average(x: &[f64], n: usize) -> Vec<f64> {
+    if n <= 1 || x.is_empty() {
+        return x.to_vec();
+    }
+    let len = x.len();
+    let mut prefix = Vec::with_capacity(len + 1);
+    prefix.push(0.0);
+    let mut acc = 0.0;
+    for v in x {
+        acc += v;
+        prefix.push(acc);
+    }
+    let before = (n - 1) / 2;
+    let after = n - 1 - before;
+    (0..len)
+        .map(|k| {
+            let reach_b = before.min(k);
+            let reach_a = after.min(len - 1 - k);
+            let (b, a) = if before == after {
+                let r = reach_b.min(reach_a);
+                (r, r)
+            } else {
+                (reach_b, reach_a)
+            };
+            let (lo, hi) = (k - b, k + a + 1);
+            (prefix[hi] - prefix[lo]) / (hi - lo) as f64
+        })
+        .collect()
 }
 
 /// Loads the raw UTFSM acquisition (`raw-2mm-5Hz.txt.gz`): `Key: value` header lines with
@@ -531,6 +611,7 @@ pub fn load_utfsm_raw(path: &Path) -> Result<Test> {
         velocity_m_s: v,
         force_n: f,
         velocity_source: VelocitySource::FromDisplacement,
+        force_smoothing_samples: 1,
     })
 }
 
@@ -578,6 +659,9 @@ pub fn load_utfsm_earthquake(path: &Path) -> Result<Vec<Test>> {
             velocity_m_s: v.clone(),
             force_n: m.column(c + 1).to_vec(),
             velocity_source: VelocitySource::FromDisplacement,
+            // "1 kHz, smoothed over 300 samples" (data README); the displacement history
+            // is broadband, so it is taken as it is.
+            force_smoothing_samples: EARTHQUAKE_SMOOTHING_SAMPLES,
         })
         .collect())
 }
@@ -739,6 +823,8 @@ pub fn load_arts_csv(path: &Path, expected_rows: Option<usize>) -> Result<Test> 
         velocity_m_s: velocity,
         force_n: f,
         velocity_source: source,
+        // The ARTS data are published unsmoothed.
+        force_smoothing_samples: 1,
     })
 }
 

@@ -12,7 +12,7 @@ use nalgebra::{DMatrix, DVector};
 
 use crate::data::{Excitation, Test};
 use crate::error::{IdentError, Result};
-use crate::model::ForceModel;
+use crate::model::{Basis, ForceModel};
 use crate::optim::{
     DeConfig, LmConfig, box_qp, differential_evolution, jacobian, levenberg_marquardt, par_map,
 };
@@ -60,6 +60,15 @@ pub struct Window {
     pub end: usize,
     /// Weight of each squared residual: 1 / Σ F_measured² over the window.
     pub weight: f64,
+}
+
+impl Window {
+    /// How far a model must be simulated for its smoothed force (see
+    /// [`Test::as_measured`]) to be complete up to `end`: half the smoothing window past
+    /// it, within the record.
+    pub fn smoothed_end(&self, test: &Test) -> usize {
+        (self.end + test.force_smoothing_samples / 2 + 1).min(test.len())
+    }
 }
 
 /// The fit window of `test`: from the end of its warm-up, `fit_cycles` nominal cycles of a
@@ -128,7 +137,7 @@ impl<'a> Objective<'a> {
     pub fn residuals(&self, p: &[f64]) -> Vec<f64> {
         let mut out = Vec::new();
         for (t, w) in self.tests.iter().zip(&self.windows) {
-            let f = self.model.simulate(p, t, w.end);
+            let f = t.as_measured(&self.model.simulate(p, t, w.smoothed_end(t)));
             let s = w.weight.sqrt();
             out.extend((w.from..w.end).map(|k| s * (f[k] - t.force_n[k])));
         }
@@ -153,7 +162,11 @@ impl<'a> Objective<'a> {
         let mut h = DVector::<f64>::zeros(m);
         let mut yy = 0.0;
         for (t, w) in self.tests.iter().zip(&self.windows) {
-            let basis = self.model.basis(p, t, w.end)?;
+            let raw = self.model.basis(p, t, w.smoothed_end(t))?;
+            let basis = Basis {
+                columns: raw.columns.iter().map(|c| t.as_measured(c)).collect(),
+                rest: t.as_measured(&raw.rest),
+            };
             for k in w.from..w.end {
                 let y = t.force_n[k] - basis.rest[k];
                 yy += w.weight * y * y;
@@ -468,5 +481,7 @@ pub fn simulate_all(
     tests: &[&Test],
     threads: usize,
 ) -> Vec<Vec<f64>> {
-    par_map(tests, threads, |t| model.simulate(p, t, t.len()))
+    par_map(tests, threads, |t| {
+        t.as_measured(&model.simulate(p, t, t.len()))
+    })
 }

@@ -102,8 +102,11 @@ impl MrdIdent {
             ParamSpec::new("gas_force_n", "N", -1000.0, 1000.0, Scale::Linear),
             // Pre-yield strokes from 0.05 mm to 10 mm.
             ParamSpec::new("bouc_wen.a_per_m", "1/m", 100.0, 20000.0, Scale::Log),
-            // β ≤ γ (dissipative, bounded) is β/A ≤ 0.5 when A = β + γ; β > −γ holds for any
-            // β/A < 1. Below −4 the unloading branch would be nine times stiffer than A.
+            // β ≤ γ (dissipative, bounded) is β/A ≤ 0.5 when A = β + γ. Lower, the
+            // unloading branch stiffens (γ − β = A·(1 − 2β/A)): at −1 it is three times A.
+            // The fit ends on −1, but widening the bound to −4 lowered the training cost by
+            // 0.3 % only (0.17855 to 0.17805) and left n unidentified (1.6 ± 1.0), so −1
+            // keeps the shape identifiable.
             ParamSpec::new("bouc_wen.beta_fraction", "-", -1.0, 0.5, Scale::Linear),
             ParamSpec::new("bouc_wen.n", "-", 1.0, 4.0, Scale::Linear),
         ];

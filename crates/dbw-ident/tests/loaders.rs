@@ -46,11 +46,23 @@ fn utfsm_sinusoid_is_converted_to_si_and_its_velocity_recentred() {
         }
         Excitation::Record => panic!("a sinusoid was read as a record"),
     }
-    assert!((t.displacement_m[2] - 0.003).abs() < 1e-15);
+    // The publishers' moving average over a tenth of a period (0.1 Hz at 5 ms: 200
+    // samples) scaled the stroke by its gain at 0.1 Hz; the loader divides it out. The
+    // gain here is the mean of the cosine over the window, summed directly.
+    let n = 200;
+    assert_eq!(t.force_smoothing_samples, n);
+    let centre = (n as f64 - 1.0) / 2.0;
+    let gain = (0..n)
+        .map(|j| (2.0 * std::f64::consts::PI * 0.1 * 0.005 * (j as f64 - centre)).cos())
+        .sum::<f64>()
+        / n as f64;
+    assert!(gain > 0.98 && gain < 0.99, "gain {gain}");
+    assert!((t.displacement_m[2] - 0.003 / gain).abs() < 1e-15);
+    // The force stays as measured; the model's force is smoothed instead.
     assert!((t.force_n[3] - 40.0).abs() < 1e-12);
     // Re-centred: at sample 1, (0.2 + 0.4)/2 m/s = (x2 − x0)/(2 dt) = 0.3 m/s.
     assert!(
-        (t.velocity_m_s[1] - 0.3).abs() < 1e-12,
+        (t.velocity_m_s[1] - 0.3 / gain).abs() < 1e-12,
         "{:?}",
         t.velocity_m_s
     );
@@ -311,4 +323,35 @@ fn the_published_fd_data_load_with_the_index_lengths_and_their_tensions() {
         .iter()
         .fold(0.0f64, |a, x| a.max(x.abs()));
     assert!((xmax / M_PER_IN - 1.0).abs() < 0.05, "{xmax} m");
+}
+
+#[test]
+fn the_centred_moving_average_keeps_a_ramp_and_scales_a_sine_by_its_gain() {
+    // A ramp is its own centred average, also where the window shrinks at the ends.
+    let ramp: Vec<f64> = (0..50).map(|k| 0.3 * k as f64 - 2.0).collect();
+    let smoothed = data::centred_moving_average(&ramp, 7);
+    for (k, (a, b)) in ramp.iter().zip(&smoothed).enumerate() {
+        assert!((a - b).abs() < 1e-12, "sample {k}: {a} vs {b}");
+    }
+    // A sampled sine: away from the ends, the average is the sine scaled by
+    // sin(π f n dt) / (n sin(π f dt)) and shifted by half a sample for an even window.
+    let (f, dt) = (1.3, 1e-3);
+    let sine: Vec<f64> = (0..3000)
+        .map(|k| (2.0 * std::f64::consts::PI * f * k as f64 * dt).sin())
+        .collect();
+    for n in [1usize, 25, 76] {
+        let gain = data::moving_average_gain(f, dt, n);
+        let shift = if n % 2 == 0 { 0.5 * dt } else { 0.0 };
+        let smoothed = data::centred_moving_average(&sine, n);
+        for (k, got) in smoothed.iter().enumerate().take(sine.len() - n).skip(n) {
+            let expected = gain * (2.0 * std::f64::consts::PI * f * (k as f64 * dt + shift)).sin();
+            assert!(
+                (got - expected).abs() < 1e-9,
+                "n {n}, sample {k}: {got} vs {expected}"
+            );
+        }
+    }
+    assert_eq!(data::smoothing_window(1.0, 1e-3), 100);
+    assert_eq!(data::smoothing_window(0.1, 5e-3), 200);
+    assert_eq!(data::smoothing_window(5.0, 1e-3), 20);
 }

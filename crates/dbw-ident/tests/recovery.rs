@@ -42,6 +42,7 @@ fn sinusoid(
         force_n: vec![0.0; n],
         time_s,
         velocity_source: VelocitySource::Column,
+        force_smoothing_samples: 1,
     }
 }
 
@@ -149,4 +150,74 @@ fn fd_parameters_are_recovered_with_the_offset_across_tensions() {
     let refs: Vec<&Test> = tests.iter().collect();
     let out = fit(&model, &refs, &FitConfig::default()).expect("fit");
     assert_recovered(&model, &truth, &out.params);
+}
+
+/// Regression (the publishers' smoothing): forces recorded through a moving average over a
+/// tenth of a period are fitted back within 2 % only when the model's force goes through
+/// the same filter; compared unsmoothed, the fit is biased (the filter blunts the Bouc-Wen
+/// knee, which the fit then reads as a softer shape).
+#[test]
+fn mrd_parameters_are_recovered_through_the_publishers_smoothing() {
+    let model = MrdIdent::new();
+    let truth = [
+        150.0, 900.0, 1200.0, 2500.0, 3000.0, 4000.0, 40.0, 1500.0, 0.2, 1.6,
+    ];
+    let dt = 2e-3;
+    let mut tests = Vec::new();
+    for &(amp, freq) in &[(0.010, 1.0), (0.025, 0.5), (0.005, 3.0)] {
+        for &i in &[0.0, 0.5, 1.0] {
+            let mut t = sinusoid(
+                &format!("{amp}m{freq}Hz{i}A"),
+                Family::Mrd,
+                amp,
+                freq,
+                Drive::CurrentA(i),
+                dt,
+            );
+            t.force_smoothing_samples = dbw_ident::data::smoothing_window(freq, dt);
+            tests.push(t);
+        }
+    }
+    synthesise(&model, &truth, &mut tests, 0.005, 12);
+    for t in tests.iter_mut() {
+        t.force_n = t.as_measured(&t.force_n);
+    }
+    let cfg = FitConfig {
+        seed: 4,
+        ..FitConfig::default()
+    };
+    let refs: Vec<&Test> = tests.iter().collect();
+    let with_filter = fit(&model, &refs, &cfg).expect("fit");
+    assert_recovered(&model, &truth, &with_filter.params);
+
+    let unfiltered: Vec<Test> = tests
+        .iter()
+        .map(|t| Test {
+            force_smoothing_samples: 1,
+            ..t.clone()
+        })
+        .collect();
+    let refs: Vec<&Test> = unfiltered.iter().collect();
+    let without = fit(&model, &refs, &cfg).expect("fit without the filter");
+    let worst = model
+        .params()
+        .iter()
+        .zip(truth.iter().zip(&without.params))
+        .map(|(s, (t, f))| (s.name.clone(), (f - t).abs() / t.abs()))
+        .fold(
+            ("".to_string(), 0.0f64),
+            |a, b| if b.1 > a.1 { b } else { a },
+        );
+    assert!(
+        worst.1 > 0.05,
+        "ignoring the smoothing should bias the fit; worst parameter error {} {:.2} %",
+        worst.0,
+        100.0 * worst.1
+    );
+    assert!(
+        without.cost > 2.0 * with_filter.cost,
+        "cost without the filter {} vs with {}",
+        without.cost,
+        with_filter.cost
+    );
 }

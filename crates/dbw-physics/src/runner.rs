@@ -21,6 +21,7 @@ use crate::controller::Controller;
 use crate::damper::{Damper, DamperModel, STATES};
 use crate::indices::{IndexAccumulator, Indices};
 use crate::numerics::rk4_step;
+use crate::params::loader::check_section_names;
 use crate::params::{
     ControlLaw, ControllerParams, DamperKind, DamperParams, GRAPH_PREFIX, ParamError, ParamSet,
     RoadParams, SHARED_KEYS, SimulationParams, VehicleParams, node,
@@ -86,6 +87,9 @@ impl Scenario {
             }
             Ok(set)
         };
+        for file in files {
+            check_section_names(file.as_ref(), &node::ALL)?;
+        }
         // The shared section is read through the plant's set: `/**` applies to every node.
         let plant = set_for(node::PLANT)?;
         let scenario = Scenario {
@@ -137,13 +141,7 @@ impl Scenario {
 
 /// The shared parameters from any node's set: only the keys of [`SHARED_KEYS`].
 pub fn extract_shared(set: &ParamSet) -> Result<SimulationParams, ParamError> {
-    let mut shared = ParamSet::new(set.node());
-    for (key, entry) in set.entries() {
-        if SHARED_KEYS.contains(&key.as_str()) {
-            shared.set(key, entry.value.clone(), entry.origin.clone());
-        }
-    }
-    shared.extract()
+    set.only_keys(&SHARED_KEYS).extract()
 }
 
 /// A node's own parameters from its set, without the shared keys and the graph's.

@@ -951,3 +951,62 @@ fn controller_calibration_matches_damper_and_vehicle() {
         vehicle.suspension_stiffness_n_per_m
     );
 }
+
+/// Regression: a section under a misspelled node name was ignored without a word, so a
+/// `quater_car:` file changed nothing and the run went on with the project's values.
+#[test]
+fn a_section_that_names_no_node_is_a_layout_error_naming_it() {
+    let dir = TempDir::new("misspelled-section");
+    let file = dir.write(
+        "mine.yaml",
+        "quater_car:\n  ros__parameters:\n    sprung_mass_kg: 400.0\n",
+    );
+    let mut files = all_files();
+    files.push(file.clone());
+    let err = Scenario::load(&files, &[]).expect_err("a misspelled section must fail");
+    let message = err.to_string();
+    let SimError::Params(ParamError::Layout { origin, .. }) = &err else {
+        panic!("expected SimError::Params(Layout), got {err:?}\n{message}");
+    };
+    assert_eq!(origin, &Origin::File(file.clone()));
+    assert_mentions(
+        &message,
+        &["quater_car", "quarter_car", &file.display().to_string()],
+    );
+    // Namespaced and wildcard forms of real nodes are sections of the graph.
+    let ok = dir.write(
+        "ok.yaml",
+        "/**/quarter_car:\n  ros__parameters:\n    sprung_mass_kg: 300.0\n/recorder:\n  ros__parameters: {}\n",
+    );
+    let mut files = all_files();
+    files.push(ok);
+    Scenario::load(&files, &[]).expect("namespaced sections of real nodes load");
+}
+
+/// Regression: a shared key missing from every file was reported as "searched: no files".
+#[test]
+fn a_missing_shared_key_names_the_files_searched() {
+    let dir = TempDir::new("missing-shared");
+    let sim = dir.write(
+        "simulation.yaml",
+        &delete_line(&real("simulation.yaml"), "duration_s:"),
+    );
+    let files: Vec<PathBuf> = all_files()
+        .into_iter()
+        .map(|f| {
+            if f.ends_with("simulation.yaml") {
+                sim.clone()
+            } else {
+                f
+            }
+        })
+        .collect();
+    let err = Scenario::load(&files, &[]).expect_err("a missing duration must fail");
+    let message = err.to_string();
+    let SimError::Params(ParamError::MissingKey { key, .. }) = &err else {
+        panic!("expected SimError::Params(MissingKey), got {err:?}\n{message}");
+    };
+    assert_eq!(key, "duration_s");
+    assert_mentions(&message, &[&sim.display().to_string()]);
+    assert!(!message.contains("no files"), "{message}");
+}

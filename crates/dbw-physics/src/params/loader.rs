@@ -293,6 +293,13 @@ impl ParamSet {
         copy
     }
 
+    /// A copy holding only the given keys, with the same record of the sources read.
+    pub fn only_keys(&self, keys: &[&str]) -> ParamSet {
+        let mut copy = self.clone();
+        copy.entries.retain(|k, _| keys.contains(&k.as_str()));
+        copy
+    }
+
     /// A copy without the keys that start with `prefix`.
     pub fn without_prefix(&self, prefix: &str) -> ParamSet {
         let mut copy = self.clone();
@@ -629,4 +636,47 @@ impl Check {
     pub fn problems(&self) -> &[Problem] {
         &self.problems
     }
+}
+
+/// Checks that every section of the parameter file `path` names one of `nodes` (bare,
+/// `/name`, `/**/name`) or is the wildcard `/**`. A node ignores the sections of other
+/// nodes, as ROS does; a runner that loads every node of the graph can use this to catch
+/// a section whose name is misspelled, which would otherwise be ignored without a word.
+pub fn check_section_names(path: &Path, nodes: &[&str]) -> Result<(), ParamError> {
+    let text = std::fs::read_to_string(path).map_err(|source| ParamError::Read {
+        file: path.to_path_buf(),
+        source,
+    })?;
+    let origin = Origin::File(path.to_path_buf());
+    let doc: Value = serde_norway::from_str(&text).map_err(|e| ParamError::Yaml {
+        origin: origin.clone(),
+        message: e.to_string(),
+    })?;
+    let Value::Mapping(top) = doc else {
+        return Ok(());
+    };
+    for name in top.keys() {
+        let Value::String(name) = name else {
+            continue;
+        };
+        let bare = name
+            .strip_prefix("/**/")
+            .or_else(|| name.strip_prefix('/'))
+            .unwrap_or(name);
+        if name == "/**" || name == "**" || nodes.contains(&bare) {
+            continue;
+        }
+        return Err(ParamError::Layout {
+            origin,
+            message: format!(
+                "section `{name}` names no node of the graph; expected `/**` or one of {}",
+                nodes
+                    .iter()
+                    .map(|n| format!("`{n}`"))
+                    .collect::<Vec<_>>()
+                    .join(", ")
+            ),
+        });
+    }
+    Ok(())
 }

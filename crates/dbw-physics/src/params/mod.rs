@@ -19,6 +19,13 @@ pub mod node {
     pub const DAMPER: &str = "damper";
     /// The controller.
     pub const CONTROLLER: &str = "controller";
+    /// The bag recorder.
+    pub const RECORDER: &str = "recorder";
+    /// The bag player.
+    pub const PLAYER: &str = "player";
+    /// Every node of the graph: a section of a parameter file that names none of them
+    /// (nor the wildcard `/**`) is a typing mistake that would otherwise go unnoticed.
+    pub const ALL: [&str; 6] = [ROAD, PLANT, DAMPER, CONTROLLER, RECORDER, PLAYER];
 }
 
 /// The keys of [`SimulationParams`]: every node's parameter set holds them (they come
