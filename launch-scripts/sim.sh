@@ -215,6 +215,9 @@ trap on_exit EXIT
 trap 'on_signal SIGINT 130' INT
 trap 'on_signal SIGTERM 143' TERM
 
+# Every node asks the kernel for a SIGTERM when this script dies, even by SIGKILL (which
+# no trap sees), so that nothing is left behind (nodes/src/runtime.rs, follow_the_launcher).
+export DBW_LAUNCHER_PID=$$
 for node in "${NODES[@]}"; do
   [[ " ${without[*]} " == *" $node "* ]] && continue
   mapfile -t args < <(node_args "$node")

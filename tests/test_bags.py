@@ -283,9 +283,10 @@ def test_bag_read_by_rosbags_and_mcap_equals_what_the_graph_published(ros, launc
 
 def test_bag_clock_qos_is_what_the_plant_offers(launch, tmp_path):
     """Each channel carries the publishers' QoS (README: "the publishers' QoS in each
-    channel's metadata"). /clock is published best effort, KEEP_LAST 1, volatile (README
-    "The lockstep protocol"; runtime.rs clock_qos): a player of this bag (ros2 bag play
-    uses offered_qos_profiles) must offer /clock best effort too."""
+    channel's metadata"). /clock is published best effort, KEEP_LAST 100, volatile (README
+    "The lockstep protocol"; runtime.rs clock_writer_qos: the depth keeps RustDDS from
+    dropping unsent ticks): a player of this bag (ros2 bag play uses
+    offered_qos_profiles) must offer /clock best effort too."""
     bag = tmp_path / "bag"
     run = launch(["--duration-s", "1", "--record", str(bag), "--json"])
     rc = run.wait(60.0)
@@ -296,9 +297,9 @@ def test_bag_clock_qos_is_what_the_plant_offers(launch, tmp_path):
     print("/clock offered_qos_profiles in metadata.yaml:", q)
     assert len(q) == 1
     got = {k: q[0][k] for k in ("history", "depth", "reliability", "durability")}
-    assert got == {"history": "keep_last", "depth": 1, "reliability": "best_effort",
+    assert got == {"history": "keep_last", "depth": 100, "reliability": "best_effort",
                    "durability": "volatile"}, (
-        f"/clock is published best effort, keep last 1, but the bag says {got}")
+        f"/clock is published best effort, keep last 100, but the bag says {got}")
     ch = read_with_mcap(storage_file(bag)).channels["/clock"]
     assert yaml.safe_load(ch.metadata["offered_qos_profiles"])[0]["reliability"] == "best_effort"
 

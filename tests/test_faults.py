@@ -38,6 +38,34 @@ def test_damper_killed(launch):
     assert not left, f"still alive after the launcher exited: {left}"
 
 
+def test_damper_stopped_by_sigterm_from_outside(launch):
+    """A node stopped by SIGTERM in the middle of a lockstep run has not finished it: it
+    exits non-zero, and the launcher fails naming it (not the node that times out next)."""
+    run = launch(["--duration-s", "120"])
+    pids = wait_running(run)
+    os.kill(pids["damper"], signal.SIGTERM)
+    rc = run.wait(10.0)
+    err = run.stderr()
+    print(f"launcher exit {rc}; stderr:\n{err}")
+    assert rc is not None, "the launcher still runs 10 s after the damper was stopped"
+    assert rc != 0
+    assert "node damper" in err and "stopped by a signal at step" in err, err
+    left = {n: p for n, p in run.pids().items() if is_alive(p)}
+    assert not left, f"still alive after the launcher exited: {left}"
+
+
+def test_launcher_killed_leaves_no_node(launch):
+    """SIGKILL to the launcher (which no trap sees): every node gets SIGTERM from the
+    kernel (PR_SET_PDEATHSIG) and stops."""
+    run = launch(["--duration-s", "120"])
+    pids = wait_running(run)
+    os.kill(run.pid, signal.SIGKILL)
+    assert run.wait(5.0) == -signal.SIGKILL
+    gone = wait_until(lambda: not any(is_alive(p) for p in pids.values()), 10.0)
+    left = {n: p for n, p in pids.items() if is_alive(p)}
+    assert gone, f"nodes still alive 10 s after the launcher was killed: {left}"
+
+
 def write(tmp_path, name, text):
     path = tmp_path / name
     path.write_text(text)

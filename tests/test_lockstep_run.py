@@ -76,8 +76,13 @@ def test_lockstep_run(ros, launch):
     assert all(b > a for a, b in zip(clocks, clocks[1:])), "/clock not strictly increasing"
     assert all(c % 1_000_000 == 0 for c in clocks), "/clock not on the step grid"
     assert set(clocks) <= set(range(0, N * 1_000_000, 1_000_000)), "/clock outside the run"
-    # Best effort promises no delivery; on the loopback nearly every sample arrives.
-    assert len(clocks) >= 0.95 * N, f"only {len(clocks)} of {N} /clock samples arrived"
+    # Best effort promises no delivery: what reaches the probe depends on how often its
+    # DDS receive thread got a core (a loaded 2-core machine lost 38 % of the ticks at the
+    # probe's socket while every reliable topic was repaired). What the plant does is
+    # exact: one tick per step, which its log states.
+    print(f"/clock: {len(clocks)} of {N} ticks reached the best-effort probe")
+    assert f"published {N} /clock samples, one per step" in run.log("quarter_car"), (
+        run.log("quarter_car")[-2000:])
 
     # The launcher's JSON.
     out = json.loads(run.stdout())

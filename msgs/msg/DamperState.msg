@@ -32,5 +32,6 @@ float64 spool_position_m
 float64 actuator_pressure_pa
 float64 supply_pressure_pa
 
-# Mean drive power over the step [W]: MRD electrical, FD hydraulic (P_s * Q_1).
+# Mean drive power over the step [W]: MRD electrical (the coil driver's draw from its
+# supply), FD hydraulic (supply pressure P_s times the pump's flow).
 float64 drive_power_w

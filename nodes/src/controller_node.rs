@@ -9,7 +9,7 @@ use dbw_physics::params::ControllerParams;
 use ros2_client::log::LogLevel;
 
 use crate::lockstep::{Shutdown, Stop, expect_step, linger};
-use crate::runtime::{Mode, NodeRuntime, data_qos, is_run_constant};
+use crate::runtime::{Mode, NodeError, NodeRuntime, data_qos, is_run_constant};
 use dbw_msgs::convert::{command_to_wire, state_from_wire};
 
 fn live(key: &str) -> bool {
@@ -51,7 +51,9 @@ pub async fn run(args: Vec<String>) -> Result<()> {
                 .await
                 {
                     Ok(m) => m,
-                    Err(Stop::Signal) => return interrupted(&rt, k),
+                    Err(Stop::Signal) => {
+                        return Err(NodeError::StoppedMidRun { step: k, steps: n }.into());
+                    }
                     Err(Stop::Error(e)) => return Err(e.into()),
                 };
                 if let Some(new) = rt.take_changed::<ControllerParams>() {

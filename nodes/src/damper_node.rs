@@ -11,7 +11,7 @@ use dbw_physics::signals::DamperCommand;
 use ros2_client::log::LogLevel;
 
 use crate::lockstep::{Shutdown, Stop, expect_step, linger};
-use crate::runtime::{Mode, NodeRuntime, data_qos, is_run_constant};
+use crate::runtime::{Mode, NodeError, NodeRuntime, data_qos, is_run_constant};
 use dbw_msgs::convert::{command_from_wire, damper_to_wire, state_from_wire};
 
 fn live(key: &str) -> bool {
@@ -50,13 +50,17 @@ pub async fn run(args: Vec<String>) -> Result<()> {
                 let state = match expect_step(&states, k, |m| m.step, timeout, &mut shutdown).await
                 {
                     Ok(m) => m,
-                    Err(Stop::Signal) => return interrupted(&rt, k),
+                    Err(Stop::Signal) => {
+                        return Err(NodeError::StoppedMidRun { step: k, steps: n }.into());
+                    }
                     Err(Stop::Error(e)) => return Err(e.into()),
                 };
                 let command =
                     match expect_step(&commands, k, |m| m.step, timeout, &mut shutdown).await {
                         Ok(m) => m,
-                        Err(Stop::Signal) => return interrupted(&rt, k),
+                        Err(Stop::Signal) => {
+                            return Err(NodeError::StoppedMidRun { step: k, steps: n }.into());
+                        }
                         Err(Stop::Error(e)) => return Err(e.into()),
                     };
                 if let Some(new) = rt.take_changed::<DamperParams>() {

@@ -19,7 +19,7 @@ use serde::{Deserialize, Serialize};
 
 use crate::lockstep::{Shutdown, Stop, expect_step, linger, seconds_between, wall_stamp};
 use crate::runtime::{
-    GraphParams, Mode, NodeError, NodeRuntime, clock_qos, data_qos, is_run_constant,
+    GraphParams, Mode, NodeError, NodeRuntime, clock_writer_qos, data_qos, is_run_constant,
 };
 use dbw_msgs::convert::{damper_from_wire, road_from_wire, state_to_wire};
 
@@ -44,7 +44,7 @@ pub async fn run(args: Vec<String>) -> Result<()> {
     let (mut rt, cfg) = NodeRuntime::start::<VehicleParams>("quarter_car", args, live)?;
     let h = cfg.shared.control_period_s;
     let n = cfg.shared.steps();
-    let clock = rt.publisher::<msg::Clock>("/clock", &clock_qos())?;
+    let clock = rt.publisher::<msg::Clock>("/clock", &clock_writer_qos())?;
     let out = rt.publisher::<msg::CarState>("car_state", &data_qos())?;
     let roads = rt.subscription::<msg::RoadProfile>("road_profile", &data_qos())?;
     let dampers = rt.subscription::<msg::DamperState>("damper_state", &data_qos())?;
@@ -76,12 +76,17 @@ pub async fn run(args: Vec<String>) -> Result<()> {
     let mut acc = IndexAccumulator::new(cfg.shared.settle_time_s);
     match cfg.graph.mode {
         Mode::Lockstep => {
+            // Best effort promises no delivery; what the plant can vouch for is that it
+            // published one tick per step, and it says so in its log.
+            let mut clock_published = 0u64;
             for k in 0..n {
                 let stamp = msg::Time::from_seconds(k as f64 * h);
                 let road_msg =
                     match expect_step(&roads, k, |m| m.step, timeout, &mut shutdown).await {
                         Ok(m) => m,
-                        Err(Stop::Signal) => return interrupted(&rt, k),
+                        Err(Stop::Signal) => {
+                            return Err(NodeError::StoppedMidRun { step: k, steps: n }.into());
+                        }
                         Err(Stop::Error(e)) => return Err(e.into()),
                     };
                 let road = road_from_wire(&road_msg, h);
@@ -94,16 +99,23 @@ pub async fn run(args: Vec<String>) -> Result<()> {
                 out.publish(state_to_wire(&state, stamp))?;
                 // After the car state, so that it is off the step's critical path.
                 clock.publish(msg::Clock { clock: stamp })?;
+                clock_published += 1;
                 let damper_msg =
                     match expect_step(&dampers, k, |m| m.step, timeout, &mut shutdown).await {
                         Ok(m) => m,
-                        Err(Stop::Signal) => return interrupted(&rt, k),
+                        Err(Stop::Signal) => {
+                            return Err(NodeError::StoppedMidRun { step: k, steps: n }.into());
+                        }
                         Err(Stop::Error(e)) => return Err(e.into()),
                     };
                 let damper = damper_from_wire(&damper_msg, h)?;
                 acc.add(&state, &damper);
                 car.advance(&road, &damper, h);
             }
+            rt.log(
+                LogLevel::Info,
+                &format!("published {clock_published} /clock samples, one per step"),
+            );
         }
         Mode::Realtime => {
             let mut tick = tokio::time::interval(std::time::Duration::from_secs_f64(h));

@@ -18,7 +18,7 @@ use ros2_client::log::LogLevel;
 use serde::{Deserialize, Serialize};
 
 use crate::lockstep::{Shutdown, linger};
-use crate::runtime::{In, Mode, NodeRuntime, Out, clock_qos, data_qos};
+use crate::runtime::{In, Mode, NodeRuntime, Out, clock_qos, clock_writer_qos, data_qos};
 use crate::topics::{GraphMessage, GraphTopic};
 
 /// The player's parameters (section `player`).
@@ -155,7 +155,7 @@ fn load<M: GraphMessage>(
         bail!("the bag has no messages on {recorded}");
     }
     let qos = if topic == GraphTopic::Clock {
-        clock_qos()
+        clock_writer_qos()
     } else {
         data_qos()
     };

@@ -166,7 +166,7 @@ pub async fn run(args: Vec<String>) -> Result<()> {
     std::fs::write(dir.join("custom_data.yaml"), custom_text)
         .with_context(|| format!("cannot write {}", dir.join("custom_data.yaml").display()))?;
     let qos = [QosProfile::reliable(DATA_DEPTH as u32)];
-    let clock_qos_meta = [QosProfile::best_effort(1)];
+    let clock_qos_meta = [QosProfile::best_effort(crate::runtime::CLOCK_WRITER_DEPTH)];
     let mut ids = BTreeMap::new();
     for t in &topics {
         let name = rt.topic_name(t.name());

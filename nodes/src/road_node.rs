@@ -65,8 +65,7 @@ pub async fn run(args: Vec<String>) -> Result<()> {
                         publish_until(step + 1 + lead, &mut published)?;
                     }
                     _ = shutdown.recv() => {
-                        rt.log(LogLevel::Info, &format!("interrupted after {published} samples"));
-                        return Ok(());
+                        return Err(crate::runtime::NodeError::StoppedMidRun { step: published, steps: n }.into());
                     }
                     _ = tokio::time::sleep(std::time::Duration::from_secs_f64(cfg.graph.step_timeout_s)) => {
                         anyhow::bail!("no /clock for {} s after {published} road samples", cfg.graph.step_timeout_s);

@@ -232,6 +232,15 @@ pub enum NodeError {
     /// SIGINT or SIGTERM arrived while the node was waiting to start.
     #[error("stopped by a signal while waiting for the graph")]
     Interrupted,
+    /// SIGINT or SIGTERM arrived in the middle of a lockstep run: the run is incomplete,
+    /// and the node exits non-zero so that a launcher knows it was stopped from outside.
+    #[error("stopped by a signal at step {step} of {steps}: the run is incomplete")]
+    StoppedMidRun {
+        /// The step the node was at.
+        step: u64,
+        /// The steps of the run.
+        steps: u64,
+    },
     /// An input of the lockstep protocol is late, missing or out of order.
     #[error("lockstep protocol: {0}")]
     Protocol(String),
@@ -672,6 +681,25 @@ pub fn clock_qos() -> QosProfile {
         .durability(Durability::Volatile)
 }
 
+/// How many `/clock` samples a publisher keeps until its DDS thread has sent them.
+///
+/// RustDDS's best-effort writer evicts on insert down to its history depth, sent or not:
+/// with depth 1, a sample written while the previous one still waits for the DDS thread
+/// (a plant stepping fast on two busy cores) replaces it, and that tick never reaches any
+/// reader. History is not a request/offered policy, so readers with ROS's keep-last-1
+/// clock QoS still match. (Ticks can still be lost at a reader that does not drain its
+/// socket in time: best effort repairs nothing.)
+pub const CLOCK_WRITER_DEPTH: u32 = 100;
+
+/// The QoS `/clock` is published with: [`clock_qos`], but keeping the last
+/// [`CLOCK_WRITER_DEPTH`] samples so that none is dropped before it is sent. Still best
+/// effort: a stalled reader cannot hold the plant back.
+pub fn clock_writer_qos() -> QosProfile {
+    clock_qos().history(History::KeepLast {
+        depth: CLOCK_WRITER_DEPTH as usize,
+    })
+}
+
 /// A YAML parameter value as a ROS parameter value (None for mappings and nulls).
 pub fn to_parameter(v: &Value) -> Option<ParameterValue> {
     Some(match v {
@@ -736,6 +764,42 @@ pub fn is_run_constant(key: &str) -> bool {
     SHARED_KEYS.contains(&key) || key.starts_with(GRAPH_PREFIX)
 }
 
+/// The environment variable through which `launch-scripts/sim.sh` gives its pid.
+pub const LAUNCHER_PID_ENV: &str = "DBW_LAUNCHER_PID";
+
+/// When started by the launcher (its pid in [`LAUNCHER_PID_ENV`]), asks the kernel for a
+/// SIGTERM when the launcher dies, so that a launcher killed by SIGKILL (which it cannot
+/// trap) leaves no node behind; the node then stops as on any SIGTERM. Fails if the
+/// launcher is already gone.
+fn follow_the_launcher() -> anyhow::Result<()> {
+    let Ok(text) = std::env::var(LAUNCHER_PID_ENV) else {
+        return Ok(());
+    };
+    let launcher: libc::pid_t = text
+        .trim()
+        .parse()
+        .map_err(|_| anyhow::anyhow!("{LAUNCHER_PID_ENV}={text:?} is not a process id"))?;
+    // SAFETY: prctl(PR_SET_PDEATHSIG) takes a signal number and changes only this process's
+    // own death-signal setting; getppid cannot fail.
+    let (rc, parent) = unsafe {
+        (
+            libc::prctl(libc::PR_SET_PDEATHSIG, libc::SIGTERM as libc::c_ulong),
+            libc::getppid(),
+        )
+    };
+    if rc != 0 {
+        anyhow::bail!(
+            "cannot ask for a signal on the launcher's death: {}",
+            std::io::Error::last_os_error()
+        );
+    }
+    // Checked after the request, so that a launcher dying in between is caught either way.
+    if parent != launcher {
+        anyhow::bail!("the launcher (pid {launcher}) is gone; not starting");
+    }
+    Ok(())
+}
+
 /// Runs `body` on a single-threaded tokio runtime, with one exit point: prints the error
 /// and returns a failing exit code.
 pub fn main_with<F, Fut>(program: &str, body: F) -> std::process::ExitCode
@@ -744,6 +808,10 @@ where
     Fut: std::future::Future<Output = anyhow::Result<()>>,
 {
     let args: Vec<String> = std::env::args().skip(1).collect();
+    if let Err(e) = follow_the_launcher() {
+        eprintln!("[FATAL] [{program}]: {e}");
+        return std::process::ExitCode::FAILURE;
+    }
     let runtime = match tokio::runtime::Builder::new_current_thread()
         .enable_all()
         .build()

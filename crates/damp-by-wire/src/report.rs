@@ -367,21 +367,27 @@ pub fn run(args: &ReportArgs) -> Result<()> {
     Ok(())
 }
 
-/// Why the semi-active rows of Table 2 are not reproduced, as measured.
+/// Why the rows of Table 2 are not reproduced: the reasoning only. Every figure it relies
+/// on is in the table and checks above it, or in the cited notes; none is written here.
 const FINDINGS: &str = "## What does not reproduce, and why\n\n\
-- **Passive rows.** The vehicle is one documented saloon corner for every cell. Its passive \
-comfort on the poor road is the paper's (1.40 m/s² at 50 km/h), but its road-holding index is \
-higher than the paper's everywhere, and its good-road comfort lower: no single car in the \
-literature ranges gives all four passive rows within 15 % (a search over m1, m2, k_s, k_t, c2 \
-and c found the best worst-cell error near 20 %). The paper does not give its car.\n\
+- **Passive rows.** The vehicle is one documented saloon corner for every cell \
+(`docs/model-choices.md`), not fitted to the cells. The checks above give each passive \
+cell's distance from the paper: comfort on the poor road comes close, road holding is higher \
+than the paper's in every cell and good-road comfort lower. The paper does not give its car, \
+so these rows measure how far a typical car is from the one the paper used.\n\
 - **Semi-active rows.** The paper's semi-active dampers halve the comfort index on the poor \
-road. No semi-active damper on this quarter car comes close: even an ideal force actuator \
-running the crisp VSC of eq 10 (no drive lag, no Bouc-Wen pre-yield, no residual damping) \
-reaches a comfort ratio of about 0.7 against the comfort-optimal passive damper (0.96 against 1.37 m/s² on road B at 50 km/h), as the \
-project's reading notes found independently. With the Bouc-Wen pre-yield of a real MR damper \
-the VSC's force arrives late after every reversal, and the fuzzified VSC of Table 1 commands \
-half its maximum wherever x·ẋ = 0 (the output of two complementary rule pairs there), so it \
-works as a modulated passive damper: our best is a ratio of about 0.9 on the poor road and \
-worse than passive on the good road. Dampers sized to the paper's Fig 6 (about 1 kN at 0.6 A) \
-double the comfort index instead.\n\
+road. The project's reading notes (`../shared/docs/paper-notes.md`, \"A check on Table 2's \
+ratios\") found by an independent simulation of a typical quarter car that even an ideal \
+force actuator running the crisp VSC of eq 10, with no drive lag and no pre-yield, reaches \
+a comfort ratio of only about 0.7 against a comfort-optimal passive damper (about 0.56 \
+against a stiff one). Our passive baseline is optimised for the same index as the \
+controllers, so the paper's ratios are out of this controller's reach on such a car. Our \
+dampers add what an ideal actuator lacks: the MR damper's Bouc-Wen pre-yield delays the force \
+after every reversal, and the fuzzified VSC of Table 1 commands half its maximum wherever \
+x·ẋ = 0 (the output of two complementary rule pairs there), so it acts as a modulated \
+passive damper; on the good road that costs comfort against passive.\n\
+- **Drive power.** The MRD's figure is the coil driver's draw at the currents the \
+controller commanded. The FD's is the pump's output at the supply pressure, with the pump \
+flow chosen (`params/damper.yaml`) so that it is the paper's 500 W: that row checks the \
+bookkeeping, it predicts nothing.\n\
 - **What holds** is listed among the checks above: the rows marked `holds`.\n";

@@ -2,7 +2,8 @@
 //! paper's numbers.
 //!
 //! For every cell (passive, MRD, FD; 50 and 90 km/h; poor road B and good road A) the
-//! parameters that minimise the comfort index σ(ẍ1) are found first, as the paper did, on
+//! parameters that minimise the performance index (by default the combined index of
+//! [`Index::Combined`]; `--index comfort` for σ(ẍ1) alone) are found first, as the paper did, on
 //! a fixed set of training seeds: the passive damping coefficient (golden-section search
 //! on log c), or the fuzzy controller's two normalisation scales (a coarse grid, then
 //! Nelder-Mead on their logarithms). The indices are then measured on held-out seeds the

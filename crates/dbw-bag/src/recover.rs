@@ -25,7 +25,8 @@ pub struct RecoverReport {
 
 /// Rebuilds bag `dir` in place from its MCAP file: every message of every complete chunk
 /// is kept, then the file gets its summary, indexes and footer back and `metadata.yaml` is
-/// written. The damaged file is kept beside it as `*.mcap.damaged`. `custom_data` is
+/// written. The damaged file is kept beside it as `*.mcap.damaged` (or `.damaged.1`, ...
+/// when an earlier recovery left one). `custom_data` is
 /// carried over from a `custom_data.yaml` the recorder left at start, if there is one.
 pub fn recover(dir: &Path) -> Result<RecoverReport, BagError> {
     let io = |path: &Path, source| BagError::Io {
@@ -34,7 +35,18 @@ pub fn recover(dir: &Path) -> Result<RecoverReport, BagError> {
     };
     let file = dir.join(storage_file_name(dir));
     let bytes = std::fs::read(&file).map_err(|e| io(&file, e))?;
-    let damaged = file.with_extension("mcap.damaged");
+    // A second recovery must not overwrite the evidence of the first: the next free
+    // `*.mcap.damaged`, `*.mcap.damaged.1`, ...
+    let damaged = (0..)
+        .map(|k| {
+            if k == 0 {
+                file.with_extension("mcap.damaged")
+            } else {
+                file.with_extension(format!("mcap.damaged.{k}"))
+            }
+        })
+        .find(|p| !p.exists())
+        .unwrap_or_else(|| file.with_extension("mcap.damaged"));
     let staging = dir.with_file_name(format!(
         "{}.recovering",
         dir.file_name()

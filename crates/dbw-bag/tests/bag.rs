@@ -152,6 +152,16 @@ fn a_killed_recording_is_recovered_up_to_its_last_flushed_chunk() {
     assert_eq!(states.len(), 1000);
     assert_eq!(states[999], state(999));
     assert!(report.damaged_file.exists());
+    // Regression: a second recovery overwrote the first one's damaged file.
+    let first_damaged = std::fs::read(&report.damaged_file).expect("reads");
+    let again = recover(&dir).expect("recovers a recovered bag");
+    assert_ne!(again.damaged_file, report.damaged_file);
+    assert_eq!(
+        std::fs::read(&report.damaged_file).expect("still there"),
+        first_damaged,
+        "the first damaged file must be kept as it was"
+    );
+    assert_eq!(again.counts["/car_state"], 1000);
 
     // A file cut in the middle of a chunk keeps the complete chunks before it.
     let dir = tmp.path().join("cut");
