@@ -102,6 +102,12 @@ pub fn info(args: &BagInfoArgs) -> Result<()> {
     let bag = Bag::open(&args.bag)?;
     let meta = &bag.metadata.rosbag2_bagfile_information;
     let indices = bag_indices(&bag)?;
+    if indices.is_some_and(|ix| ix.samples == 0) {
+        eprintln!(
+            "damp-by-wire: warning: no recorded step comes after the settling time: the \
+             indices have no samples and read 0"
+        );
+    }
     let out = BagInfo {
         bag: args.bag.display().to_string(),
         topics: meta

@@ -57,6 +57,7 @@ pub fn run(args: &GraphReportArgs) -> Result<()> {
     };
     let mut report = SimulateReport::new(&scenario, &summary, Integration::Blocks);
     report.integration = format!("ros2 graph, {}", m.mode);
+    report.warn_if_empty();
     if args.json {
         println!("{}", serde_json::to_string(&report)?);
     } else {

@@ -146,6 +146,10 @@ impl ScenarioArgs {
         let overrides = self.overrides()?;
         let borrowed: Vec<(&str, String)> =
             overrides.iter().map(|(n, t)| (*n, t.clone())).collect();
-        Ok(Scenario::load(&self.files(), &borrowed)?)
+        let scenario = Scenario::load(&self.files(), &borrowed)?;
+        for line in scenario.calibration_mismatches() {
+            eprintln!("damp-by-wire: warning: {line}");
+        }
+        Ok(scenario)
     }
 }

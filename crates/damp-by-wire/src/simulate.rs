@@ -95,6 +95,18 @@ impl SimulateReport {
         }
     }
 
+    /// Says on stderr when no step came after the settling time: the indices then read 0
+    /// without measuring anything.
+    pub fn warn_if_empty(&self) {
+        if self.samples == 0 {
+            eprintln!(
+                "damp-by-wire: warning: the run ({} s) ends before the settling time ({} s): \
+                 the indices have no samples and read 0",
+                self.duration_s, self.settle_time_s
+            );
+        }
+    }
+
     /// The human-readable table.
     pub fn table(&self) -> String {
         format!(
@@ -201,7 +213,9 @@ pub fn simulate(args: &SimulateArgs) -> Result<SimulateReport> {
             summary.mismatched_commands
         );
     }
-    Ok(SimulateReport::new(&scenario, &summary, args.integration))
+    let report = SimulateReport::new(&scenario, &summary, args.integration);
+    report.warn_if_empty();
+    Ok(report)
 }
 
 /// `simulate`: run and print.

@@ -527,3 +527,54 @@ fn characteristics_refuses_a_current_beyond_the_coils_maximum() {
         );
     }
 }
+
+/// A damper or car changed without the controller's copy of its calibration: the run goes
+/// on (a mismatch study is legitimate) but says which keys differ; the project's own files
+/// agree, so they say nothing.
+#[test]
+fn simulate_warns_when_the_controllers_model_differs_from_the_plant() {
+    let base = [
+        "simulate",
+        "--damper",
+        "fd",
+        "--controller",
+        "fuzzy",
+        "--duration-s",
+        "4",
+    ];
+    let quiet = run(&base);
+    assert!(quiet.status.success());
+    let stderr = String::from_utf8_lossy(&quiet.stderr);
+    assert!(!stderr.contains("warning"), "{stderr}");
+
+    let mut changed = base.to_vec();
+    changed.extend(["--set", "damper.fd.supply.pressure_pa:=3.0e6"]);
+    changed.extend(["--set", "quarter_car.suspension_stiffness_n_per_m:=25000"]);
+    let loud = run(&changed);
+    assert!(loud.status.success());
+    let stderr = String::from_utf8_lossy(&loud.stderr);
+    for key in [
+        "controller.max_pressure_pa",
+        "damper.fd.supply.pressure_pa",
+        "controller.vsc.suspension_stiffness_n_per_m",
+        "quarter_car.suspension_stiffness_n_per_m",
+    ] {
+        assert!(stderr.contains(key), "{key} missing from:\n{stderr}");
+    }
+}
+
+/// Regression: a run shorter than the settling time printed indices of 0 without a word.
+#[test]
+fn a_run_shorter_than_the_settling_time_says_its_indices_are_empty() {
+    let short = run(&["simulate", "--duration-s", "2", "--json"]);
+    assert!(short.status.success());
+    let stderr = String::from_utf8_lossy(&short.stderr);
+    assert!(
+        stderr.contains("ends before the settling time") && stderr.contains("no samples"),
+        "{stderr}"
+    );
+    let long = run(&["simulate", "--duration-s", "4", "--json"]);
+    assert!(long.status.success());
+    let stderr = String::from_utf8_lossy(&long.stderr);
+    assert!(!stderr.contains("settling time"), "{stderr}");
+}

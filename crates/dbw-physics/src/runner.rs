@@ -123,6 +123,83 @@ impl Scenario {
         Ok(())
     }
 
+    /// Where the controller's own model of the plant (its `vsc` calibration and its
+    /// command limits) differs from the damper and the car it drives, one line each.
+    ///
+    /// Not an error: a controller calibrated for another damper is a legitimate study of
+    /// model mismatch. But a changed damper or car file without the matching controller
+    /// keys silently mis-scales the control law, so front ends should show these.
+    pub fn calibration_mismatches(&self) -> Vec<String> {
+        let vsc = &self.controller.vsc;
+        let mrd = &self.damper.mrd;
+        let fd = &self.damper.fd;
+        let fd_gain = fd.friction_coefficient * f64::from(fd.pad_count) * fd.pad_piston_area_m2;
+        let mut pairs = vec![(
+            "controller.vsc.suspension_stiffness_n_per_m",
+            vsc.suspension_stiffness_n_per_m,
+            "quarter_car.suspension_stiffness_n_per_m",
+            self.vehicle.suspension_stiffness_n_per_m,
+        )];
+        match self.damper.damper_type {
+            DamperKind::Mrd => pairs.extend([
+                (
+                    "controller.vsc.mrd_force_n_at_0a",
+                    vsc.mrd_force_n_at_0a,
+                    "damper.mrd.hysteretic_force_n_at_0a",
+                    mrd.hysteretic_force_n_at_0a,
+                ),
+                (
+                    "controller.vsc.mrd_force_n_per_a",
+                    vsc.mrd_force_n_per_a,
+                    "damper.mrd.hysteretic_force_n_per_a",
+                    mrd.hysteretic_force_n_per_a,
+                ),
+                (
+                    "controller.vsc.mrd_viscous_n_s_per_m_at_0a",
+                    vsc.mrd_viscous_n_s_per_m_at_0a,
+                    "damper.mrd.viscous_damping_n_s_per_m_at_0a",
+                    mrd.viscous_damping_n_s_per_m_at_0a,
+                ),
+                (
+                    "controller.vsc.mrd_viscous_n_s_per_m_per_a",
+                    vsc.mrd_viscous_n_s_per_m_per_a,
+                    "damper.mrd.viscous_damping_n_s_per_m_per_a",
+                    mrd.viscous_damping_n_s_per_m_per_a,
+                ),
+                (
+                    "controller.max_current_a",
+                    self.controller.max_current_a,
+                    "damper.mrd.max_current_a",
+                    mrd.max_current_a,
+                ),
+            ]),
+            DamperKind::Fd => pairs.extend([
+                (
+                    "controller.vsc.fd_force_n_per_pa",
+                    vsc.fd_force_n_per_pa,
+                    "damper.fd friction_coefficient x pad_count x pad_piston_area_m2",
+                    fd_gain,
+                ),
+                (
+                    "controller.max_pressure_pa",
+                    self.controller.max_pressure_pa,
+                    "damper.fd.supply.pressure_pa",
+                    fd.supply.pressure_pa,
+                ),
+            ]),
+            DamperKind::Passive => {}
+        }
+        pairs
+            .into_iter()
+            .filter(|(_, a, _, b)| (a - b).abs() > 1e-3 * a.abs().max(b.abs()))
+            .map(|(ka, a, kb, b)| {
+                format!(
+                    "{ka} = {a} but {kb} = {b}: the controller's model of the plant differs from it"
+                )
+            })
+            .collect()
+    }
+
     /// The exchange period h [s].
     pub fn period_s(&self) -> f64 {
         self.simulation.control_period_s
