@@ -251,7 +251,9 @@ while [ "$remaining" -gt 0 ]; do
     # message: give it that time (then SIGTERM, on which it finishes the file anyway).
     rec_pid="${PID_OF[recorder]:-}"
     if [ -n "$rec_pid" ] && [ -n "${NAME_OF[$rec_pid]:-}" ]; then
-      deadline=$((SECONDS + 60))
+      # In lockstep the recorder stops by itself once every step is in; in real time
+      # nothing marks the last message, so it gets the others' linger time, then SIGTERM.
+      if [ "$mode" = realtime ]; then deadline=$((SECONDS + 2)); else deadline=$((SECONDS + 60)); fi
       while kill -0 "$rec_pid" 2>/dev/null && [ "$SECONDS" -lt "$deadline" ]; do sleep 0.05; done
       kill -TERM "$rec_pid" 2>/dev/null
       wait "$rec_pid"

@@ -8,8 +8,11 @@ recorder:
     # damper_command, damper_state, /clock).
     topics: []
     # A chunk is closed and written out every this much sim time [s] (wall time in real
-    # time): after a SIGKILL at most this much of the run is lost.
-    flush_period_s: 1.0
+    # time). A SIGKILL loses what came after the last flush: at most this much of what the
+    # recorder had written, plus what was still in flight to it or waiting for the slowest
+    # topic of its step (a few ms of sim on the loopback). Half a second keeps the whole
+    # loss under the 1 s that README promises (a test saw 1.004 s lost at a 1 s period).
+    flush_period_s: 0.5
     # Target uncompressed chunk size [bytes].
     chunk_size_bytes: 1048576
     # zstd or none.

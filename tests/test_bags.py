@@ -348,6 +348,40 @@ def test_bag_info_agrees_with_the_launcher_and_metadata(launch, tmp_path):
 # ---------------------------------------------------------------------------------------
 
 
+def test_realtime_recording_is_complete_and_ends_with_the_run(launch, tmp_path):
+    """Regression: in real time the recorder counted the repeated and skipped steps of the
+    command and damper states (they carry the step of the car state they answered) as lost
+    messages, failed the run, and kept it alive 40 s after the plant ended. Now: every
+    message of the run is in the bag, the launcher exits 0 within seconds, and bag-info's
+    car indices equal the plant's (its power pairs damper states by stamp: close, not equal)."""
+    h = _h()
+    duration_s = 4
+    n = round(duration_s / h)
+    bag = tmp_path / "bag"
+    t0 = time.monotonic()
+    run = launch(["--mode", "realtime", "--duration-s", str(duration_s), "--record", str(bag), "--json"])
+    rc = run.wait(60.0)
+    wall = time.monotonic() - t0
+    print(f"launcher exit {rc} after {wall:.1f} s")
+    assert rc == 0, run.diagnostics()
+    assert wall < 20.0, f"the realtime run with a recorder took {wall:.1f} s"
+    assert "0 missing" in run.log("recorder"), run.log("recorder")[-2000:]
+    counts = {t["topic_metadata"]["name"]: t["message_count"]
+              for t in metadata(bag)["topics_with_message_count"]}
+    print("bag counts:", counts)
+    # The road and the plant publish once per tick; the controller and damper once per
+    # tick of their own timers after the first car state.
+    assert counts["/road_profile"] == n and counts["/car_state"] == n, counts
+    assert counts["/damper_command"] > 0.9 * n and counts["/damper_state"] > 0.9 * n, counts
+    out = json.loads(run.stdout())
+    r = damp_by_wire("bag-info", str(bag), "--json")
+    assert r.returncode == 0, r.stderr
+    info = json.loads(r.stdout)
+    for k in ("comfort_ms2", "road_holding_mm", "travel_mm"):
+        assert info[k] == out[k], f"{k}: bag-info {info[k]!r} != launcher {out[k]!r}"
+    assert abs(info["power_w"] - out["power_w"]) <= 0.05 * out["power_w"], (info, out)
+
+
 def test_same_scenario_and_seed_give_the_same_bag_bytes(launch, tmp_path):
     """Two runs recorded into tmp/a/run and tmp/b/run (same basename, so the same storage
     file name): identical .mcap bytes and metadata.yaml."""
@@ -439,15 +473,18 @@ def test_sigint_to_the_recorder_finishes_the_bag(ros, launch, tmp_path):
 
 
 def test_sigkill_to_the_recorder_then_bag_recover(ros, launch, tmp_path):
-    """SIGKILL after at least 3 s of sim of a 60 s run. The documented bound: a chunk is
-    written every flush_period_s (1 s of sim), so a SIGKILL loses at most the last 1000
-    steps of the run. The test's reference is the last /clock step the probe had seen
-    before the kill: the plant had reached at least that step, so the bag must hold every
-    step below (that step - 1000) on every data topic."""
+    """SIGKILL after at least 3 s of sim of a 60 s run. The documented bound (README): a
+    SIGKILL loses at most the last second of the run (1000 steps): one flush_period_s
+    (0.5 s of sim) of what the recorder had written, plus what was in flight to it. The
+    test's reference is the last /clock step the probe had seen before the kill: the plant
+    had reached at least that step, so the bag must hold every step below (that step -
+    1000) on every data topic. (At a 1 s flush period a run lost 1004 steps: the recorder
+    lags the plant by the messages in flight.)"""
     from rosgraph_msgs.msg import Clock
 
     flush_steps = round(value("recorder.yaml", "recorder", "flush_period_s") / H)
-    assert flush_steps == 1000
+    assert flush_steps == 500
+    bound_steps = round(1.0 / H)  # README: "under the last second of the run"
     probe = ros.node("sigkill_probe")
     rec = Recorder(probe)
     rec.subscribe("/clock", Clock, best_effort_qos(depth=1))
@@ -468,8 +505,8 @@ def test_sigkill_to_the_recorder_then_bag_recover(ros, launch, tmp_path):
     assert not left, f"still alive after the launcher exited: {left}"
     plant_log = run.log("quarter_car")
     assert "finished" not in plant_log, "the plant ran to the end: the kill came too late"
-    stopped = [line for line in plant_log.splitlines() if "interrupted at step" in line]
-    k_plant = int(stopped[-1].rsplit(" ", 1)[1]) if stopped else None
+    stopped = [line for line in plant_log.splitlines() if "stopped by a signal at step" in line]
+    k_plant = int(stopped[-1].split("at step ", 1)[1].split(" ", 1)[0]) if stopped else None
 
     assert not (bag / "metadata.yaml").exists(), "metadata.yaml exists after a SIGKILL"
     mcap_file = storage_file(bag)
@@ -497,11 +534,11 @@ def test_sigkill_to_the_recorder_then_bag_recover(ros, launch, tmp_path):
     mv = read_with_mcap(mcap_file)
     assert not mv.errors and mv.summary is not None
     print(f"K = {k} (per topic {counts}, /clock {meta_counts['/clock']}); probe step before "
-          f"the kill {k_before}, plant stopped at {k_plant}; bound K >= {k_before - flush_steps}; "
+          f"the kill {k_before}, plant stopped at {k_plant}; bound K >= {k_before - bound_steps}; "
           f"damaged {damaged_size} bytes, recovered {mcap_file.stat().st_size} bytes")
-    assert k >= k_before - flush_steps, (
+    assert k >= k_before - bound_steps, (
         f"the recovered bag holds steps 0..{k - 1}; the run had reached step {k_before} "
-        f"before the kill, so more than flush_period_s ({flush_steps} steps) was lost")
+        f"before the kill, so more than the promised second ({bound_steps} steps) was lost")
     info = damp_by_wire("bag-info", str(bag), "--json")
     assert info.returncode == 0, info.stderr
 

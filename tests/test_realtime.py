@@ -4,14 +4,17 @@ from __future__ import annotations
 
 import json
 import math
+import os
 import re
+import signal
 import time
 
+from helpers.procs import wait_until
 from helpers.rosprobe import deep_qos
 
 
 def test_realtime(launch):
-    run = launch(["--mode", "realtime", "--duration-s", "3"])
+    run = launch(["--mode", "realtime", "--duration-s", "5"])
     rc = run.wait(60.0)
     out = run.stdout()
     print(out)
@@ -23,6 +26,28 @@ def test_realtime(launch):
     lat = json.loads((run.run_dir / "latency.json").read_text())
     print("latency.json:", lat)
     assert 0.0 < lat["median_s"] <= lat["p99_s"] < 0.1, lat
+    assert isinstance(lat["skipped_ticks"], int) and lat["skipped_ticks"] >= 0, lat
+    warned = "timer ticks skipped" in run.log("quarter_car")
+    assert warned == (lat["skipped_ticks"] > 0), (lat, run.log("quarter_car")[-1500:])
+
+
+def test_realtime_counts_the_ticks_a_stalled_plant_skipped(launch):
+    """A plant stopped for 0.3 s (SIGSTOP, then SIGCONT) misses 300 ticks of its 1 ms timer:
+    it must say so (sim time then lags the wall clock by as much), not hide it."""
+    run = launch(["--mode", "realtime", "--duration-s", "4"])
+    ok = wait_until(lambda: "quarter_car" in run.pids() and "graph matched" in run.log("quarter_car"), 20.0)
+    assert ok, run.diagnostics()
+    time.sleep(0.5)
+    plant = run.pids()["quarter_car"]
+    os.kill(plant, signal.SIGSTOP)
+    time.sleep(0.3)
+    os.kill(plant, signal.SIGCONT)
+    rc = run.wait(60.0)
+    assert rc == 0, run.diagnostics()
+    lat = json.loads((run.run_dir / "latency.json").read_text())
+    print("latency.json:", lat)
+    assert lat["skipped_ticks"] >= 250, lat
+    assert "timer ticks skipped" in run.log("quarter_car")
 
 
 def test_realtime_no_false_mismatch_warning(ros, launch):

@@ -124,9 +124,19 @@ pub async fn run(args: Vec<String>) -> Result<()> {
             let mut damper: Option<DamperOutput> = None;
             let mut latencies: Vec<f64> = Vec::with_capacity(n as usize);
             let mut k = 0u64;
+            // Ticks the timer skipped because a step overran its period: the car's sim
+            // time falls behind the wall clock by one period for each.
+            let mut skipped_ticks = 0u64;
+            let mut last_tick: Option<tokio::time::Instant> = None;
             while k < n {
                 tokio::select! {
-                    _ = tick.tick() => {}
+                    at = tick.tick() => {
+                        if let Some(last) = last_tick {
+                            let periods = (at - last).as_secs_f64() / h;
+                            skipped_ticks += (periods.round() as u64).saturating_sub(1);
+                        }
+                        last_tick = Some(at);
+                    }
                     _ = shutdown.recv() => return interrupted(&rt, k),
                 }
                 while let Some(m) = roads.try_next()? {
@@ -164,7 +174,7 @@ pub async fn run(args: Vec<String>) -> Result<()> {
                 }
                 k += 1;
             }
-            report_latency(&rt, &cfg.graph, &mut latencies)?;
+            report_latency(&rt, &cfg.graph, &mut latencies, skipped_ticks)?;
         }
     }
     write_result(
@@ -223,7 +233,21 @@ fn interrupted(rt: &NodeRuntime, k: u64) -> Result<()> {
 
 /// Loop latency in real time: median and 99th percentile, logged and written to
 /// `<graph.result_dir>/latency.json`.
-fn report_latency(rt: &NodeRuntime, graph: &GraphParams, latencies: &mut [f64]) -> Result<()> {
+fn report_latency(
+    rt: &NodeRuntime,
+    graph: &GraphParams,
+    latencies: &mut [f64],
+    skipped_ticks: u64,
+) -> Result<()> {
+    if skipped_ticks > 0 {
+        rt.log(
+            LogLevel::Warn,
+            &format!(
+                "{skipped_ticks} timer ticks skipped: steps overran their period, and sim time \
+                 fell behind the wall clock by as many periods"
+            ),
+        );
+    }
     if latencies.is_empty() {
         rt.log(
             LogLevel::Warn,
@@ -251,6 +275,7 @@ fn report_latency(rt: &NodeRuntime, graph: &GraphParams, latencies: &mut [f64]) 
             "median_s": p50,
             "p99_s": p99,
             "max_s": max,
+            "skipped_ticks": skipped_ticks,
         })
         .to_string();
         std::fs::write(&path, text).map_err(|source| NodeError::Io { path, source })?;

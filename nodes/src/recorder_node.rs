@@ -8,7 +8,8 @@
 //!   time) and, within a step, of the topics, and logged at their sim-time stamps, so the
 //!   same scenario and seed give the same bag, byte for byte.
 //! - Crash-safe: a chunk is closed and pushed to the file every `flush_period_s` of sim
-//!   (or wall) time, so a SIGKILL loses at most that much; SIGINT and SIGTERM finish the
+//!   (or wall) time, so a SIGKILL loses at most that much of what the recorder had written
+//!   plus what was still in flight to it; SIGINT and SIGTERM finish the
 //!   file (summary, indexes, footer) and `metadata.yaml`. `damp-by-wire bag-recover`
 //!   rebuilds a killed recording.
 //! - A directory that cannot be written, or a write that fails (disk full), is an error at
@@ -40,7 +41,8 @@ pub struct RecorderParams {
     /// Topics to record (names as in the graph, e.g. `car_state`, `/clock`); empty: all of
     /// the graph's topics.
     pub topics: Vec<String>,
-    /// Time between chunk flushes [s] (sim time in lockstep): what a SIGKILL can lose.
+    /// Time between chunk flushes [s] (sim time in lockstep): what a SIGKILL can lose of
+    /// what the recorder had written (plus what was in flight to it).
     pub flush_period_s: f64,
     /// Target uncompressed chunk size [bytes].
     pub chunk_size_bytes: u64,
@@ -270,7 +272,13 @@ pub async fn run(args: Vec<String>) -> Result<()> {
             continue;
         }
         let progress = state_of.get_mut(&r.topic).context("a topic not recorded")?;
-        if let Some(step) = r.step {
+        // In lockstep every data topic carries consecutive steps. In real time only the
+        // road and the plant number their own messages; a command or damper state carries
+        // the step of the car state it answered, which a timer-driven node may repeat or
+        // skip without anything being lost, so those are counted, not checked.
+        let numbered_by_its_publisher = cfg.graph.mode == Mode::Lockstep
+            || matches!(r.topic, GraphTopic::Road | GraphTopic::State);
+        if let Some(step) = r.step.filter(|_| numbered_by_its_publisher) {
             let expected = progress.next_step;
             if step != expected && cfg.graph.mode == Mode::Lockstep {
                 bail!(

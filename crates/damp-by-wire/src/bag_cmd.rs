@@ -83,8 +83,35 @@ pub fn bag_indices(bag: &Bag) -> Result<Option<Indices>> {
         .custom("settle_time_s")
         .context("the bag has no settle_time_s in its custom_data")?
         .parse()?;
-    let by_step: BTreeMap<u64, &DamperState> = dampers.iter().map(|d| (d.step, d)).collect();
     let mut acc = IndexAccumulator::new(settle);
+    if bag.custom("mode") == Some("realtime") {
+        // In real time a damper state answers whichever car state its command came from
+        // (its stamp is that car state's), and the plant used the latest one it had. The
+        // car's indices come from the car states alone, exactly as the plant summed them
+        // (time = step x h); the power takes, for each car state, the latest damper state
+        // answering a car state no later than it: the plant's own pairing is not in the
+        // bag, so the power can differ slightly from what the launcher printed.
+        let mut by_stamp: Vec<&DamperState> = dampers.iter().collect();
+        by_stamp.sort_by_key(|d| d.header.stamp.as_nanos());
+        let mut next = 0;
+        let mut latest: Option<&DamperState> = None;
+        for s in &states {
+            let t = s.header.stamp.as_nanos();
+            while next < by_stamp.len() && by_stamp[next].header.stamp.as_nanos() <= t {
+                latest = Some(by_stamp[next]);
+                next += 1;
+            }
+            acc.add_values(
+                s.step as f64 * h,
+                s.sprung_acceleration_m_s2,
+                s.tyre_deflection_m,
+                s.suspension_deflection_m,
+                latest.map_or(0.0, |d| d.drive_power_w),
+            );
+        }
+        return Ok(Some(acc.indices()));
+    }
+    let by_step: BTreeMap<u64, &DamperState> = dampers.iter().map(|d| (d.step, d)).collect();
     for s in &states {
         let Some(d) = by_step.get(&s.step) else {
             bail!(
