@@ -360,6 +360,24 @@ pub async fn run(args: Vec<String>) -> Result<()> {
     for ((stamp, topic), data) in std::mem::take(&mut pending) {
         bag.write(ids[&topic], stamp, stamp, &data)?;
     }
+    // In real time nothing marks the end of a run but the steps the road and the plant
+    // number themselves: a tail that never came is lost too (seen when a stopped and
+    // resumed plant's DDS thread had died: README, known limitations).
+    if cfg.graph.mode == Mode::Realtime {
+        for (topic, p) in state_of.iter_mut() {
+            if matches!(topic, GraphTopic::Road | GraphTopic::State) && p.next_step < n {
+                p.gaps += n - p.next_step;
+                rt.log(
+                    LogLevel::Error,
+                    &format!(
+                        "FALLING BEHIND: the last {} of {n} steps of {} never arrived",
+                        n - p.next_step,
+                        rt.topic_name(topic.name())
+                    ),
+                );
+            }
+        }
+    }
     let counts = bag.counts();
     let summary = bag.finish(custom)?;
     let gaps: u64 = state_of.values().map(|p| p.gaps).sum();
