@@ -72,9 +72,10 @@ def write(tmp_path, name, text):
     return path
 
 
-def test_bad_parameter_value(launch, tmp_path):
-    path = write(tmp_path, "bad-coil.yaml",
-                 "damper:\n  ros__parameters:\n    mrd:\n      coil_time_constant_s: -0.01\n")
+def assert_bad_file_stops_the_launch(launch, tmp_path, name, text, needles):
+    """A --params file with a mistake: the launch fails within 15 s, its stderr names
+    every needle and the file, and no process is left."""
+    path = write(tmp_path, name, text)
     t0 = time.monotonic()
     run = launch(["--duration-s", "5", "--params", str(path)])
     rc = run.wait(20.0)
@@ -83,29 +84,24 @@ def test_bad_parameter_value(launch, tmp_path):
     print(f"launcher exit {rc} after {took:.2f} s; stderr:\n{err}")
     assert rc is not None and rc != 0, run.diagnostics()
     assert took < 15.0
-    assert "damper" in err, err
-    assert "mrd.coil_time_constant_s" in err, err
-    assert str(path) in err, err
+    for needle in (*needles, str(path)):
+        assert needle in err, f"{needle!r} not in:\n{err}"
     left = {n: p for n, p in run.pids().items() if is_alive(p)}
     assert not left, f"still alive after the launcher exited: {left}"
+
+
+def test_bad_parameter_value(launch, tmp_path):
+    assert_bad_file_stops_the_launch(
+        launch, tmp_path, "bad-coil.yaml",
+        "damper:\n  ros__parameters:\n    mrd:\n      coil_time_constant_s: -0.01\n",
+        ["damper", "mrd.coil_time_constant_s"])
 
 
 def test_unknown_parameter_key(launch, tmp_path):
-    path = write(tmp_path, "typo.yaml",
-                 "quarter_car:\n  ros__parameters:\n    sprung_mas_kg: 300\n")
-    t0 = time.monotonic()
-    run = launch(["--duration-s", "5", "--params", str(path)])
-    rc = run.wait(20.0)
-    took = time.monotonic() - t0
-    err = run.stderr()
-    print(f"launcher exit {rc} after {took:.2f} s; stderr:\n{err}")
-    assert rc is not None and rc != 0, run.diagnostics()
-    assert took < 15.0
-    assert "sprung_mas_kg" in err, err
-    assert "quarter_car" in err, err
-    assert str(path) in err, err
-    left = {n: p for n, p in run.pids().items() if is_alive(p)}
-    assert not left, f"still alive after the launcher exited: {left}"
+    assert_bad_file_stops_the_launch(
+        launch, tmp_path, "typo.yaml",
+        "quarter_car:\n  ros__parameters:\n    sprung_mas_kg: 300\n",
+        ["sprung_mas_kg", "quarter_car"])
 
 
 def test_sigint(launch):

@@ -17,7 +17,7 @@ use dbw_physics::signals::{CommandKind, DamperCommand};
 
 use crate::plot::{Series, line_plot};
 use crate::scenario_args::ScenarioArgs;
-use crate::table2::{self, Road, System, Table2Args};
+use crate::table2::{self, Road, System, Table2Args, Table2Settings};
 
 /// Flags of `report`.
 #[derive(Debug, Clone, Args)]
@@ -27,24 +27,7 @@ pub struct ReportArgs {
     pub out: PathBuf,
     /// Table 2's settings.
     #[command(flatten)]
-    pub table: ReportTableArgs,
-}
-
-/// Table 2's settings in the report.
-#[derive(Debug, Clone, Args)]
-pub struct ReportTableArgs {
-    /// Held-out seeds per cell.
-    #[arg(long, default_value_t = 5)]
-    pub seeds: u32,
-    /// Training seeds per cell.
-    #[arg(long = "train-seeds", default_value_t = 3)]
-    pub train_seeds: u32,
-    /// Training run length [s].
-    #[arg(long = "train-duration-s", default_value_t = 30.0)]
-    pub train_duration_s: f64,
-    /// Held-out run length [s].
-    #[arg(long = "duration-s", default_value_t = 60.0)]
-    pub duration_s: f64,
+    pub table: Table2Settings,
 }
 
 fn damper_params(kind: DamperKind, extra: &[&str]) -> Result<DamperParams> {
@@ -297,12 +280,8 @@ fn drives(out: &std::path::Path, text: &mut String) -> Result<()> {
 pub fn run(args: &ReportArgs) -> Result<()> {
     let out = &args.out;
     std::fs::create_dir_all(out).with_context(|| format!("cannot create {}", out.display()))?;
-    let t = &args.table;
     let table_args = Table2Args {
-        seeds: t.seeds,
-        train_seeds: t.train_seeds,
-        train_duration_s: t.train_duration_s,
-        duration_s: t.duration_s,
+        settings: args.table.clone(),
         out: Some(out.clone()),
         json: false,
         threads: None,

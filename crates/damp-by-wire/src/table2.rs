@@ -25,9 +25,9 @@ use serde::Serialize;
 use crate::plot::{Series, line_plot};
 use crate::scenario_args::ScenarioArgs;
 
-/// Flags of `table2`.
+/// The seeds and durations of Table 2, shared by `table2` and `report`.
 #[derive(Debug, Clone, Args)]
-pub struct Table2Args {
+pub struct Table2Settings {
     /// Held-out seeds per cell for the reported indices.
     #[arg(long, default_value_t = 5)]
     pub seeds: u32,
@@ -40,6 +40,14 @@ pub struct Table2Args {
     /// Simulated time of each held-out run [s].
     #[arg(long = "duration-s", default_value_t = 60.0)]
     pub duration_s: f64,
+}
+
+/// Flags of `table2`.
+#[derive(Debug, Clone, Args)]
+pub struct Table2Args {
+    /// Seeds and durations.
+    #[command(flatten)]
+    pub settings: Table2Settings,
     /// Write table2.csv, table2.json, the plots and a parameter file per cell here.
     #[arg(long)]
     pub out: Option<PathBuf>,
@@ -215,11 +223,11 @@ struct Runner {
 impl Runner {
     fn new(args: &Table2Args, system: System, speed: u32, road: Road) -> Result<Runner> {
         let base = cell_sets(system, speed, road).scenario()?;
-        let train: Vec<(Scenario, Arc<[RoadSample]>)> = (0..args.train_seeds)
+        let train: Vec<(Scenario, Arc<[RoadSample]>)> = (0..args.settings.train_seeds)
             .map(|i| {
                 let mut sc = base.clone();
                 sc.road.seed = 1 + u64::from(i);
-                sc.simulation.duration_s = args.train_duration_s;
+                sc.simulation.duration_s = args.settings.train_duration_s;
                 let road = road_samples(&sc);
                 (sc, road)
             })
@@ -401,10 +409,10 @@ fn run_cell(args: &Table2Args, system: System, speed: u32, road: Road) -> Result
     apply(&mut optimum, &runner.keys, &x);
     // Held-out seeds, never seen by the optimiser.
     let mut held_out = Vec::new();
-    for i in 0..args.seeds {
+    for i in 0..args.settings.seeds {
         let mut sc = optimum.clone();
         sc.road.seed = 101 + u64::from(i);
-        sc.simulation.duration_s = args.duration_s;
+        sc.simulation.duration_s = args.settings.duration_s;
         let road = road_samples(&sc);
         held_out.push(run_blocks_on_road(&sc, road, |_| {})?.indices);
     }
@@ -422,7 +430,7 @@ fn run_cell(args: &Table2Args, system: System, speed: u32, road: Road) -> Result
         .iter()
         .find(|p| p.0 == system && p.1 == speed && p.2 == road)
         .context("a cell of Table 2")?;
-    optimum.simulation.duration_s = args.duration_s;
+    optimum.simulation.duration_s = args.settings.duration_s;
     Ok((
         Cell {
             system,
@@ -524,8 +532,8 @@ pub fn compute(args: &Table2Args) -> Result<(Table2, Vec<Scenario>)> {
         scenarios.push(sc);
     }
     let evaluations: u32 = cells.iter().map(|c| c.evaluations).sum();
-    let simulated_s = f64::from(evaluations) * args.train_duration_s
-        + 12.0 * f64::from(args.seeds) * args.duration_s;
+    let simulated_s = f64::from(evaluations) * args.settings.train_duration_s
+        + 12.0 * f64::from(args.settings.seeds) * args.settings.duration_s;
     let checks = checks(&cells);
     Ok((
         Table2 {
@@ -533,10 +541,10 @@ pub fn compute(args: &Table2Args) -> Result<(Table2, Vec<Scenario>)> {
                 Index::Comfort => "comfort sigma(x1'') [m/s^2], the mean over the training seeds".into(),
                 Index::Combined => "sigma(x1'')/sigma0(x1'') + sigma(x2-z0)/sigma0(x2-z0), sigma0 of the reference passive damper (params/damper.yaml) on the same road, the mean over the training seeds: the paper minimised 'the performance indices' for every system without saying how it combined them".into(),
             },
-            training_seeds: (1..=u64::from(args.train_seeds)).collect(),
-            held_out_seeds: (101..101 + u64::from(args.seeds)).collect(),
-            training_duration_s: args.train_duration_s,
-            duration_s: args.duration_s,
+            training_seeds: (1..=u64::from(args.settings.train_seeds)).collect(),
+            held_out_seeds: (101..101 + u64::from(args.settings.seeds)).collect(),
+            training_duration_s: args.settings.train_duration_s,
+            duration_s: args.settings.duration_s,
             checks,
             wall_s: started.elapsed().as_secs_f64(),
             simulated_s,

@@ -88,13 +88,7 @@ pub fn dissipated_energy_j(samples: &[BenchSample]) -> f64 {
 pub fn bingham_force_n(p: &crate::params::MrdParams, current_a: f64, x_m: f64, v_m_s: f64) -> f64 {
     let bw = crate::bouc_wen::BoucWen::new(&p.bouc_wen);
     let i = current_a;
-    let sign = if v_m_s > 0.0 {
-        1.0
-    } else if v_m_s < 0.0 {
-        -1.0
-    } else {
-        0.0
-    };
+    let sign = crate::numerics::sign_or_zero(v_m_s);
     (p.hysteretic_force_n_at_0a + p.hysteretic_force_n_per_a * i) * bw.bound() * sign
         + (p.viscous_damping_n_s_per_m_at_0a + p.viscous_damping_n_s_per_m_per_a * i) * v_m_s
         + (p.stiffness_n_per_m_at_0a + p.stiffness_n_per_m_per_a * i) * x_m
@@ -105,16 +99,7 @@ pub fn bingham_force_n(p: &crate::params::MrdParams, current_a: f64, x_m: f64, v
 /// F = α(P_A)·z_max·sign(ẋ).
 pub fn coulomb_force_n(p: &crate::params::FdParams, actuator_pressure_pa: f64, v_m_s: f64) -> f64 {
     let bw = crate::bouc_wen::BoucWen::new(&p.bouc_wen);
-    let alpha = p.friction_coefficient
-        * f64::from(p.pad_count)
-        * p.pad_piston_area_m2
-        * actuator_pressure_pa.max(0.0);
-    let sign = if v_m_s > 0.0 {
-        1.0
-    } else if v_m_s < 0.0 {
-        -1.0
-    } else {
-        0.0
-    };
+    let alpha = p.force_per_pa() * actuator_pressure_pa.max(0.0);
+    let sign = crate::numerics::sign_or_zero(v_m_s);
     alpha * bw.bound() * sign
 }

@@ -14,6 +14,8 @@
 //! The output is the BIG command (i_max or P_max) when x·ẋ < 0 far from the switching lines
 //! and 0 when x·ẋ > 0, as eq 10 switches, and it passes between the two continuously.
 
+// sign(0) = 0, as eq 10 needs (no force when ẋ = 0).
+use crate::numerics::sign_or_zero as sign;
 use crate::params::{ControlLaw, ControllerParams, DamperKind, VscParams};
 use crate::signals::{CarState, CommandKind, DamperCommand};
 
@@ -22,18 +24,6 @@ use crate::signals::{CarState, CommandKind, DamperCommand};
 pub fn vsc_force(delta: f64, ks: f64, x: f64, v: f64) -> f64 {
     if x * v <= 0.0 {
         delta * ks * x.abs() * sign(v)
-    } else {
-        0.0
-    }
-}
-
-/// sign with sign(0) = 0, as eq 10 needs (no force when ẋ = 0).
-#[inline]
-fn sign(v: f64) -> f64 {
-    if v > 0.0 {
-        1.0
-    } else if v < 0.0 {
-        -1.0
     } else {
         0.0
     }

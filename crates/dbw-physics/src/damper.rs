@@ -109,7 +109,7 @@ impl FdModel {
     /// The model with the given parameters.
     pub fn new(p: &FdParams) -> Self {
         FdModel {
-            force_per_pa: p.friction_coefficient * f64::from(p.pad_count) * p.pad_piston_area_m2,
+            force_per_pa: p.force_per_pa(),
             bw: BoucWen::new(&p.bouc_wen),
             fidelity: p.drive,
             underlap: p.valve.underlap_m,

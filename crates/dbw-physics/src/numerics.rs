@@ -31,6 +31,19 @@ fn axpy<const N: usize>(y: &[f64; N], a: f64, k: &[f64; N]) -> [f64; N] {
     out
 }
 
+/// sign(v) with sign(0) = 0 (`f64::signum` gives 1 at +0): no force at rest, as eq 10 and
+/// the Bingham and Coulomb models need.
+#[inline]
+pub fn sign_or_zero(v: f64) -> f64 {
+    if v > 0.0 {
+        1.0
+    } else if v < 0.0 {
+        -1.0
+    } else {
+        0.0
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

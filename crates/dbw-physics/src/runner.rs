@@ -133,7 +133,7 @@ impl Scenario {
         let vsc = &self.controller.vsc;
         let mrd = &self.damper.mrd;
         let fd = &self.damper.fd;
-        let fd_gain = fd.friction_coefficient * f64::from(fd.pad_count) * fd.pad_piston_area_m2;
+        let fd_gain = fd.force_per_pa();
         let mut pairs = vec![(
             "controller.vsc.suspension_stiffness_n_per_m",
             vsc.suspension_stiffness_n_per_m,

@@ -521,6 +521,14 @@ pub struct FdParams {
     pub nonlinear: NonlinearHydraulicsParams,
 }
 
+impl FdParams {
+    /// The friction force per pascal of actuator pressure, μ · pads · pad area [N/Pa]:
+    /// α(P_A) = this · P_A (eq 3).
+    pub fn force_per_pa(&self) -> f64 {
+        self.friction_coefficient * f64::from(self.pad_count) * self.pad_piston_area_m2
+    }
+}
+
 impl Validate for FdParams {
     fn validate(&self, c: &mut Check) {
         c.within("friction_coefficient", self.friction_coefficient, 0.0, 2.0);
