@@ -1,30 +1,14 @@
 //! The scenario flags shared by the commands that run the car, turned into parameter
 //! files and overrides for [`Scenario::load`].
 
-use std::path::{Path, PathBuf};
+use std::path::PathBuf;
 
 use anyhow::{Context, Result, bail};
 use clap::Args;
 use dbw_physics::params::{ControlLaw, DamperKind, RoadKind, node};
 use dbw_physics::runner::Scenario;
 
-/// The parameter files of the project, in the order they are read.
-pub const DEFAULT_FILES: [&str; 6] = [
-    "simulation.yaml",
-    "graph.yaml",
-    "quarter_car.yaml",
-    "road_generator.yaml",
-    "damper.yaml",
-    "controller.yaml",
-];
-
-/// Where the project's `params/` directory is: `DBW_PARAMS_DIR`, else the one in the
-/// source tree this binary was built from.
-pub fn default_params_dir() -> PathBuf {
-    std::env::var_os("DBW_PARAMS_DIR")
-        .map(PathBuf::from)
-        .unwrap_or_else(|| Path::new(env!("CARGO_MANIFEST_DIR")).join("../../params"))
-}
+pub use dbw_physics::params::{DEFAULT_FILES, default_params_dir};
 
 /// Flags that choose a scenario.
 #[derive(Debug, Clone, Args)]

@@ -18,7 +18,8 @@ fn bench(family: Family) -> Result<(), Box<dyn std::error::Error>> {
     let load_s = t0.elapsed().as_secs_f64();
     let split = rules::split(&tests, family, None, None, &|t: &Test| t.usable())?;
     let train: Vec<&Test> = split.train.iter().map(|&i| &tests[i]).collect();
-    let model = model_for(family, &train);
+    let template = dbw_ident::damper_template(&dbw_physics::params::default_param_files())?;
+    let model = model_for(family, &train, &template);
     let cfg = FitConfig::default();
     let objective = Objective::new(model.as_ref(), &train, cfg.fit_cycles)?;
     let mid: Vec<f64> = model.params().iter().map(|s| s.from_unit(0.5)).collect();

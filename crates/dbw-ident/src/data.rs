@@ -131,6 +131,31 @@ pub struct Test {
     /// ([`Test::as_measured`]) before it is compared with the measured one, so that a
     /// sharp feature the filter blunted in the data is not counted as model error.
     pub force_smoothing_samples: usize,
+    /// A drive input that varies in time (one value per sample), in place of the constant
+    /// one of [`Test::drive`].
+    pub drive_trace: Option<DriveTrace>,
+}
+
+/// A time-varying drive input of a test.
+#[derive(Debug, Clone, PartialEq)]
+pub struct DriveTrace {
+    /// What it is.
+    pub quantity: DriveQuantity,
+    /// One value per sample [A or Pa].
+    pub values: Vec<f64>,
+    /// Whether it is the drive's command (the drive's dynamics then run from it) or its
+    /// measured output (imposed as it is).
+    pub commanded: bool,
+}
+
+/// The physical quantity of a drive input.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize)]
+#[serde(rename_all = "lowercase")]
+pub enum DriveQuantity {
+    /// MRD coil current [A].
+    Current,
+    /// FD actuator pressure [Pa].
+    Pressure,
 }
 
 impl Test {
@@ -165,6 +190,22 @@ impl Test {
     pub fn current_a(&self) -> Option<f64> {
         match self.drive {
             Drive::CurrentA(i) => Some(i),
+            _ => None,
+        }
+    }
+
+    /// The time-varying coil current and whether it is the command.
+    pub fn current_trace(&self) -> Option<(&[f64], bool)> {
+        match &self.drive_trace {
+            Some(d) if d.quantity == DriveQuantity::Current => Some((&d.values, d.commanded)),
+            _ => None,
+        }
+    }
+
+    /// The time-varying actuator pressure and whether it is the command.
+    pub fn pressure_trace(&self) -> Option<(&[f64], bool)> {
+        match &self.drive_trace {
+            Some(d) if d.quantity == DriveQuantity::Pressure => Some((&d.values, d.commanded)),
             _ => None,
         }
     }
@@ -477,6 +518,7 @@ pub fn load_utfsm_sinusoid(path: &Path) -> Result<Test> {
         force_n: f,
         velocity_source: VelocitySource::ColumnRecentred,
         force_smoothing_samples: window,
+        drive_trace: None,
     })
 }
 
@@ -612,6 +654,7 @@ pub fn load_utfsm_raw(path: &Path) -> Result<Test> {
         force_n: f,
         velocity_source: VelocitySource::FromDisplacement,
         force_smoothing_samples: 1,
+        drive_trace: None,
     })
 }
 
@@ -662,6 +705,7 @@ pub fn load_utfsm_earthquake(path: &Path) -> Result<Vec<Test>> {
             // "1 kHz, smoothed over 300 samples" (data README); the displacement history
             // is broadband, so it is taken as it is.
             force_smoothing_samples: EARTHQUAKE_SMOOTHING_SAMPLES,
+            drive_trace: None,
         })
         .collect())
 }
@@ -825,6 +869,7 @@ pub fn load_arts_csv(path: &Path, expected_rows: Option<usize>) -> Result<Test> 
         velocity_source: source,
         // The ARTS data are published unsmoothed.
         force_smoothing_samples: 1,
+        drive_trace: None,
     })
 }
 

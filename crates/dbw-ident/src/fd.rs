@@ -1,18 +1,24 @@
-//! The paper's FD model (eq 3-4), F = α·z with the Bouc-Wen law of
-//! [`dbw_physics::bouc_wen::BoucWen`], on the banded rotary friction damper of the ARTS data.
+//! The paper's FD model (eq 3-4), F = α·z with the Bouc-Wen law, as the simulator runs it
+//! (the physics crate's [`FdModel`] in a [`DamperModel`]), on the banded rotary friction
+//! damper of the ARTS data; optionally with effects of the library.
 //!
 //! There the band tension T plays the role of the paper's actuator pressure P_A. The
-//! simulator's α(P_A) = μ·N_pads·A_pad·P_A is proportional; here α = gain·T + offset. The
-//! offset (friction with a slack band) is fitted only when the training tests span two or
-//! more tensions: at a single tension α is one number and gain and offset cannot be told
-//! apart, so the offset is fixed at 0 and α is taken proportional to T, as in the paper.
-//! As for the MRD, A = β + γ ties the scale of z (|z| ≤ 1, α the sliding force in N).
+//! simulator's α(P_A) = μ·N_pads·A_pad·P_A is proportional; here α = gain·T + offset
+//! ([`FdModel::with_linear_alpha`]), T imposed as measured. The offset (friction with a
+//! slack band) is fitted only when the training tests span two or more tensions: at a
+//! single tension α is one number and gain and offset cannot be told apart, so the offset
+//! is fixed at 0 and α is taken proportional to T, as in the paper. As for the MRD,
+//! A = β + γ ties the scale of z (|z| ≤ 1, α the sliding force in N).
 
-use dbw_physics::bouc_wen::BoucWen;
+use dbw_physics::damper::{DamperLaw, DamperModel, FdModel};
+use dbw_physics::effects::{DamperEffects, EffectInfo};
+use dbw_physics::params::FdParams;
+use dbw_physics::stroke::{DriveInput, MAX_STEP_STIFFNESS, run_on_samples};
 
 use crate::data::{Family, N_PER_LBF, Test};
 use crate::model::{
-    Basis, FileKey, ForceModel, MAX_STEP_STIFFNESS, ParamSpec, Scale, integrate_z, tied_bouc_wen,
+    Basis, FileKey, ForceModel, ParamSpec, Scale, damper_effects_of, effect_file_keys,
+    effect_param_specs, stroke_samples, tied_bouc_wen,
 };
 
 /// Index of the gain [N of sliding force per N of band tension].
@@ -25,17 +31,26 @@ pub const A: usize = 2;
 pub const BETA_FRACTION: usize = 3;
 /// Index of n [-].
 pub const N: usize = 4;
+/// The number of nominal parameters; the effects' follow.
+pub const NOMINAL: usize = 5;
 
-/// The FD of eq 3-4 with α = gain·T + offset.
+/// The FD of eq 3-4 with α = gain·T + offset, and optional effects.
 #[derive(Debug, Clone)]
 pub struct FdIdent {
     params: Vec<ParamSpec>,
+    template: FdParams,
+    effects: Vec<&'static EffectInfo>,
+    reference_drive: f64,
     max_step: f64,
 }
 
 impl FdIdent {
     /// The model; `free_offset` lets the offset vary, otherwise it is fixed at 0.
-    pub fn new(free_offset: bool) -> Self {
+    /// `template` gives what the bench does not fit (the valve and hydraulics, used only by
+    /// a test whose pressure is the command); `reference_drive` is the drive level the
+    /// pressure-dependent effects refer to (P_ref of `presliding_stiffness`: on a bench,
+    /// the largest training tension or pressure).
+    pub fn new(free_offset: bool, template: &FdParams, reference_drive: f64) -> Self {
         let offset_hi = if free_offset { 50000.0 } else { 0.0 };
         let params = vec![
             ParamSpec::new("gain", "N/N", 0.0, 1000.0, Scale::Linear),
@@ -47,8 +62,24 @@ impl FdIdent {
         ];
         FdIdent {
             params,
+            template: template.clone(),
+            effects: Vec::new(),
+            reference_drive: reference_drive.max(1e-9),
             max_step: MAX_STEP_STIFFNESS,
         }
+    }
+
+    /// The same model with `effects` added after the nominal parameters.
+    pub fn with_effects(mut self, effects: &[&'static EffectInfo]) -> Self {
+        self.params.truncate(NOMINAL);
+        self.params.extend(effect_param_specs(effects));
+        self.effects = effects.to_vec();
+        self
+    }
+
+    /// The effects in the model.
+    pub fn effects(&self) -> &[&'static EffectInfo] {
+        &self.effects
     }
 
     /// The same model integrated with another sub-step bound (for convergence checks).
@@ -62,14 +93,47 @@ impl FdIdent {
         !self.params[OFFSET].is_fixed()
     }
 
-    fn z_trace(&self, p: &[f64], test: &Test, end: usize) -> Vec<f64> {
-        let shape = tied_bouc_wen(p[A], p[BETA_FRACTION], p[N]);
-        let bw = BoucWen::new(&shape);
-        integrate_z(&bw, &shape, test, end, self.max_step)
+    /// The effects of `p`.
+    pub fn damper_effects(&self, p: &[f64]) -> DamperEffects {
+        damper_effects_of(&self.effects, &p[NOMINAL.min(p.len())..])
+    }
+
+    /// The physics crate's damper model for `p`, or None for a combination it refuses.
+    pub fn damper_model(&self, p: &[f64]) -> Option<DamperModel> {
+        let fx = self.damper_effects(p);
+        let mut fd = self.template.clone();
+        fd.bouc_wen = tied_bouc_wen(p[A], p[BETA_FRACTION], p[N]);
+        fd.supply.pressure_pa = self.reference_drive;
+        let law = FdModel::with_effects(&fd, &fx).with_linear_alpha(p[GAIN], p[OFFSET]);
+        DamperModel::from_law(DamperLaw::Fd(law), &fx).ok()
     }
 
     fn alpha_n(p: &[f64], tension_n: f64) -> f64 {
         p[GAIN] * tension_n + p[OFFSET]
+    }
+
+    fn run(
+        &self,
+        p: &[f64],
+        test: &Test,
+        end: usize,
+    ) -> Option<Vec<dbw_physics::stroke::SampleOutput>> {
+        let model = self.damper_model(p)?;
+        let (input, samples) = match test.pressure_trace() {
+            Some((trace, commanded)) => (
+                if commanded {
+                    DriveInput::Commanded
+                } else {
+                    DriveInput::Measured
+                },
+                stroke_samples(test, end, |k| trace[k]),
+            ),
+            None => {
+                let t = test.tension_n()?;
+                (DriveInput::Measured, stroke_samples(test, end, |_| t))
+            }
+        };
+        Some(run_on_samples(&model, &samples, input, self.max_step, None))
     }
 }
 
@@ -83,28 +147,64 @@ impl ForceModel for FdIdent {
     }
 
     fn accepts(&self, test: &Test) -> bool {
-        test.family == Family::Fd && test.tension_n().is_some()
+        test.family == Family::Fd && (test.tension_n().is_some() || test.pressure_trace().is_some())
     }
 
     fn simulate(&self, p: &[f64], test: &Test, end: usize) -> Vec<f64> {
-        let alpha = Self::alpha_n(p, test.tension_n().unwrap_or(0.0));
-        self.z_trace(p, test, end)
-            .into_iter()
-            .map(|z| alpha * z)
-            .collect()
+        match self.run(p, test, end) {
+            Some(out) => out.iter().map(|o| o.force_n).collect(),
+            None => vec![f64::NAN; end.min(test.len())],
+        }
     }
 
     fn linear_params(&self) -> Vec<usize> {
-        vec![GAIN, OFFSET]
+        // With α = gain·T + offset the force is linear in both as long as z does not
+        // depend on α: true of a pressure-dependent shape (it depends on T), a Stribeck
+        // factor (on the velocity) and seal friction (added apart); not of a bush or fade.
+        let separable = self
+            .effects
+            .iter()
+            .all(|e| ["presliding_stiffness", "seal_friction", "stribeck"].contains(&e.name));
+        if separable {
+            vec![GAIN, OFFSET]
+        } else {
+            Vec::new()
+        }
     }
 
     fn basis(&self, p: &[f64], test: &Test, end: usize) -> Option<Basis> {
+        if self.linear_params().is_empty() {
+            return None;
+        }
         let t = test.tension_n()?;
-        let z = self.z_trace(p, test, end);
-        let n = z.len();
+        let fx = self.damper_effects(p);
+        let out = self.run(p, test, end)?;
+        let n = out.len();
+        let v = &test.velocity_m_s[..n];
+        let stribeck = |u: f64| match fx.stribeck.as_ref() {
+            None => 1.0,
+            Some(e) => {
+                let q = u / e.velocity_m_s;
+                1.0 + (e.static_ratio - 1.0) * (-q * q).exp()
+            }
+        };
+        let zs: Vec<f64> = out
+            .iter()
+            .zip(v)
+            .map(|(o, &vk)| o.z * stribeck(vk))
+            .collect();
+        let rest = match fx.seal_friction.as_ref() {
+            None => vec![0.0; n],
+            Some(e) => v
+                .iter()
+                .map(|&vk| {
+                    e.force_n * (vk / dbw_physics::effects::SEAL_FRICTION_VELOCITY_M_S).tanh()
+                })
+                .collect(),
+        };
         Some(Basis {
-            columns: vec![z.iter().map(|zk| t * zk).collect(), z],
-            rest: vec![0.0; n],
+            columns: vec![zs.iter().map(|zk| t * zk).collect(), zs],
+            rest,
         })
     }
 
@@ -131,7 +231,7 @@ impl ForceModel for FdIdent {
             value,
             comment: comment.into(),
         };
-        vec![
+        let mut keys = vec![
             key(
                 "a_per_m",
                 p[A],
@@ -140,6 +240,8 @@ impl ForceModel for FdIdent {
             key("beta_per_m", beta, "beta [1/m]."),
             key("gamma_per_m", p[A] - beta, "gamma [1/m]."),
             key("n", p[N], "n [-]."),
-        ]
+        ];
+        keys.extend(effect_file_keys(&self.effects, &p[NOMINAL..]));
+        keys
     }
 }

@@ -30,6 +30,8 @@ use std::path::{Path, PathBuf};
 pub use error::{IdentError, Result};
 
 use data::{Family, N_PER_LBF, Test};
+use dbw_physics::params::{DamperParams, ParamSet};
+use dbw_physics::runner::extract_own;
 use fit::{Estimate, FitConfig, FitResult};
 use metrics::{Side, Summary, TestMetrics};
 use model::ForceModel;
@@ -142,16 +144,42 @@ impl Identification {
     }
 }
 
+/// The project's damper parameters from `files` (the damper node's section): what a bench
+/// fit does not touch (the coil, the valve and hydraulics) comes from there.
+pub fn damper_template(files: &[PathBuf]) -> Result<DamperParams> {
+    let set = ParamSet::from_files(dbw_physics::params::node::DAMPER, files)
+        .map_err(|e| IdentError::Fit(format!("the project's parameters: {e}")))?;
+    extract_own(&set).map_err(|e| IdentError::Fit(format!("the project's parameters: {e}")))
+}
+
+/// The FD's reference drive level among `train`: the largest tension (or pressure) [N or
+/// Pa], which pressure-dependent effects are scaled to.
+pub fn reference_drive(train: &[&Test]) -> f64 {
+    train
+        .iter()
+        .filter_map(|t| {
+            t.tension_n().or_else(|| {
+                t.pressure_trace()
+                    .map(|(v, _)| v.iter().copied().fold(0.0, f64::max))
+            })
+        })
+        .fold(0.0, f64::max)
+}
+
 /// The model for `family`, given the training tests (the FD's offset is fitted only when
-/// they span two or more tensions).
-pub fn model_for(family: Family, train: &[&Test]) -> Box<dyn ForceModel> {
+/// they span two or more tensions) and the project's damper parameters.
+pub fn model_for(family: Family, train: &[&Test], template: &DamperParams) -> Box<dyn ForceModel> {
     match family {
-        Family::Mrd => Box::new(mrd::MrdIdent::new()),
+        Family::Mrd => Box::new(mrd::MrdIdent::new(&template.mrd)),
         Family::Fd => {
             let mut tensions: Vec<f64> = train.iter().filter_map(|t| t.tension_n()).collect();
             tensions.sort_by(f64::total_cmp);
             tensions.dedup_by(|a, b| (*a - *b).abs() < 1e-6);
-            Box::new(fd::FdIdent::new(tensions.len() >= 2))
+            Box::new(fd::FdIdent::new(
+                tensions.len() >= 2,
+                &template.fd,
+                reference_drive(train),
+            ))
         }
     }
 }
@@ -188,7 +216,8 @@ pub fn identify(opts: &Options) -> Result<Identification> {
     )?;
     let train: Vec<&Test> = split.train.iter().map(|&i| &tests[i]).collect();
     let validate: Vec<&Test> = split.validate.iter().map(|&i| &tests[i]).collect();
-    let model = model_for(opts.family, &train);
+    let template = damper_template(&opts.base_param_files)?;
+    let model = model_for(opts.family, &train, &template);
     let result = fit::fit(model.as_ref(), &train, &opts.fit)?;
     let all: Vec<&Test> = train.iter().chain(&validate).copied().collect();
     let forces = fit::simulate_all(model.as_ref(), &result.params, &all, opts.fit.threads);
@@ -247,7 +276,7 @@ pub fn identify(opts: &Options) -> Result<Identification> {
     ));
     match opts.family {
         Family::Mrd => notes.push(
-            "current: the bench tests hold a constant current, so the coil lag has settled and i is the set current; alpha, c0, k0 linear in i as in MrdModel, one Bouc-Wen shape for all currents; the publishers removed the mean force, so f0 is fitted but not written".into(),
+            "current: the bench tests hold a constant current, so the coil lag has settled and i is the set current (imposed as measured); the damper is the simulator's DamperModel, alpha, c0, k0 linear in i, one Bouc-Wen shape for all currents; the publishers removed the mean force, so f0 is fitted but not written".into(),
         ),
         Family::Fd => {
             let fixed = model.params()[fd::OFFSET].is_fixed();

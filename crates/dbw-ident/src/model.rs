@@ -7,9 +7,9 @@
 //! parameters, another `simulate`. The optional separable structure ([`ForceModel::basis`])
 //! only speeds the search up; a model without it is searched over all its parameters.
 
-use dbw_physics::bouc_wen::BoucWen;
-use dbw_physics::numerics::rk4_step;
+use dbw_physics::effects::{DamperEffects, EffectInfo, EffectSetting};
 use dbw_physics::params::BoucWenParams;
+use dbw_physics::stroke::StrokeSample;
 
 use crate::data::Test;
 
@@ -145,64 +145,88 @@ pub trait ForceModel: Sync {
     }
 }
 
-/// The largest h·|∂ż/∂z| an RK4 sub-step may take.
-///
-/// The Bouc-Wen law is rate-independent: dz/dx = A − |z|^n·(γ·sign(z·ẋ) + β), and its
-/// linearisation in z has the rate |∂ż/∂z| = n·|z|^(n−1)·|γ·sign(z·ẋ) + β|·|ẋ|, at most
-/// n·|γ·sign(z·ẋ) + β|·|ẋ| for |z| ≤ 1 (which A = β + γ guarantees from z = 0). That is
-/// n·A on a loading branch (z and ẋ of one sign) and n·(γ − β) just after a reversal, which
-/// for β < 0 is several times more. Each sample interval is cut into sub-steps of stroke
-/// at most 0.2 / (that bound), taken with the signs at both ends of the interval (so a
-/// reversal inside it counts), so that h·|λ| ≤ 0.2 and z moves by at most A·Δx ≤ 0.2 per
-/// sub-step: far inside RK4's stability limit (2.78), with a local error of order
-/// (h·λ)^5/120 < 3e-6 of z. A test checks that a sub-step four times finer changes a
-/// trace by less than 1e-3 of its r.m.s.
-pub const MAX_STEP_STIFFNESS: f64 = 0.2;
+pub use dbw_physics::stroke::{MAX_STEP_STIFFNESS, MAX_SUBSTEPS};
 
-/// At most this many sub-steps per sample interval (a guard against a degenerate shape).
-pub const MAX_SUBSTEPS: usize = 4000;
-
-/// The Bouc-Wen state z at samples `0..end`, from z = 0 at sample 0, integrated with RK4
-/// (the physics crate's `rk4_step` on `BoucWen::rate`) over the measured velocity,
-/// linearly interpolated between samples, in sub-steps bounded by `max_step` (see
-/// [`MAX_STEP_STIFFNESS`]). `shape` must be the parameters `bw` was made from.
-pub fn integrate_z(
-    bw: &BoucWen,
-    shape: &BoucWenParams,
+/// The samples `0..end` of `test` as the physics crate's stroke samples, with the drive
+/// input `drive_at(k)` at each.
+pub fn stroke_samples(
     test: &Test,
     end: usize,
-    max_step: f64,
-) -> Vec<f64> {
+    drive_at: impl Fn(usize) -> f64,
+) -> Vec<StrokeSample> {
     let end = end.min(test.len());
-    let mut z = Vec::with_capacity(end);
-    if end == 0 {
-        return z;
+    (0..end)
+        .map(|k| StrokeSample {
+            time_s: test.time_s[k],
+            displacement_m: test.displacement_m[k],
+            velocity_m_s: test.velocity_m_s[k],
+            drive: drive_at(k),
+        })
+        .collect()
+}
+
+/// The parameter specs of the effects `effects` (their catalogue fit ranges), named
+/// `effects.<effect>.<parameter>`.
+pub fn effect_param_specs(effects: &[&'static EffectInfo]) -> Vec<ParamSpec> {
+    effects
+        .iter()
+        .flat_map(|e| {
+            e.parameters.iter().map(move |p| {
+                ParamSpec::new(
+                    &format!("effects.{}.{}", e.name, p.name),
+                    p.unit,
+                    p.fit_lo,
+                    p.fit_hi,
+                    if p.log_scale {
+                        Scale::Log
+                    } else {
+                        Scale::Linear
+                    },
+                )
+            })
+        })
+        .collect()
+}
+
+/// The damper effects of `effects` with their values from `values` (in the order of
+/// [`effect_param_specs`]).
+pub fn damper_effects_of(effects: &[&'static EffectInfo], values: &[f64]) -> DamperEffects {
+    let mut fx = DamperEffects::default();
+    let mut at = 0;
+    for e in effects {
+        let n = e.parameters.len();
+        let setting = EffectSetting {
+            info: e,
+            values: values[at..at + n].to_vec(),
+        };
+        setting.apply_to_damper(&mut fx);
+        at += n;
     }
-    let (t, v) = (&test.time_s, &test.velocity_m_s);
-    let n = shape.n;
-    let (gamma, beta, a) = (shape.gamma_per_m, shape.beta_per_m, shape.a_per_m);
-    let stiffness = |z: f64, v: f64| {
-        let s = if z * v < 0.0 { -1.0 } else { 1.0 };
-        n * (gamma * s + beta).abs()
-    };
-    let mut state = [0.0];
-    z.push(0.0);
-    for k in 0..end - 1 {
-        let h = t[k + 1] - t[k];
-        let (v0, v1) = (v[k], v[k + 1]);
-        // The stroke of the interpolated velocity over the interval is at most this.
-        let stroke = 0.5 * (v0.abs() + v1.abs()) * h;
-        let bound = stiffness(state[0], v0).max(stiffness(state[0], v1)).max(a);
-        let m = ((bound * stroke / max_step).ceil() as usize).clamp(1, MAX_SUBSTEPS);
-        let dt = h / m as f64;
-        let slope = (v1 - v0) / h;
-        for j in 0..m {
-            let t0 = j as f64 * dt;
-            state = rk4_step(&state, t0, dt, |tau, y| [bw.rate(y[0], v0 + slope * tau)]);
+    fx
+}
+
+/// The parameter-file entries of `effects` at `values`.
+pub fn effect_file_keys(effects: &[&'static EffectInfo], values: &[f64]) -> Vec<FileKey> {
+    let mut out = Vec::new();
+    let mut at = 0;
+    for e in effects {
+        if e.parameters.is_empty() {
+            out.push(FileKey {
+                key: format!("effects.{}.enabled", e.name),
+                value: f64::NAN,
+                comment: format!("{} ({}): {}.", e.name, e.block, e.definition),
+            });
         }
-        z.push(state[0]);
+        for p in e.parameters {
+            out.push(FileKey {
+                key: format!("effects.{}.{}", e.name, p.name),
+                value: values[at],
+                comment: format!("{} ({}) [{}]: {}.", e.name, e.block, p.unit, p.doc),
+            });
+            at += 1;
+        }
     }
-    z
+    out
 }
 
 /// The Bouc-Wen shape with its scale tied, A = β + γ (so |z| ≤ 1 and the gain α is a force

@@ -1,21 +1,27 @@
-//! The paper's MRD model (eq 1-2) as the simulator runs it: [`dbw_physics::damper::MrdModel`]
-//! with its current dependence α(i) = α0 + α1·i, c0(i) = c00 + c01·i, k0(i) = k00 + k01·i,
-//! and one Bouc-Wen shape for all currents, fitted jointly over every training test.
+//! The paper's MRD model (eq 1-2) as the simulator runs it: the physics crate's
+//! [`DamperModel`] with [`MrdModel`]'s current dependence α(i) = α0 + α1·i,
+//! c0(i) = c00 + c01·i, k0(i) = k00 + k01·i and one Bouc-Wen shape for all currents, fitted
+//! jointly over every training test; optionally with effects of the library
+//! ([`dbw_physics::effects`]), whose parameters are fitted with the nominal ones.
 //!
-//! The bench tests run at a constant coil current, so the coil's first-order lag has
-//! settled before the first sample and the actual current is the set one throughout.
+//! Bench tests at a constant coil current have the coil's lag settled before the first
+//! sample, so the current is imposed as measured; a test whose current varies and is the
+//! command runs the coil (and the drive's effects) from it.
 //!
 //! The Bouc-Wen gain α and the scale of z are redundant (z → s·z, α → α/s, A → s·A,
 //! β, γ → β/s^n, γ/s^n give the same force), so the fit ties A = β + γ: |z| ≤ 1 and α is
 //! the yield force in N, as in `params/damper.yaml`. The shape is searched as A, the
 //! fraction β/A and n; β = (β/A)·A and γ = A − β are reported and written.
 
-use dbw_physics::damper::MrdModel;
+use dbw_physics::damper::{DamperLaw, DamperModel, MrdModel};
+use dbw_physics::effects::{DamperEffects, EffectInfo};
 use dbw_physics::params::{BoucWenParams, MrdParams};
+use dbw_physics::stroke::{DriveInput, MAX_STEP_STIFFNESS, run_on_samples};
 
 use crate::data::{Family, Test};
 use crate::model::{
-    Basis, FileKey, ForceModel, MAX_STEP_STIFFNESS, ParamSpec, Scale, integrate_z, tied_bouc_wen,
+    Basis, FileKey, ForceModel, ParamSpec, Scale, damper_effects_of, effect_file_keys,
+    effect_param_specs, stroke_samples, tied_bouc_wen,
 };
 
 /// Index of α0 [N].
@@ -38,30 +44,38 @@ pub const A: usize = 7;
 pub const BETA_FRACTION: usize = 8;
 /// Index of n [-].
 pub const N: usize = 9;
+/// The number of nominal parameters; the effects' follow.
+pub const NOMINAL: usize = 10;
 
-/// The coil values the simulator needs but the bench fit does not touch (constant current).
-const COIL_TIME_CONSTANT_S: f64 = 0.010;
-const MAX_CURRENT_A: f64 = 2.0;
-const SUPPLY_VOLTAGE_V: f64 = 12.0;
+/// The effects whose force stays linear in α0 ... f0 once the shape and the effects'
+/// own parameters are fixed (so that the search can solve those by least squares).
+const SEPARABLE: &[&str] = &[
+    "command_delay",
+    "coil_lag",
+    "coil_slew_limit",
+    "magnetic_saturation",
+    "yield_saturation",
+    "bouc_wen_current",
+    "asymmetric_damping",
+    "seal_friction",
+];
 
-/// The MRD of eq 1-2 with linear current dependence.
+/// The MRD of eq 1-2 with linear current dependence, and optional effects.
 #[derive(Debug, Clone)]
 pub struct MrdIdent {
     params: Vec<ParamSpec>,
+    template: MrdParams,
+    effects: Vec<&'static EffectInfo>,
     max_step: f64,
 }
 
-impl Default for MrdIdent {
-    fn default() -> Self {
-        Self::new()
-    }
-}
-
 impl MrdIdent {
-    /// The model with the project's bounds. The bounds keep every value inside what
-    /// `MrdParams`'s checks accept (α, c ≥ 0, k00 ≥ 0, −γ < β ≤ γ, 1 ≤ n), so that any fit
-    /// can be written as a parameter file.
-    pub fn new() -> Self {
+    /// The nominal model with the project's bounds; `template` gives what the bench does
+    /// not fit (the coil's time constant and limits, the supply voltage: the project's
+    /// `params/damper.yaml`). The bounds keep every value inside what `MrdParams`'s checks
+    /// accept (α, c ≥ 0, k00 ≥ 0, −γ < β ≤ γ, 1 ≤ n), so that any fit can be written as a
+    /// parameter file.
+    pub fn new(template: &MrdParams) -> Self {
         let params = vec![
             ParamSpec::new("hysteretic_force_n_at_0a", "N", 0.0, 5000.0, Scale::Linear),
             ParamSpec::new(
@@ -112,8 +126,28 @@ impl MrdIdent {
         ];
         MrdIdent {
             params,
+            template: template.clone(),
+            effects: Vec::new(),
             max_step: MAX_STEP_STIFFNESS,
         }
+    }
+
+    /// The same model with `effects` added; their parameters follow the nominal ones in
+    /// every parameter vector, with the catalogue's fit ranges.
+    pub fn with_effects(mut self, effects: &[&'static EffectInfo]) -> Self {
+        self.params.truncate(NOMINAL);
+        self.params.extend(effect_param_specs(effects));
+        self.effects = effects.to_vec();
+        if effects.iter().any(|e| e.name == "mount_compliance") {
+            // A bush in series needs a viscous part to carry its force at every current.
+            self.params[C00].lo = 1.0;
+        }
+        self
+    }
+
+    /// The effects in the model.
+    pub fn effects(&self) -> &[&'static EffectInfo] {
+        &self.effects
     }
 
     /// The same model integrated with another sub-step bound (for convergence checks).
@@ -127,8 +161,8 @@ impl MrdIdent {
         tied_bouc_wen(p[A], p[BETA_FRACTION], p[N])
     }
 
-    /// The simulator's parameter struct for `p`.
-    pub fn mrd_params(p: &[f64]) -> MrdParams {
+    /// The simulator's parameter struct for `p` (the template's coil and supply).
+    pub fn mrd_params(&self, p: &[f64]) -> MrdParams {
         MrdParams {
             hysteretic_force_n_at_0a: p[ALPHA0],
             hysteretic_force_n_per_a: p[ALPHA1],
@@ -138,16 +172,47 @@ impl MrdIdent {
             stiffness_n_per_m_per_a: p[K01],
             gas_force_n: p[F0],
             bouc_wen: Self::bouc_wen_params(p),
-            coil_time_constant_s: COIL_TIME_CONSTANT_S,
-            max_current_a: MAX_CURRENT_A,
-            supply_voltage_v: SUPPLY_VOLTAGE_V,
+            ..self.template.clone()
         }
     }
 
-    fn z_trace(&self, p: &[f64], test: &Test, end: usize) -> Vec<f64> {
-        let params = Self::mrd_params(p);
-        let model = MrdModel::new(&params);
-        integrate_z(model.bouc_wen(), &params.bouc_wen, test, end, self.max_step)
+    /// The effects of `p`.
+    pub fn damper_effects(&self, p: &[f64]) -> DamperEffects {
+        damper_effects_of(&self.effects, &p[NOMINAL.min(p.len())..])
+    }
+
+    /// The physics crate's damper model for `p`, or None for a combination of effects it
+    /// refuses.
+    pub fn damper_model(&self, p: &[f64]) -> Option<DamperModel> {
+        let fx = self.damper_effects(p);
+        let law = DamperLaw::Mrd(MrdModel::with_effects(&self.mrd_params(p), &fx));
+        DamperModel::from_law(law, &fx).ok()
+    }
+
+    /// The test's drive: its time-varying current and whether it is the command, or its
+    /// constant (settled) current.
+    fn run(
+        &self,
+        p: &[f64],
+        test: &Test,
+        end: usize,
+    ) -> Option<Vec<dbw_physics::stroke::SampleOutput>> {
+        let model = self.damper_model(p)?;
+        let (input, samples) = match test.current_trace() {
+            Some((trace, commanded)) => (
+                if commanded {
+                    DriveInput::Commanded
+                } else {
+                    DriveInput::Measured
+                },
+                stroke_samples(test, end, |k| trace[k]),
+            ),
+            None => {
+                let i = test.current_a()?;
+                (DriveInput::Measured, stroke_samples(test, end, |_| i))
+            }
+        };
+        Some(run_on_samples(&model, &samples, input, self.max_step, None))
     }
 }
 
@@ -161,44 +226,75 @@ impl ForceModel for MrdIdent {
     }
 
     fn accepts(&self, test: &Test) -> bool {
-        test.family == Family::Mrd && test.current_a().is_some()
+        test.family == Family::Mrd && (test.current_a().is_some() || test.current_trace().is_some())
     }
 
     fn simulate(&self, p: &[f64], test: &Test, end: usize) -> Vec<f64> {
-        let params = Self::mrd_params(p);
-        let model = MrdModel::new(&params);
-        let i = test.current_a().unwrap_or(0.0);
-        let z = integrate_z(model.bouc_wen(), &params.bouc_wen, test, end, self.max_step);
-        z.iter()
-            .enumerate()
-            .map(|(k, &zk)| model.force(test.displacement_m[k], test.velocity_m_s[k], zk, i))
-            .collect()
+        match self.run(p, test, end) {
+            Some(out) => out.iter().map(|o| o.force_n).collect(),
+            None => vec![f64::NAN; end.min(test.len())],
+        }
     }
 
     fn linear_params(&self) -> Vec<usize> {
-        vec![ALPHA0, ALPHA1, C00, C01, K00, K01, F0]
+        if self.effects.iter().all(|e| SEPARABLE.contains(&e.name)) {
+            vec![ALPHA0, ALPHA1, C00, C01, K00, K01, F0]
+        } else {
+            Vec::new()
+        }
     }
 
     fn basis(&self, p: &[f64], test: &Test, end: usize) -> Option<Basis> {
-        // Eq 1 term by term, as MrdModel::force adds them (a test checks the two agree).
-        let i = test.current_a()?;
-        let z = self.z_trace(p, test, end);
-        let n = z.len();
+        if self.linear_params().is_empty() {
+            return None;
+        }
+        // Eq 1 term by term, as the physics evaluates it (a test checks the two agree), on
+        // the z and current the damper ran with: z depends on the shape and the stroke
+        // only, the current on the drive, neither on α ... f0.
+        let out = self.run(p, test, end)?;
+        let fx = self.damper_effects(p);
+        let n = out.len();
         let x = &test.displacement_m[..n];
         let v = &test.velocity_m_s[..n];
+        let sat = |i: f64, e: Option<f64>| match e {
+            None => i,
+            Some(is) => is * (i / is).tanh(),
+        };
+        let mag = fx
+            .magnetic_saturation
+            .as_ref()
+            .map(|e| e.saturation_current_a);
+        let yld = fx.yield_saturation.as_ref().map(|e| e.saturation_current_a);
+        let ratio = fx.asymmetric_damping.as_ref().map(|e| e.rebound_ratio);
+        let i_mag: Vec<f64> = out.iter().map(|o| sat(o.current_a, mag)).collect();
+        let i_alpha: Vec<f64> = i_mag.iter().map(|&i| sat(i, yld)).collect();
+        let v_eff: Vec<f64> = v
+            .iter()
+            .map(|&vk| match ratio {
+                Some(r) if vk > 0.0 => r * vk,
+                _ => vk,
+            })
+            .collect();
+        let z: Vec<f64> = out.iter().map(|o| o.z).collect();
         let columns = vec![
             z.clone(),
-            z.iter().map(|zk| i * zk).collect(),
-            v.to_vec(),
-            v.iter().map(|vk| i * vk).collect(),
+            z.iter().zip(&i_alpha).map(|(zk, i)| i * zk).collect(),
+            v_eff.clone(),
+            v_eff.iter().zip(&i_mag).map(|(vk, i)| i * vk).collect(),
             x.to_vec(),
-            x.iter().map(|xk| i * xk).collect(),
+            x.iter().zip(&out).map(|(xk, o)| o.current_a * xk).collect(),
             vec![1.0; n],
         ];
-        Some(Basis {
-            columns,
-            rest: vec![0.0; n],
-        })
+        let rest = match fx.seal_friction.as_ref() {
+            None => vec![0.0; n],
+            Some(e) => v
+                .iter()
+                .map(|&vk| {
+                    e.force_n * (vk / dbw_physics::effects::SEAL_FRICTION_VELOCITY_M_S).tanh()
+                })
+                .collect(),
+        };
+        Some(Basis { columns, rest })
     }
 
     fn derived(&self, p: &[f64]) -> Vec<(String, String, f64)> {
@@ -217,7 +313,7 @@ impl ForceModel for MrdIdent {
             value,
             comment: comment.into(),
         };
-        vec![
+        let mut keys = vec![
             key(
                 "hysteretic_force_n_at_0a",
                 p[ALPHA0],
@@ -248,6 +344,8 @@ impl ForceModel for MrdIdent {
             key("bouc_wen.beta_per_m", bw.beta_per_m, "beta [1/m]."),
             key("bouc_wen.gamma_per_m", bw.gamma_per_m, "gamma [1/m]."),
             key("bouc_wen.n", bw.n, "n [-]."),
-        ]
+        ];
+        keys.extend(effect_file_keys(&self.effects, &p[NOMINAL..]));
+        keys
     }
 }

@@ -51,7 +51,13 @@ fn render(children: &[(String, Tree)], indent: usize, out: &mut String) {
                 for line in comment.lines() {
                     out.push_str(&format!("{pad}# {line}\n"));
                 }
-                out.push_str(&format!("{pad}{key}: {}\n", yaml_float(*value)));
+                // A switch (an effect without parameters) is written as `enabled: true`.
+                let text = if key == "enabled" {
+                    "true".to_string()
+                } else {
+                    yaml_float(*value)
+                };
+                out.push_str(&format!("{pad}{key}: {text}\n"));
             }
             Tree::Branch(inner) => {
                 out.push_str(&format!("{pad}{key}:\n"));

@@ -10,6 +10,12 @@ use dbw_ident::mrd::MrdIdent;
 use dbw_physics::damper::MrdModel;
 use dbw_physics::params::DamperKind;
 
+/// The project's damper parameters (the coil and hydraulics a bench fit does not touch).
+fn template() -> dbw_physics::params::DamperParams {
+    dbw_ident::damper_template(&dbw_physics::params::default_param_files())
+        .expect("the project's parameters load")
+}
+
 /// A fitted-looking MRD point, with a fast-flipping shape (β/A = −2) to stress the sub-step.
 const P: [f64; 10] = [
     90.0, 730.0, 1500.0, 8800.0, 650.0, 60.0, 0.5, 5000.0, -2.0, 1.3,
@@ -25,7 +31,7 @@ fn rms(v: &[f64]) -> f64 {
 
 #[test]
 fn the_separable_form_equals_the_simulators_force() {
-    let model = MrdIdent::new();
+    let model = MrdIdent::new(&template().mrd);
     let tests = mrd_tests();
     let t = tests
         .iter()
@@ -48,15 +54,15 @@ fn the_separable_form_equals_the_simulators_force() {
     assert!(worst < 1e-9 * rms(&f), "worst difference {worst} N");
     // And simulate is MrdModel::force on the same z: at z = 0 the force is the elastic,
     // viscous and constant part alone.
-    let m = MrdModel::new(&MrdIdent::mrd_params(&P));
+    let m = MrdModel::new(&model.mrd_params(&P));
     let (x, v) = (t.displacement_m[0], t.velocity_m_s[0]);
     assert!((f[0] - m.force(x, v, 0.0, 0.75)).abs() < 1e-12);
 }
 
 #[test]
 fn a_four_times_finer_substep_changes_the_trace_by_less_than_a_thousandth() {
-    let coarse = MrdIdent::new();
-    let fine = MrdIdent::new().with_max_step(MAX_STEP_STIFFNESS / 4.0);
+    let coarse = MrdIdent::new(&template().mrd);
+    let fine = MrdIdent::new(&template().mrd).with_max_step(MAX_STEP_STIFFNESS / 4.0);
     let tests = mrd_tests();
     for name in ["2mm5Hz1A", "25mm0x5Hz1A", "10mm1Hz0A"] {
         let t = tests.iter().find(|t| t.name == name).expect("test");
@@ -70,8 +76,9 @@ fn a_four_times_finer_substep_changes_the_trace_by_less_than_a_thousandth() {
             rms(&b)
         );
     }
-    let fd = FdIdent::new(false);
-    let fd_fine = FdIdent::new(false).with_max_step(MAX_STEP_STIFFNESS / 4.0);
+    let fd = FdIdent::new(false, &template().fd, 36.0 * dbw_ident::data::N_PER_LBF);
+    let fd_fine = FdIdent::new(false, &template().fd, 36.0 * dbw_ident::data::N_PER_LBF)
+        .with_max_step(MAX_STEP_STIFFNESS / 4.0);
     let fd_tests = dbw_ident::data::load_fd(&dbw_ident::default_data_dir()).expect("fd data");
     let t = fd_tests
         .iter()
@@ -105,7 +112,7 @@ fn project_param_files() -> Vec<PathBuf> {
 fn the_parameter_file_loads_after_the_projects_files_with_the_fitted_values() {
     let dir = tempfile::tempdir().expect("tempdir");
     let path = dir.path().join("mrd-params.yaml");
-    let model = MrdIdent::new();
+    let model = MrdIdent::new(&template().mrd);
     // A value that prints in exponent form must still read back as a float.
     let mut p = P;
     p[dbw_ident::mrd::K01] = 1e-5;
@@ -134,7 +141,7 @@ fn the_parameter_file_loads_after_the_projects_files_with_the_fitted_values() {
     assert_eq!(params.mrd.coil_time_constant_s, 0.010);
 
     let fd_path = dir.path().join("fd-params.yaml");
-    let fd = FdIdent::new(false);
+    let fd = FdIdent::new(false, &template().fd, 36.0 * dbw_ident::data::N_PER_LBF);
     let q = [70.0, 0.0, 300.0, -1.0, 1.5];
     let loaded = dbw_ident::paramfile::write_and_verify(
         &fd_path,

@@ -11,6 +11,12 @@ use dbw_ident::mrd::MrdIdent;
 use rand::{RngExt, SeedableRng};
 use rand_chacha::ChaCha20Rng;
 
+/// The project's damper parameters (the coil and hydraulics a bench fit does not touch).
+fn template() -> dbw_physics::params::DamperParams {
+    dbw_ident::damper_template(&dbw_physics::params::default_param_files())
+        .expect("the project's parameters load")
+}
+
 /// A displacement-controlled sinusoid sampled at `dt_s`, four cycles long, with its exact
 /// velocity and a zero force (filled in by the caller).
 fn sinusoid(
@@ -43,6 +49,7 @@ fn sinusoid(
         time_s,
         velocity_source: VelocitySource::Column,
         force_smoothing_samples: 1,
+        drive_trace: None,
     }
 }
 
@@ -82,7 +89,7 @@ fn assert_recovered(model: &dyn ForceModel, truth: &[f64], fitted: &[f64]) {
 
 #[test]
 fn mrd_parameters_are_recovered_from_noisy_synthetic_tests() {
-    let model = MrdIdent::new();
+    let model = MrdIdent::new(&template().mrd);
     // Every parameter has a visible effect: α0, α1 on the yield force; c00, c01 on the
     // post-yield slope; k00, k01 on the loop's tilt; f0 the offset; A, β/A, n the shape.
     let truth = [
@@ -130,7 +137,7 @@ fn mrd_parameters_are_recovered_from_noisy_synthetic_tests() {
 
 #[test]
 fn fd_parameters_are_recovered_with_the_offset_across_tensions() {
-    let model = FdIdent::new(true);
+    let model = FdIdent::new(true, &template().fd, 36.0 * dbw_ident::data::N_PER_LBF);
     let lbf = dbw_ident::data::N_PER_LBF;
     let truth = [60.0, 1500.0, 400.0, -0.5, 1.3];
     let mut tests = Vec::new();
@@ -158,7 +165,7 @@ fn fd_parameters_are_recovered_with_the_offset_across_tensions() {
 /// knee, which the fit then reads as a softer shape).
 #[test]
 fn mrd_parameters_are_recovered_through_the_publishers_smoothing() {
-    let model = MrdIdent::new();
+    let model = MrdIdent::new(&template().mrd);
     let truth = [
         150.0, 900.0, 1200.0, 2500.0, 3000.0, 4000.0, 40.0, 1500.0, 0.2, 1.6,
     ];

@@ -58,6 +58,31 @@ impl BoucWen {
         self.a * v - zn * (self.gamma * v.abs() * z.signum() + self.beta * v)
     }
 
+    /// Φ in ż = v·Φ(z, sign v): Φ = A − |z|^n·(γ·sign(v·z) + β), the slope dz/dx.
+    #[inline(always)]
+    pub fn slope(&self, z: f64, v: f64) -> f64 {
+        let zn = self.exponent.pow(z.abs());
+        let s = if v * z < 0.0 { -1.0 } else { 1.0 };
+        self.a - zn * (self.gamma * s + self.beta)
+    }
+
+    /// n·|γ·sign(z·v) + β|: the bound on |∂ż/∂z| per unit of stroke velocity at |z| ≤ 1.
+    #[inline(always)]
+    pub fn stroke_stiffness(&self, z: f64, v: f64) -> f64 {
+        let s = if z * v < 0.0 { -1.0 } else { 1.0 };
+        self.n * (self.gamma * s + self.beta).abs()
+    }
+
+    /// A [1/m].
+    pub fn a_per_m(&self) -> f64 {
+        self.a
+    }
+
+    /// The largest |Φ| for |z| up to [`BoucWen::bound`]: A + |γ − β|·A/(β+γ).
+    pub fn max_slope(&self) -> f64 {
+        self.a + (self.gamma - self.beta).abs() * self.a / (self.beta + self.gamma)
+    }
+
     /// The bound (A/(β+γ))^(1/n) that |z| approaches on a monotonic stroke and never
     /// exceeds from z(0) = 0.
     pub fn bound(&self) -> f64 {

@@ -18,7 +18,7 @@
 use std::path::Path;
 
 use crate::controller::Controller;
-use crate::damper::{Damper, DamperModel, STATES};
+use crate::damper::{Damper, DamperModel, DamperState, STATES};
 use crate::indices::{IndexAccumulator, Indices};
 use crate::numerics::rk4_step;
 use crate::params::loader::check_section_names;
@@ -292,6 +292,7 @@ pub struct BlockSet {
     damper: Damper,
     pending_road: RoadSample,
     h: f64,
+    sensed_differs: bool,
 }
 
 impl BlockSet {
@@ -321,6 +322,7 @@ impl BlockSet {
             road,
             pending_road: first,
             h: scenario.period_s(),
+            sensed_differs: scenario.vehicle.effects.any_sensor_effect(),
         }
     }
 
@@ -328,9 +330,16 @@ impl BlockSet {
     /// samples have run out.
     pub fn step(&mut self) -> Option<StepRecord> {
         let road = self.pending_road;
+        // The controller and the log see the sensors' record; the damper, mounted on the
+        // car, strokes with the true state (they differ only with a sensor effect).
         let state = self.plant.output(&road);
         let command = self.controller.command(&state);
-        let damper = self.damper.step(&state, &command, self.h);
+        let damper = if self.sensed_differs {
+            self.damper
+                .step(&self.plant.true_output(&road), &command, self.h)
+        } else {
+            self.damper.step(&state, &command, self.h)
+        };
         self.plant.advance(&road, &damper, self.h);
         self.pending_road = self.road.next()?;
         Some(StepRecord {
@@ -433,6 +442,19 @@ pub fn run_monolithic(
     let mut road = road_gen.next_sample();
     let plant = QuarterCar::at_rest_on(&scenario.vehicle, &road);
     let controller = Controller::new(&scenario.controller);
+    if !scenario.damper.effects.is_empty() || !scenario.vehicle.effects.is_empty() {
+        return Err(SimError::Inconsistent(format!(
+            "the monolithic reference runs the nominal model only; these effects are on: {}",
+            scenario
+                .damper
+                .effects
+                .names()
+                .into_iter()
+                .chain(scenario.vehicle.effects.names())
+                .collect::<Vec<_>>()
+                .join(", ")
+        )));
+    }
     let model = DamperModel::new(&scenario.damper);
     let static_force = model.static_force_n();
     let mut plant_state = *plant.state();
@@ -457,36 +479,29 @@ pub fn run_monolithic(
         }
         let mut y = [0.0; N];
         y[..P].copy_from_slice(&plant_state);
-        y[P..P + STATES].copy_from_slice(&damper_state);
+        y[P..P + STATES].copy_from_slice(&damper_state.to_array());
         for j in 0..n {
             let t0 = f64::from(j) * dt;
             y = rk4_step(&y, t0, dt, |tau, y| {
                 let ys: [f64; P] = [y[0], y[1], y[2], y[3]];
-                let yd: [f64; STATES] = [y[4], y[5], y[6], y[7], y[8]];
+                let yd = DamperState::from_slice(&y[P..P + STATES]);
                 let (x, v) = (ys[0] - ys[2], ys[1] - ys[3]);
-                let force = model.force(&yd, x, v);
+                let e = model.evaluate(&yd, x, v, demand.value, None);
                 let z0 = road.z0_m + road.z0_rate_m_s * tau;
-                let rp = plant.rates(&ys, force - static_force, z0, road.z0_rate_m_s);
-                let rd = model.rates(&yd, v, demand.value);
-                [
-                    rp[0],
-                    rp[1],
-                    rp[2],
-                    rp[3],
-                    rd[0],
-                    rd[1],
-                    rd[2],
-                    rd[3],
-                    rd[4],
-                    force,
-                    model.power(&yd),
-                ]
+                let rp = plant.rates(&ys, e.force_n - static_force, z0, road.z0_rate_m_s);
+                let rd = e.rates.to_array();
+                let mut out = [0.0; N];
+                out[..P].copy_from_slice(&rp);
+                out[P..P + STATES].copy_from_slice(&rd);
+                out[P + STATES] = e.force_n;
+                out[P + STATES + 1] = e.power_w;
+                out
             });
         }
         let before = plant_state;
         plant_state.copy_from_slice(&y[..P]);
         accel = mean_accelerations(&before, &plant_state, h);
-        damper_state.copy_from_slice(&y[P..P + STATES]);
+        damper_state = DamperState::from_slice(&y[P..P + STATES]);
         let damper = model.output(
             road.step,
             road.time_s,

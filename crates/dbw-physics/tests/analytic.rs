@@ -3,7 +3,7 @@
 mod common;
 
 use common::{amplitude_at, scenario, scenario_with};
-use dbw_physics::damper::{Damper, FdModel, StrokeExtrapolation};
+use dbw_physics::damper::{Damper, DamperState, FdModel, StrokeExtrapolation};
 use dbw_physics::hydraulics::{self, NonlinearHydraulics};
 use dbw_physics::linear;
 use dbw_physics::numerics::rk4_step;
@@ -292,7 +292,11 @@ fn fd_linearised_hydraulics_follow_a_first_order_lag_of_40_ms() {
     let spool = hydraulics::spool_for_pressure(pressure, u, ps);
     let mut damper = Damper::new(&sc.damper);
     // The spool already at its demand and at rest: the pressure alone moves.
-    damper.set_state([0.0, spool, 0.0, 0.0, ps]);
+    damper.set_state(DamperState {
+        spool_m: spool,
+        supply_pressure_pa: ps,
+        ..DamperState::default()
+    });
     let h = 1e-3;
     for k in 0..200u64 {
         let t = k as f64 * h;
@@ -360,7 +364,12 @@ fn fd_force_tends_to_alpha_times_the_sign_of_velocity() {
     let alpha = model.alpha(pa);
     for v in [0.5_f64, -0.5, 2.0, -2.0] {
         let mut damper = Damper::new(&sc.damper);
-        damper.set_state([0.0, spool, 0.0, pa, ps]);
+        damper.set_state(DamperState {
+            spool_m: spool,
+            actuator_pressure_pa: pa,
+            supply_pressure_pa: ps,
+            ..DamperState::default()
+        });
         // 20 mm of stroke, 40 times the pre-sliding stroke 1/A.
         let h = 0.02 / v.abs() / 200.0;
         let mut force = f64::NAN;

@@ -7,6 +7,8 @@ pub mod loader;
 
 use serde::{Deserialize, Serialize};
 
+use crate::effects::{DamperEffects, PlantEffects};
+
 pub use loader::{Check, Origin, ParamError, ParamSet, Validate};
 
 /// Node names, which are also the section names in the parameter files.
@@ -26,6 +28,30 @@ pub mod node {
     /// Every node of the graph: a section of a parameter file that names none of them
     /// (nor the wildcard `/**`) is a typing mistake that would otherwise go unnoticed.
     pub const ALL: [&str; 6] = [ROAD, PLANT, DAMPER, CONTROLLER, RECORDER, PLAYER];
+}
+
+/// The project's parameter files in `params/`, in the order they are read.
+pub const DEFAULT_FILES: [&str; 6] = [
+    "simulation.yaml",
+    "graph.yaml",
+    "quarter_car.yaml",
+    "road_generator.yaml",
+    "damper.yaml",
+    "controller.yaml",
+];
+
+/// Where the project's `params/` directory is: `DBW_PARAMS_DIR`, else the one in the
+/// source tree this crate was built from.
+pub fn default_params_dir() -> std::path::PathBuf {
+    std::env::var_os("DBW_PARAMS_DIR")
+        .map(std::path::PathBuf::from)
+        .unwrap_or_else(|| std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../../params"))
+}
+
+/// The project's parameter files, in [`DEFAULT_FILES`] order.
+pub fn default_param_files() -> Vec<std::path::PathBuf> {
+    let dir = default_params_dir();
+    DEFAULT_FILES.iter().map(|f| dir.join(f)).collect()
 }
 
 /// The keys of [`SimulationParams`]: every node's parameter set holds them (they come
@@ -85,6 +111,9 @@ pub struct VehicleParams {
     pub tyre_damping_n_s_per_m: f64,
     /// RK4 sub-steps per exchange step [-].
     pub integration_substeps: u32,
+    /// Unmodelled effects on the plant and its sensors (none by default).
+    #[serde(default, skip_serializing_if = "PlantEffects::is_empty")]
+    pub effects: PlantEffects,
 }
 
 impl Validate for VehicleParams {
@@ -103,6 +132,9 @@ impl Validate for VehicleParams {
             1,
             10_000,
         );
+        c.nested("effects", |c| {
+            self.effects.validate_with(self.sprung_mass_kg, c)
+        });
     }
 }
 
@@ -300,7 +332,7 @@ impl DamperKind {
 ///
 /// z is dimensionless here, so A, β and γ are all in 1/m whatever n is; with A = β + γ the
 /// bound (A/(β+γ))^(1/n) is 1 and the gain α multiplying z is the hysteretic force in N.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct BoucWenParams {
     /// A [1/m]: the initial slope dz/dx; 1/A is the pre-yield (pre-sliding) stroke.
@@ -579,6 +611,9 @@ pub struct DamperParams {
     pub mrd: MrdParams,
     /// The FD.
     pub fd: FdParams,
+    /// Unmodelled effects on the drive and the damper (none by default).
+    #[serde(default, skip_serializing_if = "DamperEffects::is_empty")]
+    pub effects: DamperEffects,
 }
 
 impl Validate for DamperParams {
@@ -592,6 +627,17 @@ impl Validate for DamperParams {
         c.nested("passive", |c| self.passive.validate(c));
         c.nested("mrd", |c| self.mrd.validate(c));
         c.nested("fd", |c| self.fd.validate(c));
+        c.nested("effects", |c| {
+            self.effects.validate_for(self.damper_type, c)
+        });
+        if let Err(e) = crate::damper::DamperModel::try_new(self) {
+            c.that(
+                "effects",
+                false,
+                self.effects.names().join(", "),
+                &format!("effects this damper can combine: {e}"),
+            );
+        }
     }
 }
 
