@@ -654,12 +654,7 @@ impl<M: DeserializeOwned + 'static> In<M> {
     }
 }
 
-/// Samples a data topic's writer and readers keep: ten seconds of sim at 1 kHz.
-///
-/// RustDDS bounds a topic's cache at 64 samples unless the history depth says more (its
-/// KEEP_ALL does not lift that bound), and evicts the oldest unread samples beyond it; a
-/// deep KEEP_LAST is what keeps a reader that lags behind its writer from losing data.
-pub const DATA_DEPTH: usize = 10_000;
+pub use dbw_msgs::topics::{CLOCK_WRITER_DEPTH, DATA_DEPTH};
 
 /// The QoS of the graph's data topics: reliable with a deep history (see [`DATA_DEPTH`]),
 /// volatile, so that any reader matches (rclpy's defaults included).
@@ -680,16 +675,6 @@ pub fn clock_qos() -> QosProfile {
         .history(History::KeepLast { depth: 1 })
         .durability(Durability::Volatile)
 }
-
-/// How many `/clock` samples a publisher keeps until its DDS thread has sent them.
-///
-/// RustDDS's best-effort writer evicts on insert down to its history depth, sent or not:
-/// with depth 1, a sample written while the previous one still waits for the DDS thread
-/// (a plant stepping fast on two busy cores) replaces it, and that tick never reaches any
-/// reader. History is not a request/offered policy, so readers with ROS's keep-last-1
-/// clock QoS still match. (Ticks can still be lost at a reader that does not drain its
-/// socket in time: best effort repairs nothing.)
-pub const CLOCK_WRITER_DEPTH: u32 = 100;
 
 /// The QoS `/clock` is published with: [`clock_qos`], but keeping the last
 /// [`CLOCK_WRITER_DEPTH`] samples so that none is dropped before it is sent. Still best

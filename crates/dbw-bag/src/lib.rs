@@ -11,6 +11,7 @@ pub mod cdr;
 pub mod metadata;
 pub mod reader;
 pub mod recover;
+pub mod run;
 pub mod writer;
 
 pub use reader::{Bag, BagMessage};

@@ -62,36 +62,67 @@ impl Bag {
             })?;
         let mut messages = Vec::new();
         for rel in &metadata.rosbag2_bagfile_information.relative_file_paths {
-            let path = dir.join(rel);
-            let bytes = std::fs::read(&path).map_err(|e| BagError::Io {
-                path: path.clone(),
-                source: e,
-            })?;
-            let stream = mcap::MessageStream::new(&bytes).map_err(|e| BagError::Mcap {
-                path: path.clone(),
-                message: e.to_string(),
-            })?;
-            for m in stream {
-                let m = m.map_err(|e| BagError::Mcap {
-                    path: path.clone(),
-                    message: e.to_string(),
-                })?;
-                messages.push(BagMessage {
-                    topic: m.channel.topic.clone(),
-                    type_name: m
-                        .channel
-                        .schema
-                        .as_ref()
-                        .map(|s| s.name.clone())
-                        .unwrap_or_default(),
-                    log_time_ns: m.log_time,
-                    publish_time_ns: m.publish_time,
-                    data: m.data.into_owned(),
-                });
-            }
+            messages.extend(read_mcap(&dir.join(rel))?);
         }
         Ok(Bag {
             dir,
+            metadata,
+            messages,
+        })
+    }
+
+    /// Opens a lone MCAP file (a bag without its `metadata.yaml`, or one written by a
+    /// tool that makes no rosbag2 directory): its metadata are made from its messages, with
+    /// no `custom_data`.
+    pub fn open_mcap(file: &Path) -> Result<Bag, BagError> {
+        let messages = read_mcap(file)?;
+        let mut counts: std::collections::BTreeMap<(String, String), u64> = Default::default();
+        for m in &messages {
+            *counts
+                .entry((m.topic.clone(), m.type_name.clone()))
+                .or_default() += 1;
+        }
+        let first = messages.iter().map(|m| m.log_time_ns).min().unwrap_or(0);
+        let last = messages.iter().map(|m| m.log_time_ns).max().unwrap_or(0);
+        let topics = counts
+            .into_iter()
+            .map(|((name, type_name), n)| crate::metadata::TopicWithCount {
+                topic_metadata: crate::metadata::TopicMetadata {
+                    name,
+                    type_name,
+                    serialization_format: "cdr".into(),
+                    offered_qos_profiles: Vec::new(),
+                    type_description_hash: String::new(),
+                },
+                message_count: n,
+            })
+            .collect();
+        let metadata = MetadataFile {
+            rosbag2_bagfile_information: crate::metadata::BagInfo {
+                version: crate::metadata::VERSION,
+                storage_identifier: "mcap".into(),
+                relative_file_paths: vec![
+                    file.file_name()
+                        .map(|n| n.to_string_lossy().into_owned())
+                        .unwrap_or_default(),
+                ],
+                duration: crate::metadata::Nanoseconds {
+                    nanoseconds: last - first,
+                },
+                starting_time: crate::metadata::NanosecondsSinceEpoch {
+                    nanoseconds_since_epoch: first,
+                },
+                message_count: messages.len() as u64,
+                topics_with_message_count: topics,
+                compression_format: String::new(),
+                compression_mode: String::new(),
+                files: Vec::new(),
+                custom_data: None,
+                ros_distro: None,
+            },
+        };
+        Ok(Bag {
+            dir: file.parent().map(Path::to_path_buf).unwrap_or_default(),
             metadata,
             messages,
         })
@@ -123,4 +154,36 @@ impl Bag {
             .and_then(|c| c.get(key))
             .map(String::as_str)
     }
+}
+
+/// Every message of the MCAP file `path`, in file order.
+fn read_mcap(path: &Path) -> Result<Vec<BagMessage>, BagError> {
+    let bytes = std::fs::read(path).map_err(|e| BagError::Io {
+        path: path.to_path_buf(),
+        source: e,
+    })?;
+    let stream = mcap::MessageStream::new(&bytes).map_err(|e| BagError::Mcap {
+        path: path.to_path_buf(),
+        message: e.to_string(),
+    })?;
+    let mut messages = Vec::new();
+    for m in stream {
+        let m = m.map_err(|e| BagError::Mcap {
+            path: path.to_path_buf(),
+            message: e.to_string(),
+        })?;
+        messages.push(BagMessage {
+            topic: m.channel.topic.clone(),
+            type_name: m
+                .channel
+                .schema
+                .as_ref()
+                .map(|s| s.name.clone())
+                .unwrap_or_default(),
+            log_time_ns: m.log_time,
+            publish_time_ns: m.publish_time,
+            data: m.data.into_owned(),
+        });
+    }
+    Ok(messages)
 }

@@ -11,6 +11,7 @@
 use serde::{Deserialize, Serialize};
 
 pub mod convert;
+pub mod topics;
 
 /// A ROS 2 message type: its name and definition (the .msg text).
 pub trait RosMessage {

@@ -1373,13 +1373,15 @@ impl Damper {
     }
 
     /// The sub-steps for a step of `h_s` from `state`: the configured number, more when a
-    /// stiff bush needs them (h·λ ≤ 0.5, at most 4000).
+    /// stiff bush needs them. The bush's fast mode relaxes at the rate λ of
+    /// [`DamperModel::mount_stiffness_rate`]; RK4 is stable to h·λ = 2.78 on the real axis,
+    /// and at h·λ ≤ 2 it damps that mode by at least a factor 3 per sub-step (at most 4000).
     fn substeps_for(&self, state: &DamperState, h_s: f64) -> u32 {
         let rate = self.model.mount_stiffness_rate(state);
         if rate <= 0.0 {
             return self.substeps;
         }
-        let needed = (h_s * rate / 0.5).ceil().min(4000.0) as u32;
+        let needed = (h_s * rate / 2.0).ceil().min(4000.0) as u32;
         self.substeps.max(needed)
     }
 }

@@ -712,7 +712,7 @@ pub const CATALOGUE: &[EffectInfo] = &[
             "N/m",
             "k_b of a rubber bush in series with the damper",
             1e4,
-            1e8,
+            1e7,
             true,
         )],
         library: Library::Both,

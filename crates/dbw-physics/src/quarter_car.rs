@@ -73,6 +73,8 @@ pub struct QuarterCar {
     time_s: f64,
     /// The length of the last exchange step [s] (None before the first).
     last_step_s: Option<f64>,
+    /// The sensors' reporting period, when it spans several exchange steps [s].
+    report_period_s: f64,
     /// Mean absolute accelerations (ẍ1, ẍ2) over the step that ended at the current time
     /// [m/s²]: the velocity change over the step divided by its length.
     mean_accelerations: (f64, f64),
@@ -96,6 +98,7 @@ impl QuarterCar {
             state: [road.z0_m, 0.0, road.z0_m, 0.0],
             time_s: road.time_s,
             last_step_s: None,
+            report_period_s: 0.0,
             mean_accelerations: (0.0, 0.0),
             rest_accelerations: (0.0, 0.0),
             sensors: Sensors {
@@ -164,6 +167,35 @@ impl QuarterCar {
         self.sensors.memory.clear();
         self.sensors.filtered_m_s2 = mean_accelerations.0;
         self.sensors.filtered_mean_m_s2 = mean_accelerations.0;
+    }
+
+    /// Where the current reporting interval starts: the velocities and the low-passed
+    /// acceleration's integral now. With [`QuarterCar::close_interval`] the reported mean
+    /// accelerations span several advances (a plant exchanging with its damper faster than
+    /// its sensors report).
+    pub fn interval_mark(&self) -> (f64, f64, f64) {
+        (
+            self.state[1],
+            self.state[3],
+            self.sensors.filtered_velocity_m_s,
+        )
+    }
+
+    /// Reports the mean accelerations over the interval of length `h_s` since `mark`.
+    pub fn close_interval(&mut self, mark: (f64, f64, f64), h_s: f64) {
+        self.mean_accelerations = (
+            (self.state[1] - mark.0) / h_s,
+            (self.state[3] - mark.1) / h_s,
+        );
+        self.sensors.filtered_mean_m_s2 = (self.sensors.filtered_velocity_m_s - mark.2) / h_s;
+        self.last_step_s = Some(h_s);
+        self.report_period_s = h_s;
+    }
+
+    /// Replaces the mechanical state only, keeping the sensors' low-pass state: a replay
+    /// that restarts the plant from each recorded state while its accelerometer runs on.
+    pub fn reinit_mechanics(&mut self, state: PlantStateVec) {
+        self.state = state;
     }
 
     /// The bump stop's force for deflection x [N]: k_bs·(|x| − clearance)·sign(x) beyond the
@@ -322,7 +354,9 @@ impl QuarterCar {
         };
         let mem = &mut self.sensors.memory;
         mem.push_back(point);
-        let horizon = self.time_s - d - 2.0 * self.last_step_s.unwrap_or(1e-3);
+        // The delayed record needs the state of t − d and of one reporting period before.
+        let period = self.last_step_s.unwrap_or(1e-3).max(self.report_period_s);
+        let horizon = self.time_s - d - 2.0 * period;
         while mem.len() > 2 && mem[1].time_s < horizon {
             mem.pop_front();
         }

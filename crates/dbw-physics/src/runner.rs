@@ -293,6 +293,8 @@ pub struct BlockSet {
     pending_road: RoadSample,
     h: f64,
     sensed_differs: bool,
+    loop_noise: Option<crate::measurement::Measurement>,
+    exchange_substeps: u32,
 }
 
 impl BlockSet {
@@ -323,6 +325,8 @@ impl BlockSet {
             pending_road: first,
             h: scenario.period_s(),
             sensed_differs: scenario.vehicle.effects.any_sensor_effect(),
+            loop_noise: None,
+            exchange_substeps: 1,
         }
     }
 
@@ -332,15 +336,24 @@ impl BlockSet {
         let road = self.pending_road;
         // The controller and the log see the sensors' record; the damper, mounted on the
         // car, strokes with the true state (they differ only with a sensor effect).
-        let state = self.plant.output(&road);
+        let mut state = self.plant.output(&road);
+        if let Some(m) = &mut self.loop_noise {
+            state = m.state(&state);
+        }
         let command = self.controller.command(&state);
-        let damper = if self.sensed_differs {
-            self.damper
-                .step(&self.plant.true_output(&road), &command, self.h)
+        let damper = if self.exchange_substeps > 1 {
+            self.exchange_finely(&road, &command)
+        } else if self.sensed_differs {
+            let d = self
+                .damper
+                .step(&self.plant.true_output(&road), &command, self.h);
+            self.plant.advance(&road, &d, self.h);
+            d
         } else {
-            self.damper.step(&state, &command, self.h)
+            let d = self.damper.step(&state, &command, self.h);
+            self.plant.advance(&road, &d, self.h);
+            d
         };
-        self.plant.advance(&road, &damper, self.h);
         self.pending_road = self.road.next()?;
         Some(StepRecord {
             road,
@@ -348,6 +361,58 @@ impl BlockSet {
             command,
             damper,
         })
+    }
+
+    /// The same blocks with noisy sensors in the loop: the controller (and the record) see
+    /// the car state through `noise`, the damper the true one.
+    pub fn with_loop_noise(mut self, noise: crate::measurement::Measurement) -> Self {
+        self.loop_noise = Some(noise);
+        self.sensed_differs = true;
+        self
+    }
+
+    /// The same blocks with the plant and the damper exchanging `substeps` times per
+    /// control period (the controller and the sensors still at the period): the
+    /// mechanical coupling of a continuous car, for a measured-like truth. The records are
+    /// those of the period: the damper's state at t_k and its mean force over the period,
+    /// the car's mean accelerations over the period that ended.
+    pub fn with_exchange_substeps(mut self, substeps: u32) -> Self {
+        self.exchange_substeps = substeps.max(1);
+        self
+    }
+
+    fn exchange_finely(&mut self, road: &RoadSample, command: &DamperCommand) -> DamperOutput {
+        let m = self.exchange_substeps;
+        let hs = self.h / f64::from(m);
+        let mark = self.plant.interval_mark();
+        let mut first: Option<DamperOutput> = None;
+        let (mut force, mut power) = (0.0, 0.0);
+        for j in 0..m {
+            let tau = f64::from(j) * hs;
+            let sub = RoadSample {
+                step: road.step,
+                time_s: road.time_s + tau,
+                z0_m: road.z0_m + road.z0_rate_m_s * tau,
+                z0_rate_m_s: road.z0_rate_m_s,
+            };
+            let truth = self.plant.true_output(&sub);
+            let out = self.damper.step(&truth, command, hs);
+            force += out.force_n;
+            power += out.drive_power_w;
+            self.plant.advance(&sub, &out, hs);
+            first.get_or_insert(out);
+        }
+        self.plant.close_interval(mark, self.h);
+        let mut rec = first.unwrap_or_else(|| {
+            self.damper
+                .model()
+                .output(road.step, road.time_s, self.damper.state(), 0.0, 0.0)
+        });
+        rec.step = road.step;
+        rec.time_s = road.time_s;
+        rec.force_n = force / f64::from(m);
+        rec.drive_power_w = power / f64::from(m);
+        rec
     }
 
     /// The damper block.
@@ -386,11 +451,14 @@ pub fn run_blocks_on_road(
     run_block_set(scenario, blocks, observer)
 }
 
-fn run_block_set(
+/// Runs blocks made by the caller (on a road of its own, with noise in the loop) over the
+/// scenario, handing every step's record to `observer`.
+pub fn run_block_set(
     scenario: &Scenario,
     mut blocks: BlockSet,
     mut observer: impl FnMut(&StepRecord),
 ) -> Result<RunSummary, SimError> {
+    scenario.check()?;
     let mut acc = IndexAccumulator::new(scenario.simulation.settle_time_s);
     let steps = scenario.steps();
     for _ in 0..steps {

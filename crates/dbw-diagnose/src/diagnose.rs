@@ -1,0 +1,1147 @@
+//! The diagnosis of a measured run against the model: where the gap lies, which effect of
+//! the library causes it, how far it shrinks once added, judged on data the fit never saw.
+//!
+//! 1. **Floors and replays.** Every block is replayed open loop on its recorded inputs
+//!    ([`crate::replay`]); each output channel's residual is measured against its floor
+//!    ([`crate::floor`]) as χ² = mean square residual / floor², about 1 (or less) where the
+//!    model is right. A block is significant when its training χ² exceeds 1 by more than
+//!    [`SIGNIFICANCE_Z`] standard errors of a χ² of its effective sample count.
+//! 2. **Candidates.** Every library effect whose footprint (the blocks whose replays it
+//!    changes) meets a significant block is fitted on the training part by least squares
+//!    on the footprint's residuals in floor units (a grid over its physical range, then
+//!    Levenberg-Marquardt), with standard errors from the Jacobian inflated by the
+//!    residuals' autocorrelation time.
+//! 3. **Choice.** Each candidate is judged on the held-out part: the χ² it removes from its
+//!    footprint, as a fraction of the excess there. The best is kept only if it removes at
+//!    least [`CLEAR_MARGIN`] of that excess, more than its parameters' penalty, and no
+//!    parameter ended on the edge of its physical range (an effect pushed to its bound is
+//!    standing in for something else). Then the remaining residual is diagnosed again, up
+//!    to `max_effects`, and the chosen effects are refitted together.
+//! 4. **Verdict.** `none` when no block was significant; `explained` when every block that
+//!    was is left with at most [`RESIDUAL_SHARE`] of its excess (or no significant excess);
+//!    `unexplained` otherwise, naming where the gap lies.
+
+use std::ops::Range;
+use std::time::Instant;
+
+use dbw_ident::optim::{LmConfig, jacobian, levenberg_marquardt, par_map};
+use dbw_physics::effects::{Block, CATALOGUE, EffectInfo, EffectSetting, Library};
+use dbw_physics::params::DamperKind;
+use dbw_physics::runner::Scenario;
+use serde::Serialize;
+
+use crate::closed_loop::{self, ClosedLoop};
+use crate::floor::{self, ChannelFloor, NoiseEstimate};
+use crate::hypothesis::{Hypothesis, footprint};
+use crate::replay::{BlockReplay, StrokeFrom};
+use crate::series::Series;
+use crate::stats::{self, ChannelStats};
+
+/// How many standard errors above 1 a block's χ² must be to count as a gap.
+pub const SIGNIFICANCE_Z: f64 = 4.0;
+
+/// The least share of its footprint's excess an effect must remove on the held-out part to
+/// be chosen.
+pub const CLEAR_MARGIN: f64 = 0.5;
+
+/// The most of a block's excess that may remain for the gap to count as explained.
+pub const RESIDUAL_SHARE: f64 = 0.2;
+
+/// The blocks that are replayed.
+pub const REPLAYED: [Block; 4] = [Block::Controller, Block::Drive, Block::Damper, Block::Plant];
+
+/// Settings of a diagnosis.
+#[derive(Debug, Clone)]
+pub struct Options {
+    /// The held-out share at the end of the run (when there is no second run).
+    pub holdout_fraction: f64,
+    /// The effects that may be tried (None: the whole vehicle library).
+    pub effects: Option<Vec<&'static EffectInfo>>,
+    /// The most effects chosen one after another.
+    pub max_effects: usize,
+    /// Threads for the candidates' fits.
+    pub threads: usize,
+    /// Time at the start of a run (and of a held-out run) not scored: the model's
+    /// unmeasured states (the Bouc-Wen z, a low-pass) forget their start [s].
+    pub warmup_s: f64,
+    /// Seed of the floor's noise copy.
+    pub seed: u64,
+}
+
+impl Default for Options {
+    fn default() -> Self {
+        Options {
+            holdout_fraction: 0.3,
+            effects: None,
+            max_effects: 2,
+            threads: std::thread::available_parallelism()
+                .map(|n| n.get())
+                .unwrap_or(1)
+                .min(2),
+            warmup_s: 1.0,
+            seed: 1,
+        }
+    }
+}
+
+/// The runs a diagnosis reads: the training run and range, and the held-out one.
+#[derive(Debug, Clone)]
+pub struct Parts {
+    /// The training run.
+    pub train: Series,
+    /// Its scored steps.
+    pub train_range: Range<usize>,
+    /// The held-out run (the same as the training one when it is split).
+    pub holdout: Series,
+    /// Its scored steps.
+    pub holdout_range: Range<usize>,
+    /// Whether the held-out part is a second run.
+    pub separate: bool,
+}
+
+impl Parts {
+    /// One run split at `1 − fraction`.
+    pub fn split(series: Series, fraction: f64, warmup_s: f64) -> Parts {
+        let n = series.len();
+        let warm = ((warmup_s / series.period_s).round() as usize).min(n);
+        let cut = (((1.0 - fraction) * n as f64).round() as usize).clamp(warm, n);
+        Parts {
+            train: series.clone(),
+            train_range: warm..cut,
+            holdout: series,
+            holdout_range: cut..n,
+            separate: false,
+        }
+    }
+
+    /// A training run and a held-out run.
+    pub fn two_runs(train: Series, holdout: Series, warmup_s: f64) -> Parts {
+        let w = |s: &Series| ((warmup_s / s.period_s).round() as usize).min(s.len());
+        Parts {
+            train_range: w(&train)..train.len(),
+            holdout_range: w(&holdout)..holdout.len(),
+            train,
+            holdout,
+            separate: true,
+        }
+    }
+}
+
+/// One channel of a block in the report.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct ChannelResult {
+    /// The channel.
+    pub channel: &'static str,
+    /// NRMSE on the training part.
+    pub nrmse: f64,
+    /// NRMSE on the held-out part.
+    pub holdout_nrmse: f64,
+    /// The floor as an NRMSE.
+    pub floor_nrmse: f64,
+    /// The floor's parts [unit].
+    pub floor: ChannelFloor,
+    /// Mean residual on the training part [unit].
+    pub mean_residual: f64,
+}
+
+/// One block in the report.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct BlockResult {
+    /// The block.
+    pub block: Block,
+    /// NRMSE over its channels (r.m.s. of their NRMSEs) on the training part.
+    pub nrmse: f64,
+    /// The same on the held-out part.
+    pub holdout_nrmse: f64,
+    /// The floor as an NRMSE.
+    pub floor_nrmse: f64,
+    /// χ² on the training part (1: at the floor).
+    pub chi2: f64,
+    /// The χ² a significant gap must exceed.
+    pub chi2_threshold: f64,
+    /// Whether the gap is significant.
+    pub significant: bool,
+    /// Its channels.
+    pub channels: Vec<ChannelResult>,
+    /// How the training residual correlates with the block's inputs.
+    pub correlations: Vec<(String, f64)>,
+}
+
+/// A candidate effect, fitted and judged.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct Candidate {
+    /// The effect.
+    pub effect: &'static str,
+    /// Its block.
+    pub block: Block,
+    /// Fitted parameters, in the units of the library.
+    pub parameters: serde_json::Map<String, serde_json::Value>,
+    /// Their standard errors (null where there is none).
+    pub standard_errors: serde_json::Map<String, serde_json::Value>,
+    /// The footprint's NRMSE on the held-out part without it.
+    pub holdout_nrmse_before: f64,
+    /// With it.
+    pub holdout_nrmse_after: f64,
+    /// The share of the footprint's held-out excess it removes.
+    pub explained_fraction: f64,
+    /// Whether a parameter ended on the edge of its physical range.
+    pub on_bound: bool,
+    /// Which round of the search it belongs to (1: the first effect).
+    pub round: usize,
+    /// The training cost before and after (χ² sums).
+    pub training_cost: (f64, f64),
+    /// Wall time of its fit and judgement [s].
+    pub wall_s: f64,
+}
+
+/// One effect of the verdict.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct VerdictEffect {
+    /// The effect.
+    pub effect: &'static str,
+    /// Its block.
+    pub block: Block,
+    /// Its parameters.
+    pub parameters: serde_json::Map<String, serde_json::Value>,
+    /// Their standard errors.
+    pub standard_errors: serde_json::Map<String, serde_json::Value>,
+}
+
+/// The verdict.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct Verdict {
+    /// `none`, `explained` or `unexplained`.
+    pub status: &'static str,
+    /// The chosen effects.
+    pub effects: Vec<VerdictEffect>,
+    /// Why, in words.
+    pub reason: String,
+}
+
+/// How far the gap shrinks, closed loop on the held-out part.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct Shrink {
+    /// Closed-loop signal NRMSE of the nominal model.
+    pub holdout_nrmse_before: f64,
+    /// With the chosen effects.
+    pub holdout_nrmse_after: f64,
+    /// The noise floor of that NRMSE.
+    pub holdout_nrmse_floor: f64,
+    /// Mean relative gap of the comfort and road-holding indices, nominal.
+    pub index_gap_before: f64,
+    /// With the chosen effects.
+    pub index_gap_after: f64,
+    /// The share of the gap above the noise removed: 1 − √(after² − floor²)/√(before² − floor²).
+    pub fraction: f64,
+}
+
+/// Everything a diagnosis found.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct Diagnosis {
+    /// The damper of the run.
+    pub damper: DamperKind,
+    /// Training and held-out steps.
+    pub train_steps: usize,
+    /// Held-out steps.
+    pub holdout_steps: usize,
+    /// Whether the held-out part is a second run.
+    pub holdout_separate: bool,
+    /// How the damper's stroke is rebuilt between samples.
+    pub stroke_from: &'static str,
+    /// The noise of every channel.
+    pub noise: Vec<NoiseEstimate>,
+    /// The closed-loop gap of the nominal model.
+    pub gap: ClosedLoop,
+    /// The blocks, ranked by their excess (the largest first).
+    pub blocks: Vec<BlockResult>,
+    /// The block the gap lies in (None when there is none).
+    pub located_block: Option<Block>,
+    /// Every candidate tried.
+    pub candidates: Vec<Candidate>,
+    /// The verdict.
+    pub verdict: Verdict,
+    /// How far the gap shrinks.
+    pub shrink: Shrink,
+    /// The corrected model's closed loop on the held-out part.
+    pub corrected: Option<ClosedLoop>,
+    /// What was noticed on the way.
+    pub notes: Vec<String>,
+    /// Wall time [s].
+    pub wall_s: f64,
+    /// The chosen effects, for a parameter file.
+    #[serde(skip)]
+    pub chosen: Vec<EffectSetting>,
+}
+
+/// A block's scored state under a hypothesis.
+#[derive(Debug, Clone)]
+struct Scored {
+    replays: Vec<BlockReplay>,
+}
+
+fn replays_for(
+    h: &Hypothesis,
+    s: &Series,
+    blocks: &[Block],
+    from: StrokeFrom,
+    range: &Range<usize>,
+) -> Scored {
+    Scored {
+        replays: h.replay(s, blocks, from, range),
+    }
+}
+
+/// Floors per block and channel.
+#[derive(Debug, Clone)]
+struct Floors {
+    per_block: Vec<(Block, Vec<ChannelFloor>)>,
+}
+
+impl Floors {
+    fn of(&self, block: Block) -> Option<&Vec<ChannelFloor>> {
+        self.per_block
+            .iter()
+            .find(|(b, _)| *b == block)
+            .map(|(_, f)| f)
+    }
+}
+
+/// χ² of a block replay over a range: mean over channels of MS/floor².
+fn chi2(replay: &BlockReplay, floors: &[ChannelFloor], range: &Range<usize>) -> f64 {
+    let mut total = 0.0;
+    let mut n = 0;
+    for (c, f) in replay.channels.iter().zip(floors) {
+        let st = stats::channel_stats(c, range);
+        if st.samples == 0 {
+            continue;
+        }
+        let fl = f.total().max(1e-300);
+        total += (st.rms_residual / fl).powi(2);
+        n += 1;
+    }
+    if n == 0 { 0.0 } else { total / n as f64 }
+}
+
+fn nrmse_of(stats: &[ChannelStats]) -> f64 {
+    let v: Vec<f64> = stats
+        .iter()
+        .filter(|s| s.samples > 0)
+        .map(|s| s.nrmse().powi(2))
+        .collect();
+    if v.is_empty() {
+        0.0
+    } else {
+        (v.iter().sum::<f64>() / v.len() as f64).sqrt()
+    }
+}
+
+/// The effective sample count of a block's residual over a range (samples / the mean
+/// autocorrelation time of its channels).
+fn effective_samples(replay: &BlockReplay, range: &Range<usize>) -> f64 {
+    let mut n = 0.0;
+    let mut k = 0;
+    for c in &replay.channels {
+        let r = stats::residuals(c, range);
+        if r.is_empty() {
+            continue;
+        }
+        n += r.len() as f64 / stats::autocorrelation_time(&r);
+        k += 1;
+    }
+    if k == 0 { 1.0 } else { (n / k as f64).max(1.0) }
+}
+
+/// The residual in floor units of `replays` over `range`, every channel of `blocks`.
+fn scaled_residuals(
+    replays: &[BlockReplay],
+    floors: &Floors,
+    blocks: &[Block],
+    range: &Range<usize>,
+) -> Vec<f64> {
+    let mut out = Vec::new();
+    for r in replays.iter().filter(|r| blocks.contains(&r.block)) {
+        let Some(fl) = floors.of(r.block) else {
+            continue;
+        };
+        for (c, f) in r.channels.iter().zip(fl) {
+            let scale = 1.0 / f.total().max(1e-300);
+            let nch = r.channels.len() as f64;
+            // Each channel weighs as its block's mean: 1/√(channels) per channel.
+            let w = scale / nch.sqrt();
+            let end = range.end.min(c.model.len());
+            for i in range.start.min(end)..end {
+                let (m, y) = (c.model[i], c.measured[i]);
+                if y.is_finite() {
+                    // A model value lost to a parameter the model cannot run counts as a
+                    // large residual, not as a missing one.
+                    out.push(if m.is_finite() { (m - y) * w } else { 1e3 });
+                }
+            }
+        }
+    }
+    out
+}
+
+fn json_map(
+    pairs: impl IntoIterator<Item = (String, serde_json::Value)>,
+) -> serde_json::Map<String, serde_json::Value> {
+    pairs.into_iter().collect()
+}
+
+/// A fit with its held-out χ² per footprint block and its footprint's held-out NRMSE.
+type Judged = (Fitted, Vec<(Block, f64)>, f64);
+
+/// A candidate's fit on the training part.
+#[derive(Debug, Clone)]
+struct Fitted {
+    setting: EffectSetting,
+    standard_errors: Vec<Option<f64>>,
+    on_bound: bool,
+    cost_before: f64,
+    cost_after: f64,
+    wall_s: f64,
+}
+
+fn value_of(p: &dbw_physics::effects::EffectParameter, u: f64) -> f64 {
+    let u = u.clamp(0.0, 1.0);
+    if p.log_scale {
+        p.fit_lo * (p.fit_hi / p.fit_lo).powf(u)
+    } else {
+        p.fit_lo + u * (p.fit_hi - p.fit_lo)
+    }
+}
+
+fn unit_per_value(p: &dbw_physics::effects::EffectParameter, v: f64) -> f64 {
+    if p.log_scale {
+        1.0 / (v * (p.fit_hi / p.fit_lo).ln())
+    } else {
+        1.0 / (p.fit_hi - p.fit_lo)
+    }
+}
+
+/// Fits `info` on top of `base` to the training part.
+fn fit_candidate(
+    info: &'static EffectInfo,
+    base: &Hypothesis,
+    parts: &Parts,
+    floors: &Floors,
+    from: StrokeFrom,
+) -> Option<Fitted> {
+    let blocks = footprint(info);
+    let k = info.parameters.len();
+    let cost_of = |r: &[f64]| r.iter().map(|x| x * x).sum::<f64>();
+    let base_r = scaled_residuals(
+        &replays_for(base, &parts.train, &blocks, from, &parts.train_range).replays,
+        floors,
+        &blocks,
+        &parts.train_range,
+    );
+    let cost_before = cost_of(&base_r);
+    let setting_at = |u: &[f64]| EffectSetting {
+        info,
+        values: info
+            .parameters
+            .iter()
+            .zip(u)
+            .map(|(p, &x)| value_of(p, x))
+            .collect(),
+    };
+    let residual_fn = |u: &[f64]| -> Vec<f64> {
+        let h = base.with(setting_at(u));
+        scaled_residuals(
+            &replays_for(&h, &parts.train, &blocks, from, &parts.train_range).replays,
+            floors,
+            &blocks,
+            &parts.train_range,
+        )
+    };
+    if k == 0 {
+        let r = residual_fn(&[]);
+        return Some(Fitted {
+            setting: setting_at(&[]),
+            standard_errors: Vec::new(),
+            on_bound: false,
+            cost_before,
+            cost_after: cost_of(&r),
+            wall_s: 0.0,
+        });
+    }
+    // A grid over the physical range, then Levenberg-Marquardt from its best point.
+    let per_axis = if k == 1 { 9 } else { 5 };
+    let mut grid: Vec<Vec<f64>> = vec![vec![]];
+    for _ in 0..k {
+        grid = grid
+            .into_iter()
+            .flat_map(|g| {
+                (0..per_axis).map(move |j| {
+                    let mut g = g.clone();
+                    g.push(j as f64 / (per_axis - 1) as f64);
+                    g
+                })
+            })
+            .collect();
+    }
+    let mut best = (f64::INFINITY, grid[0].clone());
+    for u in &grid {
+        let c = cost_of(&residual_fn(u));
+        if c < best.0 {
+            best = (c, u.clone());
+        }
+    }
+    let lm = levenberg_marquardt(
+        &best.1,
+        &residual_fn,
+        &LmConfig {
+            max_iterations: 12,
+            step: 1e-4,
+            threads: 1,
+            tolerance: 1e-6,
+        },
+    );
+    let (u, cost_after) = if lm.cost <= best.0 {
+        (lm.u.clone(), lm.cost)
+    } else {
+        (best.1.clone(), best.0)
+    };
+    let r = residual_fn(&u);
+    let on_bound = u.iter().any(|x| *x < 1e-3 || *x > 1.0 - 1e-3);
+    // Standard errors: s²·τ·(JᵀJ)⁻¹ in unit coordinates, then in physical units.
+    let jac = jacobian(&u, &r, &residual_fn, 1e-4, 1);
+    let mut jtj = nalgebra::DMatrix::<f64>::zeros(k, k);
+    for a in 0..k {
+        for b in 0..k {
+            jtj[(a, b)] = jac[a].iter().zip(&jac[b]).map(|(x, y)| x * y).sum();
+        }
+    }
+    let dof = (r.len() as f64 - k as f64).max(1.0);
+    let tau = stats::autocorrelation_time(&r);
+    let s2 = cost_after / dof;
+    let setting = setting_at(&u);
+    let standard_errors = match jtj.try_inverse() {
+        Some(inv) => (0..k)
+            .map(|a| {
+                let var = inv[(a, a)] * s2 * tau;
+                (var.is_finite() && var >= 0.0 && !(u[a] < 1e-3 || u[a] > 1.0 - 1e-3))
+                    .then(|| var.sqrt() / unit_per_value(&info.parameters[a], setting.values[a]))
+            })
+            .collect(),
+        None => vec![None; k],
+    };
+    Some(Fitted {
+        setting,
+        standard_errors,
+        on_bound,
+        cost_before,
+        cost_after,
+        wall_s: 0.0,
+    })
+}
+
+/// Refits every chosen effect together, starting from their sizes.
+fn refit_jointly(
+    chosen: &[EffectSetting],
+    nominal: &Hypothesis,
+    parts: &Parts,
+    floors: &Floors,
+    from: StrokeFrom,
+) -> Vec<EffectSetting> {
+    let dims: Vec<(usize, usize)> = chosen
+        .iter()
+        .enumerate()
+        .flat_map(|(e, s)| (0..s.info.parameters.len()).map(move |p| (e, p)))
+        .collect();
+    if dims.is_empty() || chosen.len() < 2 {
+        return chosen.to_vec();
+    }
+    let blocks: Vec<Block> = {
+        let mut b: Vec<Block> = chosen.iter().flat_map(|s| footprint(s.info)).collect();
+        b.sort();
+        b.dedup();
+        b
+    };
+    let build = |u: &[f64]| -> Vec<EffectSetting> {
+        let mut out = chosen.to_vec();
+        for (&(e, p), &x) in dims.iter().zip(u) {
+            out[e].values[p] = value_of(&chosen[e].info.parameters[p], x);
+        }
+        out
+    };
+    let residual_fn = |u: &[f64]| -> Vec<f64> {
+        let mut h = nominal.clone();
+        for s in build(u) {
+            h = h.with(s);
+        }
+        scaled_residuals(
+            &replays_for(&h, &parts.train, &blocks, from, &parts.train_range).replays,
+            floors,
+            &blocks,
+            &parts.train_range,
+        )
+    };
+    let u0: Vec<f64> = dims
+        .iter()
+        .map(|&(e, p)| {
+            let par = &chosen[e].info.parameters[p];
+            let v = chosen[e].values[p];
+            if par.log_scale {
+                (v / par.fit_lo).ln() / (par.fit_hi / par.fit_lo).ln()
+            } else {
+                (v - par.fit_lo) / (par.fit_hi - par.fit_lo)
+            }
+        })
+        .collect();
+    let lm = levenberg_marquardt(
+        &u0,
+        &residual_fn,
+        &LmConfig {
+            max_iterations: 10,
+            step: 1e-4,
+            threads: 1,
+            tolerance: 1e-7,
+        },
+    );
+    build(&lm.u)
+}
+
+/// The held-out χ² of each footprint block and the footprint's NRMSE.
+fn holdout_score(
+    h: &Hypothesis,
+    parts: &Parts,
+    floors: &Floors,
+    blocks: &[Block],
+    from: StrokeFrom,
+) -> (Vec<(Block, f64)>, f64) {
+    let sc = replays_for(h, &parts.holdout, blocks, from, &parts.holdout_range);
+    let mut chis = Vec::new();
+    let mut all_stats = Vec::new();
+    for r in &sc.replays {
+        if let Some(fl) = floors.of(r.block) {
+            chis.push((r.block, chi2(r, fl, &parts.holdout_range)));
+            all_stats.extend(stats::block_stats(r, &parts.holdout_range));
+        }
+    }
+    (chis, nrmse_of(&all_stats))
+}
+
+fn correlation(a: &[f64], b: &[f64]) -> f64 {
+    let n = a.len().min(b.len());
+    if n < 3 {
+        return 0.0;
+    }
+    let ma = a[..n].iter().sum::<f64>() / n as f64;
+    let mb = b[..n].iter().sum::<f64>() / n as f64;
+    let (mut sab, mut saa, mut sbb) = (0.0, 0.0, 0.0);
+    for i in 0..n {
+        let (x, y) = (a[i] - ma, b[i] - mb);
+        sab += x * y;
+        saa += x * x;
+        sbb += y * y;
+    }
+    if saa <= 0.0 || sbb <= 0.0 {
+        0.0
+    } else {
+        sab / (saa * sbb).sqrt()
+    }
+}
+
+/// How a block's residual correlates with its inputs over `range`.
+fn input_correlations(r: &BlockReplay, s: &Series, range: &Range<usize>) -> Vec<(String, f64)> {
+    let Some(c) = r.channels.first() else {
+        return Vec::new();
+    };
+    let inputs: Vec<(&str, &Vec<f64>)> = match r.block {
+        Block::Controller => vec![
+            ("suspension_deflection_m", &s.deflection),
+            ("suspension_velocity_m_s", &s.deflection_rate),
+        ],
+        Block::Drive => vec![
+            ("current_demand_a", &s.current_demand),
+            ("pressure_demand_pa", &s.pressure_demand),
+        ],
+        Block::Damper => vec![
+            ("suspension_velocity_m_s", &s.deflection_rate),
+            ("suspension_deflection_m", &s.deflection),
+            ("current_a", &s.current),
+            ("actuator_pressure_pa", &s.pressure),
+        ],
+        Block::Plant => vec![
+            ("suspension_deflection_m", &s.deflection),
+            ("sprung_acceleration_m_s2", &s.a1),
+            ("tyre_deflection_m", &s.tyre),
+            ("unsprung_velocity_m_s", &s.v2),
+            ("force_n", &s.force),
+        ],
+        _ => Vec::new(),
+    };
+    let end = range.end.min(c.model.len());
+    let mut out = Vec::new();
+    for (name, x) in inputs {
+        let (mut ra, mut xb, mut xa) = (Vec::new(), Vec::new(), Vec::new());
+        let from = range.start.min(end);
+        for ((&m, &y), &v) in c.model[from..end]
+            .iter()
+            .zip(&c.measured[from..end])
+            .zip(&x[from..end])
+        {
+            if m.is_finite() && y.is_finite() && v.is_finite() {
+                ra.push(m - y);
+                xb.push(v);
+                xa.push(v.abs());
+            }
+        }
+        if ra.len() > 10 {
+            out.push((name.to_string(), correlation(&ra, &xb)));
+            out.push((format!("|{name}|"), correlation(&ra, &xa)));
+        }
+    }
+    out
+}
+
+/// The library's candidates for a damper of `kind`, restricted to `allowed`.
+pub fn vehicle_library(
+    kind: DamperKind,
+    allowed: Option<&[&'static EffectInfo]>,
+) -> Vec<&'static EffectInfo> {
+    CATALOGUE
+        .iter()
+        .filter(|e| matches!(e.library, Library::Both | Library::Vehicle))
+        .filter(|e| e.dampers.contains(&kind))
+        .filter(|e| allowed.is_none_or(|a| a.iter().any(|x| x.name == e.name)))
+        .collect()
+}
+
+/// Diagnoses `parts` against the model `scenario` (its damper set to the run's).
+pub fn diagnose(scenario: &Scenario, parts: &Parts, opts: &Options) -> Diagnosis {
+    let started = Instant::now();
+    let mut notes = Vec::new();
+    let kind = parts.train.kind.unwrap_or(scenario.damper.damper_type);
+    let nominal = Hypothesis::nominal(scenario);
+    // The inputs' noise from the identities of the message semantics; then the nominal
+    // replays, the stroke rebuild that replays the damper best, and the outputs' noise from
+    // their residuals. Commands are digital: no noise.
+    let mut noise = floor::identity_noise(&parts.train);
+    let mut from = StrokeFrom::Hermite;
+    let mut best_force = f64::INFINITY;
+    for way in StrokeFrom::ALL {
+        let r = replays_for(
+            &nominal,
+            &parts.train,
+            &[Block::Damper],
+            way,
+            &parts.train_range,
+        );
+        if let Some(d) = r.replays.first() {
+            let st = stats::block_stats(d, &parts.train_range);
+            let ms = st.first().map_or(f64::INFINITY, |c| c.rms_residual);
+            if ms < best_force {
+                best_force = ms;
+                from = way;
+            }
+        }
+    }
+    let base_train = replays_for(&nominal, &parts.train, &REPLAYED, from, &parts.train_range);
+    let outputs: Vec<NoiseEstimate> =
+        floor::residual_noise(&base_train.replays, &parts.train, &parts.train_range)
+            .into_iter()
+            .filter(|n| !n.channel.starts_with("damper_command."))
+            .collect();
+    let residual_white =
+        floor::residual_noise(&base_train.replays, &parts.train, &parts.train_range);
+    noise.extend(outputs);
+    for n in &noise {
+        if let Some(q) = n.quantisation_step
+            && q > 2.0 * n.sigma
+        {
+            notes.push(format!(
+                "{} is quantised in steps of {q:.3e}: a sensor effect outside the library",
+                n.channel
+            ));
+        }
+    }
+    // Floors from the nominal replays and a copy of the record with fresh noise.
+    let noisy = floor::perturbed(&parts.train, &noise, opts.seed);
+    let base_noisy = replays_for(&nominal, &noisy, &REPLAYED, from, &parts.train_range);
+    let floors = Floors {
+        per_block: base_train
+            .replays
+            .iter()
+            .zip(&base_noisy.replays)
+            .map(|(a, b)| {
+                (
+                    a.block,
+                    floor::block_floor(a, b, &residual_white, &parts.train_range),
+                )
+            })
+            .collect(),
+    };
+    let base_hold = replays_for(
+        &nominal,
+        &parts.holdout,
+        &REPLAYED,
+        from,
+        &parts.holdout_range,
+    );
+    // The blocks against their floors.
+    let mut blocks: Vec<BlockResult> = Vec::new();
+    for r in &base_train.replays {
+        let Some(fl) = floors.of(r.block) else {
+            continue;
+        };
+        let st = stats::block_stats(r, &parts.train_range);
+        let hold = base_hold
+            .replays
+            .iter()
+            .find(|h| h.block == r.block)
+            .map(|h| stats::block_stats(h, &parts.holdout_range))
+            .unwrap_or_default();
+        let c2 = chi2(r, fl, &parts.train_range);
+        let n_eff = effective_samples(r, &parts.train_range);
+        let threshold = 1.0 + SIGNIFICANCE_Z * (2.0 / n_eff).sqrt();
+        let floor_nrmse = nrmse_of(
+            &st.iter()
+                .zip(fl)
+                .map(|(s, f)| ChannelStats {
+                    rms_residual: f.total(),
+                    ..s.clone()
+                })
+                .collect::<Vec<_>>(),
+        );
+        blocks.push(BlockResult {
+            block: r.block,
+            nrmse: nrmse_of(&st),
+            holdout_nrmse: nrmse_of(&hold),
+            floor_nrmse,
+            chi2: c2,
+            chi2_threshold: threshold,
+            significant: c2 > threshold,
+            channels: st
+                .iter()
+                .zip(fl)
+                .enumerate()
+                .map(|(i, (s, f))| ChannelResult {
+                    channel: s.name,
+                    nrmse: s.nrmse(),
+                    holdout_nrmse: hold.get(i).map_or(f64::NAN, |h| h.nrmse()),
+                    floor_nrmse: if s.signal_std > 0.0 {
+                        f.total() / s.signal_std
+                    } else {
+                        0.0
+                    },
+                    floor: f.clone(),
+                    mean_residual: s.mean_residual,
+                })
+                .collect(),
+            correlations: input_correlations(r, &parts.train, &parts.train_range),
+        });
+    }
+    blocks.sort_by(|a, b| (b.chi2 - b.chi2_threshold).total_cmp(&(a.chi2 - a.chi2_threshold)));
+    for b in [Block::Controller, Block::Drive, Block::Damper, Block::Plant] {
+        if !blocks.iter().any(|r| r.block == b) {
+            notes.push(format!(
+                "the {b} cannot be replayed: the run lacks its inputs or its outputs"
+            ));
+        }
+    }
+    if !replay_drive_output_recorded(&parts.train, &nominal) {
+        notes.push("the damper's drive output (coil current or actuator pressure) is not recorded: the damper is replayed with its own drive, so drive and damper effects cannot be told apart".into());
+    }
+    let significant: Vec<Block> = blocks
+        .iter()
+        .filter(|b| b.significant)
+        .map(|b| b.block)
+        .collect();
+    if significant.contains(&Block::Controller) {
+        notes.push("the controller's replay departs from the recorded commands: the car runs another controller (or other settings) than params/ says; no effect of the library belongs to the controller".into());
+    }
+    let gap = closed_loop::compare(&nominal, parts, &noise, &mut notes);
+    let library = vehicle_library(kind, opts.effects.as_deref());
+    let mut candidates: Vec<Candidate> = Vec::new();
+    let mut chosen: Vec<EffectSetting> = Vec::new();
+    let mut chosen_se: Vec<Vec<Option<f64>>> = Vec::new();
+    let mut current = nominal.clone();
+    // The held-out excess of each block under the nominal model: what "explained" is
+    // measured against.
+    let (hold_nominal, _) = holdout_score(&nominal, parts, &floors, &REPLAYED, from);
+    let initial_excess: Vec<(Block, f64)> = hold_nominal
+        .iter()
+        .map(|(b, c)| (*b, (c - 1.0).max(0.0)))
+        .collect();
+    let threshold_of = |b: Block| {
+        blocks
+            .iter()
+            .find(|r| r.block == b)
+            .map_or(f64::INFINITY, |r| r.chi2_threshold)
+    };
+    let mut open: Vec<Block> = significant
+        .iter()
+        .copied()
+        .filter(|b| *b != Block::Controller)
+        .collect();
+    let mut round = 0;
+    while !open.is_empty() && chosen.len() < opts.max_effects {
+        round += 1;
+        let tried: Vec<&'static EffectInfo> = library
+            .iter()
+            .copied()
+            .filter(|e| !chosen.iter().any(|c| c.info.name == e.name))
+            .filter(|e| footprint(e).iter().any(|b| open.contains(b)))
+            .collect();
+        if tried.is_empty() {
+            break;
+        }
+        let (before_chi, _) = holdout_score(&current, parts, &floors, &REPLAYED, from);
+        // Each candidate is fitted and judged on its own thread.
+        let judged: Vec<Option<Judged>> = par_map(&tried, opts.threads, |info| {
+            let t0 = Instant::now();
+            let mut fit = fit_candidate(info, &current, parts, &floors, from)?;
+            let fp = footprint(info);
+            let h = current.with(fit.setting.clone());
+            let (after_chi, after_nrmse) = holdout_score(&h, parts, &floors, &fp, from);
+            fit.wall_s = t0.elapsed().as_secs_f64();
+            Some((fit, after_chi, after_nrmse))
+        });
+        let mut before_nrmse_of: Vec<(Vec<Block>, f64)> = Vec::new();
+        let mut best: Option<(f64, usize, Fitted)> = None;
+        for (info, judged) in tried.iter().zip(judged) {
+            let Some((fit, after_chi, after_nrmse)) = judged else {
+                continue;
+            };
+            let fp = footprint(info);
+            let before_nrmse = match before_nrmse_of.iter().find(|(b, _)| *b == fp) {
+                Some((_, v)) => *v,
+                None => {
+                    let (_, v) = holdout_score(&current, parts, &floors, &fp, from);
+                    before_nrmse_of.push((fp.clone(), v));
+                    v
+                }
+            };
+            let mut gain = 0.0;
+            let mut excess = 0.0;
+            for (b, c_after) in &after_chi {
+                let c_before = before_chi
+                    .iter()
+                    .find(|(x, _)| x == b)
+                    .map_or(*c_after, |(_, c)| *c);
+                gain += c_before - c_after;
+                if open.contains(b) {
+                    excess += (c_before - 1.0).max(0.0);
+                }
+            }
+            let fraction = if excess > 0.0 { gain / excess } else { 0.0 };
+            let n_eff = (parts.holdout_range.len() as f64 / 10.0).max(1.0);
+            let penalty = info.parameters.len() as f64 * n_eff.ln() / n_eff;
+            let acceptable = fraction >= CLEAR_MARGIN && gain > penalty && !fit.on_bound;
+            candidates.push(Candidate {
+                effect: info.name,
+                block: info.block,
+                parameters: json_map(
+                    info.parameters
+                        .iter()
+                        .zip(&fit.setting.values)
+                        .map(|(p, v)| (p.name.to_string(), serde_json::json!(v))),
+                ),
+                standard_errors: json_map(
+                    info.parameters
+                        .iter()
+                        .zip(&fit.standard_errors)
+                        .map(|(p, v)| (p.name.to_string(), serde_json::json!(v))),
+                ),
+                holdout_nrmse_before: before_nrmse,
+                holdout_nrmse_after: after_nrmse,
+                explained_fraction: fraction,
+                on_bound: fit.on_bound,
+                round,
+                training_cost: (fit.cost_before, fit.cost_after),
+                wall_s: fit.wall_s,
+            });
+            if acceptable && best.as_ref().is_none_or(|(g, _, _)| gain - penalty > *g) {
+                best = Some((gain - penalty, candidates.len() - 1, fit));
+            }
+        }
+        let Some((_, _, fit)) = best else {
+            break;
+        };
+        current = current.with(fit.setting.clone());
+        chosen.push(fit.setting);
+        chosen_se.push(fit.standard_errors);
+        // What is left open: blocks still significant on the held-out part.
+        let (now, _) = holdout_score(&current, parts, &floors, &REPLAYED, from);
+        open = now
+            .iter()
+            .filter(|(b, c)| *b != Block::Controller && *c > threshold_of(*b))
+            .map(|(b, _)| *b)
+            .collect();
+    }
+    if chosen.len() >= 2 {
+        let refit = refit_jointly(&chosen, &nominal, parts, &floors, from);
+        let mut h = nominal.clone();
+        for s in &refit {
+            h = h.with(s.clone());
+        }
+        chosen = refit;
+        current = h;
+    }
+    // The verdict.
+    let (final_chi, _) = holdout_score(&current, parts, &floors, &REPLAYED, from);
+    let mut unexplained_blocks = Vec::new();
+    for (b, c) in &final_chi {
+        if *b == Block::Controller && significant.contains(b) {
+            unexplained_blocks.push(*b);
+            continue;
+        }
+        if !significant.contains(b) {
+            continue;
+        }
+        let initial = initial_excess
+            .iter()
+            .find(|(x, _)| x == b)
+            .map_or(0.0, |(_, e)| *e);
+        let left = (c - 1.0).max(0.0);
+        if *c > threshold_of(*b) && left > RESIDUAL_SHARE * initial {
+            unexplained_blocks.push(*b);
+        }
+    }
+    let located_block = if significant.is_empty() {
+        None
+    } else if unexplained_blocks.is_empty() {
+        chosen.first().map(|s| s.info.block)
+    } else {
+        blocks
+            .iter()
+            .find(|b| unexplained_blocks.contains(&b.block))
+            .map(|b| b.block)
+    };
+    let quantised: Vec<&NoiseEstimate> = noise
+        .iter()
+        .filter(|n| n.quantisation_step.is_some_and(|q| q > 2.0 * n.sigma))
+        .collect();
+    let (status, reason) = if significant.is_empty() && quantised.is_empty() {
+        (
+            "none",
+            "no block departs from its recorded output by more than its noise floor".to_string(),
+        )
+    } else if significant.is_empty() {
+        (
+            "unexplained",
+            format!(
+                "the replays stay at their floors, but {} carry a quantisation the library has no effect for",
+                quantised
+                    .iter()
+                    .map(|n| n.channel)
+                    .collect::<Vec<_>>()
+                    .join(", ")
+            ),
+        )
+    } else if unexplained_blocks.is_empty() && !chosen.is_empty() {
+        (
+            "explained",
+            format!(
+                "{} removes the gap in {} on the held-out part",
+                chosen
+                    .iter()
+                    .map(|s| s.spec())
+                    .collect::<Vec<_>>()
+                    .join(" and "),
+                significant
+                    .iter()
+                    .map(|b| b.as_str())
+                    .collect::<Vec<_>>()
+                    .join(", ")
+            ),
+        )
+    } else {
+        (
+            "unexplained",
+            format!(
+                "a significant gap remains in {}{}",
+                unexplained_blocks
+                    .iter()
+                    .map(|b| b.as_str())
+                    .collect::<Vec<_>>()
+                    .join(", "),
+                if chosen.is_empty() {
+                    " and no effect of the library removes it by a clear margin".to_string()
+                } else {
+                    format!(
+                        " after {}",
+                        chosen
+                            .iter()
+                            .map(|s| s.spec())
+                            .collect::<Vec<_>>()
+                            .join(" and ")
+                    )
+                }
+            ),
+        )
+    };
+    let verdict_effects: Vec<VerdictEffect> = if status == "explained" {
+        chosen
+            .iter()
+            .enumerate()
+            .map(|(i, s)| VerdictEffect {
+                effect: s.info.name,
+                block: s.info.block,
+                parameters: json_map(
+                    s.info
+                        .parameters
+                        .iter()
+                        .zip(&s.values)
+                        .map(|(p, v)| (p.name.to_string(), serde_json::json!(v))),
+                ),
+                standard_errors: json_map(s.info.parameters.iter().enumerate().map(|(j, p)| {
+                    (
+                        p.name.to_string(),
+                        serde_json::json!(
+                            chosen_se.get(i).and_then(|v| v.get(j).copied().flatten())
+                        ),
+                    )
+                })),
+            })
+            .collect()
+    } else {
+        Vec::new()
+    };
+    let corrected = (!chosen.is_empty())
+        .then(|| closed_loop::compare(&current, parts, &noise, &mut Vec::new()));
+    let after = corrected.as_ref().unwrap_or(&gap);
+    let fraction = closed_loop::shrink_fraction(&gap, after);
+    let shrink = Shrink {
+        holdout_nrmse_before: gap.holdout_nrmse,
+        holdout_nrmse_after: after.holdout_nrmse,
+        holdout_nrmse_floor: gap.holdout_floor,
+        index_gap_before: gap.index_gap,
+        index_gap_after: after.index_gap,
+        fraction,
+    };
+    Diagnosis {
+        damper: kind,
+        train_steps: parts.train_range.len(),
+        holdout_steps: parts.holdout_range.len(),
+        holdout_separate: parts.separate,
+        stroke_from: from.describe(),
+        noise,
+        gap,
+        blocks,
+        located_block,
+        candidates,
+        verdict: Verdict {
+            status,
+            effects: verdict_effects,
+            reason,
+        },
+        shrink,
+        corrected,
+        notes,
+        wall_s: started.elapsed().as_secs_f64(),
+        chosen: if status == "explained" {
+            chosen
+        } else {
+            Vec::new()
+        },
+    }
+}
+
+fn replay_drive_output_recorded(s: &Series, h: &Hypothesis) -> bool {
+    h.damper_model()
+        .is_none_or(|m| crate::replay::drive_output_recorded(s, &m))
+}
