@@ -4,6 +4,7 @@ mod bag_cmd;
 mod bench;
 mod characteristics;
 mod coupling;
+mod diagnose_cmd;
 mod graph_report;
 mod identify;
 mod plot;
@@ -44,6 +45,12 @@ enum Command {
     GraphReport(graph_report::GraphReportArgs),
     /// Fits the MRD or FD model to measured bench data and validates it on held-out tests.
     Identify(identify::IdentifyArgs),
+    /// Writes a measured-like bag: the model with effects as the truth, sensor noise added.
+    MakeMeasured(diagnose_cmd::MakeMeasuredArgs),
+    /// Diagnoses the gap between a measured bag and the model: where, which effect, how far.
+    Diagnose(diagnose_cmd::DiagnoseArgs),
+    /// The blind benchmark of the diagnosis: hidden effects, hidden sizes, scored.
+    DiagnoseBenchmark(diagnose_cmd::BenchmarkArgs),
 }
 
 fn run(cli: Cli) -> anyhow::Result<()> {
@@ -58,6 +65,9 @@ fn run(cli: Cli) -> anyhow::Result<()> {
         Command::BagInfo(args) => bag_cmd::info(&args),
         Command::BagRecover(args) => bag_cmd::recover(&args),
         Command::Identify(args) => identify::run(&args),
+        Command::MakeMeasured(args) => diagnose_cmd::make_measured_cmd(&args),
+        Command::Diagnose(args) => diagnose_cmd::diagnose_cmd(&args),
+        Command::DiagnoseBenchmark(args) => diagnose_cmd::benchmark_cmd(&args),
     }
 }
 

@@ -271,6 +271,12 @@ pub struct Diagnosis {
     /// The chosen effects, for a parameter file.
     #[serde(skip)]
     pub chosen: Vec<EffectSetting>,
+    /// Their standard errors, parameter by parameter.
+    #[serde(skip)]
+    pub chosen_standard_errors: Vec<Vec<Option<f64>>>,
+    /// How the damper's stroke was rebuilt.
+    #[serde(skip)]
+    pub stroke: StrokeFrom,
 }
 
 /// A block's scored state under a hypothesis.
@@ -306,8 +312,14 @@ impl Floors {
     }
 }
 
-/// χ² of a block replay over a range: mean over channels of MS/floor².
-fn chi2(replay: &BlockReplay, floors: &[ChannelFloor], range: &Range<usize>) -> f64 {
+/// χ² of a block replay over a range: mean over channels of MS/floor², against the whole
+/// floor (`noise_only` false) or the noise alone.
+fn chi2_of(
+    replay: &BlockReplay,
+    floors: &[ChannelFloor],
+    range: &Range<usize>,
+    noise_only: bool,
+) -> f64 {
     let mut total = 0.0;
     let mut n = 0;
     for (c, f) in replay.channels.iter().zip(floors) {
@@ -315,11 +327,15 @@ fn chi2(replay: &BlockReplay, floors: &[ChannelFloor], range: &Range<usize>) -> 
         if st.samples == 0 {
             continue;
         }
-        let fl = f.total().max(1e-300);
+        let fl = if noise_only { f.noise() } else { f.total() }.max(1e-300);
         total += (st.rms_residual / fl).powi(2);
         n += 1;
     }
     if n == 0 { 0.0 } else { total / n as f64 }
+}
+
+fn chi2(replay: &BlockReplay, floors: &[ChannelFloor], range: &Range<usize>) -> f64 {
+    chi2_of(replay, floors, range, false)
 }
 
 fn nrmse_of(stats: &[ChannelStats]) -> f64 {
@@ -389,7 +405,7 @@ fn json_map(
 }
 
 /// A fit with its held-out χ² per footprint block and its footprint's held-out NRMSE.
-type Judged = (Fitted, Vec<(Block, f64)>, f64);
+type Judged = (Fitted, Vec<HeldOut>, f64);
 
 /// A candidate's fit on the training part.
 #[derive(Debug, Clone)]
@@ -603,6 +619,14 @@ fn refit_jointly(
     build(&lm.u)
 }
 
+/// A block's held-out χ², against the whole floor and against the noise alone.
+#[derive(Debug, Clone, Copy, PartialEq)]
+struct HeldOut {
+    block: Block,
+    chi2: f64,
+    chi2_noise: f64,
+}
+
 /// The held-out χ² of each footprint block and the footprint's NRMSE.
 fn holdout_score(
     h: &Hypothesis,
@@ -610,13 +634,17 @@ fn holdout_score(
     floors: &Floors,
     blocks: &[Block],
     from: StrokeFrom,
-) -> (Vec<(Block, f64)>, f64) {
+) -> (Vec<HeldOut>, f64) {
     let sc = replays_for(h, &parts.holdout, blocks, from, &parts.holdout_range);
     let mut chis = Vec::new();
     let mut all_stats = Vec::new();
     for r in &sc.replays {
         if let Some(fl) = floors.of(r.block) {
-            chis.push((r.block, chi2(r, fl, &parts.holdout_range)));
+            chis.push(HeldOut {
+                block: r.block,
+                chi2: chi2(r, fl, &parts.holdout_range),
+                chi2_noise: chi2_of(r, fl, &parts.holdout_range, true),
+            });
             all_stats.extend(stats::block_stats(r, &parts.holdout_range));
         }
     }
@@ -864,7 +892,7 @@ pub fn diagnose(scenario: &Scenario, parts: &Parts, opts: &Options) -> Diagnosis
     let (hold_nominal, _) = holdout_score(&nominal, parts, &floors, &REPLAYED, from);
     let initial_excess: Vec<(Block, f64)> = hold_nominal
         .iter()
-        .map(|(b, c)| (*b, (c - 1.0).max(0.0)))
+        .map(|h| (h.block, (h.chi2_noise - 1.0).max(0.0)))
         .collect();
     let threshold_of = |b: Block| {
         blocks
@@ -915,15 +943,16 @@ pub fn diagnose(scenario: &Scenario, parts: &Parts, opts: &Options) -> Diagnosis
                     v
                 }
             };
+            // In units of the noise: the share of the excess over the noise it removes.
             let mut gain = 0.0;
             let mut excess = 0.0;
-            for (b, c_after) in &after_chi {
+            for a in &after_chi {
                 let c_before = before_chi
                     .iter()
-                    .find(|(x, _)| x == b)
-                    .map_or(*c_after, |(_, c)| *c);
-                gain += c_before - c_after;
-                if open.contains(b) {
+                    .find(|x| x.block == a.block)
+                    .map_or(a.chi2_noise, |x| x.chi2_noise);
+                gain += c_before - a.chi2_noise;
+                if open.contains(&a.block) {
                     excess += (c_before - 1.0).max(0.0);
                 }
             }
@@ -968,8 +997,8 @@ pub fn diagnose(scenario: &Scenario, parts: &Parts, opts: &Options) -> Diagnosis
         let (now, _) = holdout_score(&current, parts, &floors, &REPLAYED, from);
         open = now
             .iter()
-            .filter(|(b, c)| *b != Block::Controller && *c > threshold_of(*b))
-            .map(|(b, _)| *b)
+            .filter(|h| h.block != Block::Controller && h.chi2 > threshold_of(h.block))
+            .map(|h| h.block)
             .collect();
     }
     if chosen.len() >= 2 {
@@ -984,21 +1013,24 @@ pub fn diagnose(scenario: &Scenario, parts: &Parts, opts: &Options) -> Diagnosis
     // The verdict.
     let (final_chi, _) = holdout_score(&current, parts, &floors, &REPLAYED, from);
     let mut unexplained_blocks = Vec::new();
-    for (b, c) in &final_chi {
-        if *b == Block::Controller && significant.contains(b) {
-            unexplained_blocks.push(*b);
+    for h in &final_chi {
+        let b = h.block;
+        if b == Block::Controller && significant.contains(&b) {
+            unexplained_blocks.push(b);
             continue;
         }
-        if !significant.contains(b) {
+        if !significant.contains(&b) {
             continue;
         }
         let initial = initial_excess
             .iter()
-            .find(|(x, _)| x == b)
+            .find(|(x, _)| *x == b)
             .map_or(0.0, |(_, e)| *e);
-        let left = (c - 1.0).max(0.0);
-        if *c > threshold_of(*b) && left > RESIDUAL_SHARE * initial {
-            unexplained_blocks.push(*b);
+        let left = (h.chi2_noise - 1.0).max(0.0);
+        // Explained when it is no longer significant, or what is left of its excess is a
+        // small share; with nothing chosen, any significant block stays open.
+        if chosen.is_empty() || (h.chi2 > threshold_of(b) && left > RESIDUAL_SHARE * initial) {
+            unexplained_blocks.push(b);
         }
     }
     let located_block = if significant.is_empty() {
@@ -1133,11 +1165,17 @@ pub fn diagnose(scenario: &Scenario, parts: &Parts, opts: &Options) -> Diagnosis
         corrected,
         notes,
         wall_s: started.elapsed().as_secs_f64(),
+        chosen_standard_errors: if status == "explained" {
+            chosen_se
+        } else {
+            Vec::new()
+        },
         chosen: if status == "explained" {
             chosen
         } else {
             Vec::new()
         },
+        stroke: from,
     }
 }
 

@@ -313,9 +313,17 @@ pub struct ChannelFloor {
 }
 
 impl ChannelFloor {
-    /// The three in quadrature [unit].
+    /// The three in quadrature [unit]: what a significant gap must exceed.
     pub fn total(&self) -> f64 {
         (self.white_noise.powi(2) + self.coloured_noise.powi(2) + self.tolerance.powi(2)).sqrt()
+    }
+
+    /// The noise alone [unit] (a tenth of the tolerance at least, so that a noise-free
+    /// record still has a scale): what the share of a gap an effect removes is measured
+    /// against, since the tolerance is a margin against false alarms, not a gap to explain.
+    pub fn noise(&self) -> f64 {
+        (self.white_noise.powi(2) + self.coloured_noise.powi(2) + (0.1 * self.tolerance).powi(2))
+            .sqrt()
     }
 }
 

@@ -12,12 +12,16 @@
 //!   signals and the indices.
 #![warn(missing_docs)]
 
+pub mod benchmark;
 pub mod closed_loop;
 pub mod diagnose;
 pub mod floor;
 pub mod hypothesis;
+pub mod measured;
 pub mod noise;
+pub mod plot;
 pub mod replay;
+pub mod report;
 pub mod series;
 pub mod stats;
 

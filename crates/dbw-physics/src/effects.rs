@@ -432,6 +432,23 @@ impl DamperEffects {
     }
 }
 
+/// `progressive_spring` (outside the diagnosis library): the main spring stiffens with
+/// travel, its force k_s·x + k3·x³.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ProgressiveSpring {
+    /// k3 [N/m^3].
+    pub cubic_n_per_m3: f64,
+}
+
+/// `tyre_stiffness` (outside the diagnosis library): k_t differs from the nominal value.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct TyreStiffness {
+    /// k_t, in place of the nominal value [N/m].
+    pub stiffness_n_per_m: f64,
+}
+
 /// The effects on the quarter-car node's blocks: the plant and its sensors.
 #[derive(Debug, Clone, PartialEq, Default, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
@@ -457,6 +474,12 @@ pub struct PlantEffects {
     /// Sensors: `state_delay`.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub state_delay: Option<StateDelay>,
+    /// Plant, outside the library: `progressive_spring`.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub progressive_spring: Option<ProgressiveSpring>,
+    /// Plant, outside the library: `tyre_stiffness`.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub tyre_stiffness: Option<TyreStiffness>,
 }
 
 impl PlantEffects {
@@ -490,6 +513,8 @@ impl PlantEffects {
         push(self.accel_lowpass.is_some(), "accel_lowpass");
         push(self.accel_bias.is_some(), "accel_bias");
         push(self.state_delay.is_some(), "state_delay");
+        push(self.progressive_spring.is_some(), "progressive_spring");
+        push(self.tyre_stiffness.is_some(), "tyre_stiffness");
         out
     }
 
@@ -524,6 +549,22 @@ impl PlantEffects {
         if let Some(e) = &self.state_delay {
             c.within("state_delay.delay_s", e.delay_s, 0.0, 1.0);
         }
+        if let Some(e) = &self.progressive_spring {
+            c.within(
+                "progressive_spring.cubic_n_per_m3",
+                e.cubic_n_per_m3,
+                0.0,
+                1e12,
+            );
+        }
+        if let Some(e) = &self.tyre_stiffness {
+            c.within(
+                "tyre_stiffness.stiffness_n_per_m",
+                e.stiffness_n_per_m,
+                1e3,
+                1e8,
+            );
+        }
     }
 }
 
@@ -554,6 +595,9 @@ pub enum Library {
     Vehicle,
     /// The bench only (extra shapes of the damper law).
     Bench,
+    /// Neither: an effect a truth model may have that the diagnosis does not know, so that
+    /// the blind benchmark can check that it says "unexplained" rather than blame another.
+    OutsideLibrary,
 }
 
 /// One effect of the library.
@@ -979,6 +1023,40 @@ pub const CATALOGUE: &[EffectInfo] = &[
         library: Library::Vehicle,
         definition: "car_state (every field) is the state of t - delay: the controller and the log see it late",
     },
+    EffectInfo {
+        name: "progressive_spring",
+        block: Block::Plant,
+        node: crate::params::node::PLANT,
+        dampers: ALL_DAMPERS,
+        acts_on: "the main spring",
+        parameters: &[param(
+            "cubic_n_per_m3",
+            "N/m^3",
+            "k3: the spring's force is k_s x + k3 x^3",
+            1e5,
+            1e10,
+            true,
+        )],
+        library: Library::OutsideLibrary,
+        definition: "the main spring's force is k_s x + k3 x^3 (outside the diagnosis library)",
+    },
+    EffectInfo {
+        name: "tyre_stiffness",
+        block: Block::Plant,
+        node: crate::params::node::PLANT,
+        dampers: ALL_DAMPERS,
+        acts_on: "the tyre",
+        parameters: &[param(
+            "stiffness_n_per_m",
+            "N/m",
+            "k_t, in place of the nominal value",
+            5e4,
+            1e6,
+            true,
+        )],
+        library: Library::OutsideLibrary,
+        definition: "k_t differs from the nominal value (outside the diagnosis library)",
+    },
 ];
 
 /// The catalogue entry of `name`.
@@ -1096,6 +1174,16 @@ impl EffectSetting {
             "accel_lowpass" => fx.accel_lowpass = Some(AccelLowpass { cutoff_hz: v(0) }),
             "accel_bias" => fx.accel_bias = Some(AccelBias { bias_m_s2: v(0) }),
             "state_delay" => fx.state_delay = Some(StateDelay { delay_s: v(0) }),
+            "progressive_spring" => {
+                fx.progressive_spring = Some(ProgressiveSpring {
+                    cubic_n_per_m3: v(0),
+                })
+            }
+            "tyre_stiffness" => {
+                fx.tyre_stiffness = Some(TyreStiffness {
+                    stiffness_n_per_m: v(0),
+                })
+            }
             _ => return false,
         }
         true

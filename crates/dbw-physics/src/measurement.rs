@@ -116,6 +116,35 @@ impl SensorNoise {
 pub struct Measurement {
     noise: SensorNoise,
     rng: ChaCha20Rng,
+    quantised: Vec<(&'static str, f64)>,
+}
+
+/// The car-state fields a logger may quantise, by name.
+pub const QUANTISABLE: [&str; 9] = [
+    "sprung_displacement_m",
+    "sprung_velocity_m_s",
+    "unsprung_displacement_m",
+    "unsprung_velocity_m_s",
+    "sprung_acceleration_m_s2",
+    "unsprung_acceleration_m_s2",
+    "suspension_deflection_m",
+    "suspension_velocity_m_s",
+    "tyre_deflection_m",
+];
+
+fn field_mut<'a>(s: &'a mut crate::signals::CarState, name: &str) -> Option<&'a mut f64> {
+    Some(match name {
+        "sprung_displacement_m" => &mut s.sprung_displacement_m,
+        "sprung_velocity_m_s" => &mut s.sprung_velocity_m_s,
+        "unsprung_displacement_m" => &mut s.unsprung_displacement_m,
+        "unsprung_velocity_m_s" => &mut s.unsprung_velocity_m_s,
+        "sprung_acceleration_m_s2" => &mut s.sprung_acceleration_m_s2,
+        "unsprung_acceleration_m_s2" => &mut s.unsprung_acceleration_m_s2,
+        "suspension_deflection_m" => &mut s.suspension_deflection_m,
+        "suspension_velocity_m_s" => &mut s.suspension_velocity_m_s,
+        "tyre_deflection_m" => &mut s.tyre_deflection_m,
+        _ => return None,
+    })
 }
 
 impl Measurement {
@@ -124,7 +153,17 @@ impl Measurement {
         Measurement {
             noise,
             rng: ChaCha20Rng::seed_from_u64(seed),
+            quantised: Vec::new(),
         }
+    }
+
+    /// The same sensors with the car-state field `field` (one of [`QUANTISABLE`]) logged
+    /// quantised in steps of `step` after its noise (an ADC of coarse resolution); None for
+    /// an unknown field.
+    pub fn with_quantised(mut self, field: &str, step: f64) -> Option<Self> {
+        let name = QUANTISABLE.iter().find(|n| **n == field)?;
+        self.quantised.push((name, step));
+        Some(self)
     }
 
     fn draw(&mut self, sigma: f64) -> f64 {
@@ -148,6 +187,13 @@ impl Measurement {
         out.suspension_deflection_m += self.draw(n.displacement_m);
         out.suspension_velocity_m_s += self.draw(n.velocity_m_s);
         out.tyre_deflection_m += self.draw(n.displacement_m);
+        for (name, step) in &self.quantised {
+            if let Some(v) = field_mut(&mut out, name)
+                && *step > 0.0
+            {
+                *v = (*v / step).round() * step;
+            }
+        }
         out
     }
 

@@ -67,6 +67,8 @@ pub struct QuarterCar {
     c2: f64,
     substeps: u32,
     bump: Option<(f64, f64)>,
+    /// `progressive_spring`: k3 [N/m^3].
+    cubic_n_per_m3: Option<f64>,
     /// `tyre_lift_off`: the static wheel load (m1 + m2)·g the tyre force cannot exceed [N].
     lift_off_load_n: Option<f64>,
     state: PlantStateVec,
@@ -94,6 +96,7 @@ impl QuarterCar {
             c2: 0.0,
             substeps: 1,
             bump: None,
+            cubic_n_per_m3: None,
             lift_off_load_n: None,
             state: [road.z0_m, 0.0, road.z0_m, 0.0],
             time_s: road.time_s,
@@ -133,7 +136,11 @@ impl QuarterCar {
         self.m1 = p.sprung_mass_kg + fx.payload.as_ref().map_or(0.0, |e| e.mass_kg);
         self.m2 = p.unsprung_mass_kg;
         self.ks = p.suspension_stiffness_n_per_m;
-        self.kt = p.tyre_stiffness_n_per_m;
+        self.kt = fx
+            .tyre_stiffness
+            .as_ref()
+            .map_or(p.tyre_stiffness_n_per_m, |e| e.stiffness_n_per_m);
+        self.cubic_n_per_m3 = fx.progressive_spring.as_ref().map(|e| e.cubic_n_per_m3);
         self.c2 = fx
             .tyre_damping
             .as_ref()
@@ -224,7 +231,10 @@ impl QuarterCar {
     #[inline(always)]
     pub fn accelerations(&self, y: &PlantStateVec, f: f64, z0: f64, z0_rate: f64) -> (f64, f64) {
         let x = y[0] - y[2];
-        let spring = self.ks * x;
+        let spring = match self.cubic_n_per_m3 {
+            None => self.ks * x,
+            Some(k3) => self.ks * x + k3 * x * x * x,
+        };
         let a1 = match self.bump {
             None => -(f + spring) / self.m1,
             Some(_) => -(f + spring + self.bump_force(x)) / self.m1,

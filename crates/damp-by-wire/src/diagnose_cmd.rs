@@ -1,0 +1,495 @@
+//! `damp-by-wire make-measured` and `damp-by-wire diagnose`: measured-like bags from the
+//! model with hidden effects, and the sim-to-real diagnosis of any bag (the work is
+//! dbw-diagnose's; this parses, loads and prints).
+
+use std::path::PathBuf;
+
+use anyhow::{Context, Result, bail};
+use clap::Args;
+use dbw_bag::run::{RunBagOptions, read_trace, write_run};
+use dbw_diagnose::diagnose::{Options, Parts, diagnose};
+use dbw_diagnose::measured::{MeasuredOptions, make_measured};
+use dbw_diagnose::report;
+use dbw_diagnose::series::Series;
+use dbw_physics::effects::{CATALOGUE, EffectInfo, Library, effect, parse_effect_spec};
+use dbw_physics::measurement::SensorNoise;
+use dbw_physics::params::{DamperKind, node};
+use dbw_physics::runner::Scenario;
+
+use crate::scenario_args::{ScenarioArgs, default_params_dir};
+
+/// Flags of `make-measured`.
+#[derive(Debug, Clone, Args)]
+pub struct MakeMeasuredArgs {
+    #[command(flatten)]
+    pub scenario: ScenarioArgs,
+    /// An effect in the truth, NAME[:PARAM=VALUE,...] (units of the library); repeatable.
+    #[arg(long = "effect", value_name = "NAME[:PARAM=VALUE,...]")]
+    pub effects: Vec<String>,
+    /// Sensor noise: `default` (params/sensor-noise.yaml), `none`, or a YAML file of the
+    /// same keys.
+    #[arg(long, default_value = "default")]
+    pub noise: String,
+    /// Seed of the sensor noise [default: the road seed + 1].
+    #[arg(long = "noise-seed")]
+    pub noise_seed: Option<u64>,
+    /// The controller sees the noisy car state (sensors in the loop) instead of the noise
+    /// being the logger's only.
+    #[arg(long = "noise-in-loop")]
+    pub noise_in_loop: bool,
+    /// Plant-damper exchanges per control period of the truth: 10 for a continuous car,
+    /// 1 for what the lockstep graph computes.
+    #[arg(long, default_value_t = dbw_diagnose::measured::CONTINUOUS_EXCHANGES)]
+    pub exchanges: u32,
+    /// A car-state field logged quantised, FIELD=STEP (e.g.
+    /// sprung_acceleration_m_s2=0.05); repeatable.
+    #[arg(long = "quantise", value_name = "FIELD=STEP")]
+    pub quantise: Vec<String>,
+    /// The graph's namespace in the bag.
+    #[arg(long, default_value = "/")]
+    pub namespace: String,
+    /// The bag directory to write (must not exist, or be empty).
+    #[arg(long)]
+    pub out: PathBuf,
+    /// Print one JSON object.
+    #[arg(long)]
+    pub json: bool,
+}
+
+/// The sensor noise of `--noise`.
+pub fn noise_of(text: &str) -> Result<SensorNoise> {
+    Ok(match text {
+        "none" => SensorNoise::none(),
+        "default" => SensorNoise::from_file(&default_params_dir().join("sensor-noise.yaml"))?,
+        file => SensorNoise::from_file(&PathBuf::from(file))?,
+    })
+}
+
+/// `make-measured`.
+pub fn make_measured_cmd(args: &MakeMeasuredArgs) -> Result<()> {
+    let mut overrides = args.scenario.overrides()?;
+    let mut specs = Vec::new();
+    for text in &args.effects {
+        let s = parse_effect_spec(text).with_context(|| format!("--effect `{text}`"))?;
+        overrides.extend(s.overrides());
+        specs.push(s);
+    }
+    let borrowed: Vec<(&str, String)> = overrides.iter().map(|(n, t)| (*n, t.clone())).collect();
+    let truth = Scenario::load(&args.scenario.files(), &borrowed)
+        .context("the truth's parameters (with the effects)")?;
+    let mut opts = MeasuredOptions::new(
+        noise_of(&args.noise)?,
+        args.noise_seed.unwrap_or(truth.road.seed.wrapping_add(1)),
+    );
+    opts.noise_in_loop = args.noise_in_loop;
+    opts.exchanges = args.exchanges.max(1);
+    for q in &args.quantise {
+        let (field, step) = q
+            .split_once('=')
+            .with_context(|| format!("--quantise `{q}`: expected FIELD=STEP"))?;
+        let step: f64 = step
+            .parse()
+            .with_context(|| format!("--quantise `{q}`: STEP is not a number"))?;
+        if !(step > 0.0 && step.is_finite()) {
+            bail!("--quantise `{q}`: STEP must be positive");
+        }
+        opts.quantised.push((field.to_string(), step));
+    }
+    let records = make_measured(&truth, &opts)?;
+    let mut custom = std::collections::BTreeMap::new();
+    // Only what a car's logger would know: nothing of the truth's effects.
+    custom.insert(
+        "control_period_s".to_string(),
+        format!("{:?}", truth.period_s()),
+    );
+    custom.insert(
+        "writer".to_string(),
+        "damp-by-wire make-measured".to_string(),
+    );
+    let summary = write_run(
+        &args.out,
+        &records,
+        truth.period_s(),
+        &RunBagOptions {
+            namespace: args.namespace.clone(),
+            custom_data: custom,
+            ..Default::default()
+        },
+    )?;
+    let messages: u64 = summary.counts.values().sum();
+    if args.json {
+        println!(
+            "{}",
+            serde_json::json!({
+                "bag": args.out.display().to_string(),
+                "messages": messages,
+                "steps": records.len(),
+                "effects": specs.iter().map(|s| serde_json::json!({
+                    "effect": s.info.name, "block": s.info.block,
+                    "parameters": s.info.parameters.iter().zip(&s.values).map(|(p, v)| (p.name.to_string(), serde_json::json!(v))).collect::<serde_json::Map<_, _>>(),
+                })).collect::<Vec<_>>(),
+                "noise": args.noise,
+                "noise_in_loop": args.noise_in_loop,
+                "exchanges": opts.exchanges,
+                "damper": truth.damper.damper_type.as_str(),
+            })
+        );
+    } else {
+        println!(
+            "wrote {} ({} steps, {messages} messages): {} damper, {} controller, effects: {}; noise {}{}",
+            args.out.display(),
+            records.len(),
+            truth.damper.damper_type.as_str(),
+            truth.controller.law.as_str(),
+            if specs.is_empty() {
+                "none".to_string()
+            } else {
+                specs
+                    .iter()
+                    .map(|s| s.spec())
+                    .collect::<Vec<_>>()
+                    .join(", ")
+            },
+            args.noise,
+            if args.noise_in_loop {
+                " (in the loop)"
+            } else {
+                ""
+            }
+        );
+    }
+    Ok(())
+}
+
+/// Flags of `diagnose`.
+#[derive(Debug, Clone, Args)]
+pub struct DiagnoseArgs {
+    /// The measured run: a rosbag2 bag directory (or its metadata.yaml), or an .mcap file.
+    pub bag: PathBuf,
+    /// Extra parameter files of the model, read after the project's own.
+    #[arg(long, num_args = 1..)]
+    pub params: Vec<PathBuf>,
+    /// One parameter override of the model, NODE.KEY:=VALUE; repeatable.
+    #[arg(long = "set", value_name = "NODE.KEY:=VALUE")]
+    pub set: Vec<String>,
+    /// The share of the run held out at its end for judging.
+    #[arg(long, default_value_t = 0.3)]
+    pub holdout: f64,
+    /// A second run to judge on (then the first is all training).
+    #[arg(long = "holdout-bag")]
+    pub holdout_bag: Option<PathBuf>,
+    /// The effects that may be tried, comma-separated [default: the whole library].
+    #[arg(long, value_delimiter = ',')]
+    pub effects: Vec<String>,
+    /// The most effects found one after another.
+    #[arg(long = "max-effects", default_value_t = 2)]
+    pub max_effects: usize,
+    /// The graph's namespace in the bag [default: wherever its topics are].
+    #[arg(long)]
+    pub namespace: Option<String>,
+    /// Write a report (plots, report.md, diagnosis.json) into this directory.
+    #[arg(long)]
+    pub out: Option<PathBuf>,
+    /// Write a parameter file with the effects found (for simulate and sim.sh --params).
+    #[arg(long = "params-out")]
+    pub params_out: Option<PathBuf>,
+    /// Print one JSON object.
+    #[arg(long)]
+    pub json: bool,
+}
+
+/// The library's effects named in `names` (all of the vehicle library when empty).
+pub fn effects_of(names: &[String], bench: bool) -> Result<Option<Vec<&'static EffectInfo>>> {
+    if names.is_empty() {
+        return Ok(None);
+    }
+    let mut out = Vec::new();
+    for n in names.iter().map(|s| s.trim()).filter(|s| !s.is_empty()) {
+        let info = effect(n).with_context(|| {
+            format!(
+                "--effects: unknown effect `{n}`; the library has: {}",
+                CATALOGUE
+                    .iter()
+                    .filter(|e| e.library != Library::OutsideLibrary)
+                    .map(|e| e.name)
+                    .collect::<Vec<_>>()
+                    .join(", ")
+            )
+        })?;
+        let usable = match info.library {
+            Library::Both => true,
+            Library::Vehicle => !bench,
+            Library::Bench => bench,
+            Library::OutsideLibrary => false,
+        };
+        if !usable {
+            bail!(
+                "--effects: `{n}` is not in the {} library",
+                if bench { "bench" } else { "vehicle" }
+            );
+        }
+        out.push(info);
+    }
+    Ok(Some(out))
+}
+
+/// `diagnose`.
+pub fn diagnose_cmd(args: &DiagnoseArgs) -> Result<()> {
+    if !(0.05..=0.9).contains(&args.holdout) {
+        bail!(
+            "--holdout {}: expected a share between 0.05 and 0.9",
+            args.holdout
+        );
+    }
+    let allowed = effects_of(&args.effects, false)?;
+    let run = read_trace(&args.bag, args.namespace.as_deref())
+        .with_context(|| format!("reading {}", args.bag.display()))?;
+    let hold = match &args.holdout_bag {
+        Some(b) => Some(
+            read_trace(b, args.namespace.as_deref())
+                .with_context(|| format!("reading {}", b.display()))?,
+        ),
+        None => None,
+    };
+    let series = Series::of(&run.trace);
+    let kind = series.kind.or_else(|| {
+        series
+            .command_kind
+            .iter()
+            .flatten()
+            .next()
+            .map(|k| match k {
+                dbw_physics::signals::CommandKind::Current => DamperKind::Mrd,
+                dbw_physics::signals::CommandKind::Pressure => DamperKind::Fd,
+                dbw_physics::signals::CommandKind::None => DamperKind::Passive,
+            })
+    });
+    let Some(kind) = kind else {
+        bail!(
+            "{}: neither damper_state nor damper_command says which damper the run had",
+            args.bag.display()
+        );
+    };
+    if series.len() < 2000 {
+        bail!(
+            "{}: {} steps ({:.1} s) is too short to diagnose; it takes at least 2000",
+            args.bag.display(),
+            series.len(),
+            run.trace.duration_s()
+        );
+    }
+    // The model: the project's parameters and the user's, with the run's damper.
+    let scenario_args = ScenarioArgs {
+        damper: Some(kind.as_str().to_string()),
+        controller: None,
+        road: None,
+        speed_kmh: None,
+        duration_s: Some(run.trace.duration_s()),
+        seed: None,
+        params: args.params.clone(),
+        no_default_params: false,
+        params_dir: None,
+        set: args.set.clone(),
+    };
+    let mut overrides = scenario_args.overrides()?;
+    // The run's damper with the controller law of the parameter files (not the damper's
+    // default one), and the run's period.
+    overrides.retain(|(n, t)| !(*n == node::CONTROLLER && t.starts_with("law:=")));
+    if kind == DamperKind::Passive {
+        overrides.push((node::CONTROLLER, "law:=passive".to_string()));
+    }
+    overrides.push((
+        node::PLANT,
+        format!("control_period_s:={:?}", run.trace.period_s),
+    ));
+    let borrowed: Vec<(&str, String)> = overrides.iter().map(|(n, t)| (*n, t.clone())).collect();
+    let scenario = Scenario::load(&scenario_args.files(), &borrowed)?;
+    let opts = Options {
+        holdout_fraction: args.holdout,
+        effects: allowed,
+        max_effects: args.max_effects,
+        ..Options::default()
+    };
+    let parts = match &hold {
+        Some(h) => Parts::two_runs(series, Series::of(&h.trace), opts.warmup_s),
+        None => Parts::split(series, opts.holdout_fraction, opts.warmup_s),
+    };
+    let mut d = diagnose(&scenario, &parts, &opts);
+    d.notes
+        .extend(run.notes.iter().map(|n| format!("bag: {n}")));
+    let source = args.bag.display().to_string();
+    let hold_source = args.holdout_bag.as_ref().map(|p| p.display().to_string());
+    let value = report::json(&d, &source, hold_source.as_deref());
+    let text = report::text(&d, &source);
+    if let Some(path) = &args.params_out {
+        if d.chosen.is_empty() {
+            eprintln!(
+                "damp-by-wire: no effect found ({}): {} not written",
+                d.verdict.status,
+                path.display()
+            );
+        } else {
+            let header = vec![
+                format!("Effects found by `damp-by-wire diagnose {}`.", source),
+                format!("Verdict: {}.", d.verdict.reason),
+                "Read after the project's files: simulate --params FILE, sim.sh --params FILE."
+                    .to_string(),
+            ];
+            let body = report::params_file(&d.chosen, &d.chosen_standard_errors, &header);
+            report::write_params_file(path, &body, &scenario_args.files())?;
+        }
+    }
+    if let Some(dir) = &args.out {
+        report::write_dir(dir, &d, &scenario, &parts, &value, &text)?;
+    }
+    if args.json {
+        println!("{}", serde_json::to_string(&value)?);
+    } else {
+        print!("{text}");
+    }
+    Ok(())
+}
+
+/// Flags of `diagnose-benchmark`.
+#[derive(Debug, Clone, Args)]
+pub struct BenchmarkArgs {
+    /// Runs.
+    #[arg(long, default_value_t = 100)]
+    pub runs: usize,
+    /// The benchmark's seed: run i uses seed + i.
+    #[arg(long, default_value_t = 1)]
+    pub seed: u64,
+    /// Simulated time of each run [s].
+    #[arg(long = "duration-s", default_value_t = 60.0)]
+    pub duration_s: f64,
+    /// Sensor noise: `default`, `none` or a file (as make-measured).
+    #[arg(long, default_value = "default")]
+    pub noise: String,
+    /// Threads (runs in parallel).
+    #[arg(long, default_value_t = 2)]
+    pub threads: usize,
+    /// Print one JSON object.
+    #[arg(long)]
+    pub json: bool,
+}
+
+/// `diagnose-benchmark`.
+pub fn benchmark_cmd(args: &BenchmarkArgs) -> Result<()> {
+    use dbw_diagnose::benchmark::{run_one, scores};
+    if args.runs == 0 {
+        bail!("--runs must be at least 1");
+    }
+    if !(args.duration_s >= 10.0 && args.duration_s.is_finite()) {
+        bail!(
+            "--duration-s {}: a run needs at least 10 s",
+            args.duration_s
+        );
+    }
+    let noise = noise_of(&args.noise)?;
+    let started = std::time::Instant::now();
+    let indices: Vec<usize> = (0..args.runs).collect();
+    let results = dbw_ident::optim::par_map(&indices, args.threads.max(1), |&i| {
+        run_one(
+            i,
+            args.seed.wrapping_add(i as u64),
+            args.duration_s,
+            &noise,
+            1,
+        )
+    });
+    let failed = results.iter().filter(|r| r.is_none()).count();
+    let runs: Vec<_> = results.into_iter().flatten().collect();
+    if failed > 0 {
+        bail!("{failed} benchmark runs could not be made (their truth did not load or run)");
+    }
+    let s = scores(&runs, started.elapsed().as_secs_f64());
+    if args.json {
+        println!(
+            "{}",
+            serde_json::to_string(&serde_json::json!({"scores": s, "runs": runs}))?
+        );
+        return Ok(());
+    }
+    println!(
+        "{:>4} {:<8} {:<4} {:>4} {:<16} {:<48} {:<12} {:<9} {:<40} {:>6} {:>6}",
+        "run",
+        "damper",
+        "road",
+        "km/h",
+        "kind",
+        "hidden",
+        "status",
+        "block",
+        "found",
+        "size",
+        "shrink"
+    );
+    let fmt = |h: &[dbw_diagnose::benchmark::Hidden]| -> String {
+        h.iter()
+            .map(|e| {
+                let p: Vec<String> = e
+                    .parameters
+                    .iter()
+                    .map(|(_, v)| format!("{v:.3e}"))
+                    .collect();
+                format!("{}({})", e.effect, p.join(","))
+            })
+            .collect::<Vec<_>>()
+            .join(" + ")
+    };
+    for r in &runs {
+        println!(
+            "{:>4} {:<8} {:<4} {:>4.0} {:<16} {:<48} {:<12} {:<9} {:<40} {:>6} {:>6}",
+            r.run,
+            r.damper.as_str(),
+            r.road,
+            r.speed_kmh,
+            format!("{:?}", r.kind),
+            fmt(&r.hidden),
+            r.status,
+            r.located_block.map_or("-".to_string(), |b| b.to_string()),
+            fmt(&r.found),
+            r.size_error
+                .map_or("-".into(), |e| format!("{:.1}%", 100.0 * e)),
+            r.shrink
+                .map_or("-".into(), |e| format!("{:.0}%", 100.0 * e)),
+        );
+    }
+    println!(
+        "\n{} runs ({}), {:.0} s wall on {} threads, median diagnosis {:.1} s",
+        s.runs,
+        s.kinds
+            .iter()
+            .map(|(k, n)| format!("{n} {k:?}"))
+            .collect::<Vec<_>>()
+            .join(", "),
+        s.wall_s,
+        args.threads,
+        s.median_wall_s
+    );
+    println!(
+        "block accuracy          {:>6.1} %   (target >= 95 %)",
+        100.0 * s.block_accuracy
+    );
+    println!(
+        "effect top-1            {:>6.1} %   (target >= 90 %)",
+        100.0 * s.effect_top1
+    );
+    println!(
+        "median size error       {:>6.1} %   (target <= 10 %)",
+        100.0 * s.median_size_error
+    );
+    println!(
+        "median held-out shrink  {:>6.1} %   (target >= 80 %)",
+        100.0 * s.median_shrink
+    );
+    println!(
+        "false alarms            {:>6.1} %   (target <= 5 %)",
+        100.0 * s.false_alarms
+    );
+    println!(
+        "unexplained, outside    {:>6.1} %   (target >= 80 %)",
+        100.0 * s.unexplained_outside_library
+    );
+    Ok(())
+}

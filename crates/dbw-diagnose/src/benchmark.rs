@@ -1,0 +1,518 @@
+//! The blind benchmark: measured-like runs from a truth with a hidden effect of a hidden
+//! size (or none, or two, or one the library does not have), diagnosed without being
+//! told, and scored.
+//!
+//! Each run draws its scenario (damper, road, speed), its kind (no effect 15 %, one effect
+//! 60 %, two 10 %, an effect outside the library 15 %), the effects and their sizes, and
+//! whether the sensors' noise is in the loop, all from the run's seed. A size is drawn in
+//! a range where the effect acts on these cars (its benchmark range, narrower than the fit
+//! range the diagnosis searches); an effect that leaves every recorded channel within its
+//! noise (a tyre that never lifts on a good road) is drawn again, so that the benchmark
+//! scores what a diagnosis could find.
+
+use rand::{Rng, RngExt, SeedableRng};
+use rand_chacha::ChaCha20Rng;
+use serde::Serialize;
+
+use dbw_physics::effects::{Block, EffectSetting, effect};
+use dbw_physics::measurement::SensorNoise;
+use dbw_physics::params::{DamperKind, default_param_files};
+use dbw_physics::runner::Scenario;
+use dbw_physics::trace::Trace;
+
+use crate::diagnose::{Diagnosis, Options, Parts, diagnose};
+use crate::measured::{MeasuredOptions, make_measured};
+use crate::series::Series;
+
+/// The kinds of run.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
+#[serde(rename_all = "snake_case")]
+pub enum RunKind {
+    /// No effect: the diagnosis must say `none`.
+    NoEffect,
+    /// One effect of the library.
+    OneEffect,
+    /// Two effects of the library.
+    TwoEffects,
+    /// An effect the library does not have: the diagnosis must say `unexplained`.
+    OutsideLibrary,
+}
+
+/// A hidden effect of a run.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct Hidden {
+    /// Its name.
+    pub effect: String,
+    /// Its block.
+    pub block: Block,
+    /// Its parameters.
+    pub parameters: Vec<(String, f64)>,
+}
+
+/// One run's scenario, truth and result.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct RunResult {
+    /// Index.
+    pub run: usize,
+    /// Its seed.
+    pub seed: u64,
+    /// The damper.
+    pub damper: DamperKind,
+    /// The road.
+    pub road: String,
+    /// The speed [km/h].
+    pub speed_kmh: f64,
+    /// Whether the noise was in the loop.
+    pub noise_in_loop: bool,
+    /// Its kind.
+    pub kind: RunKind,
+    /// What was hidden.
+    pub hidden: Vec<Hidden>,
+    /// The verdict's status.
+    pub status: String,
+    /// The located block.
+    pub located_block: Option<Block>,
+    /// The effects found, with their parameters.
+    pub found: Vec<Hidden>,
+    /// The block is right (None where there is nothing to locate).
+    pub block_right: Option<bool>,
+    /// The first effect found is a hidden one (None without a library effect).
+    pub effect_right: Option<bool>,
+    /// The largest relative error of the found sizes of the hidden effects found.
+    pub size_error: Option<f64>,
+    /// The share of the closed-loop gap removed.
+    pub shrink: Option<f64>,
+    /// The diagnosis's wall time [s].
+    pub wall_s: f64,
+}
+
+/// The benchmark's scores.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct Scores {
+    /// Runs.
+    pub runs: usize,
+    /// Share of runs with library effects whose block is right.
+    pub block_accuracy: f64,
+    /// Share of runs with library effects whose first effect found is a hidden one.
+    pub effect_top1: f64,
+    /// Median relative size error over the runs whose effect was found.
+    pub median_size_error: f64,
+    /// Median share of the closed-loop gap removed over the runs with library effects.
+    pub median_shrink: f64,
+    /// Share of no-effect runs not diagnosed `none`.
+    pub false_alarms: f64,
+    /// Share of outside-library runs diagnosed `unexplained`.
+    pub unexplained_outside_library: f64,
+    /// Runs of each kind.
+    pub kinds: Vec<(RunKind, usize)>,
+    /// Median wall time of a diagnosis [s].
+    pub median_wall_s: f64,
+    /// Wall time of the whole benchmark [s].
+    pub wall_s: f64,
+}
+
+/// The benchmark range of each effect's parameters: (parameter, low, high, log scale).
+fn size_range(name: &str) -> &'static [(f64, f64, bool)] {
+    match name {
+        "command_delay" => &[(0.002, 0.02, true)],
+        "coil_lag" => &[(0.005, 0.05, true)],
+        "coil_slew_limit" => &[(20.0, 100.0, true)],
+        "magnetic_saturation" => &[(0.5, 2.0, true)],
+        "mount_compliance" => &[(5e4, 1e6, true)],
+        "seal_friction" => &[(15.0, 80.0, true)],
+        "asymmetric_damping" => &[(1.3, 2.5, false)],
+        "thermal_fade" => &[(2e3, 4e4, true)],
+        "payload" => &[(20.0, 150.0, false)],
+        "bump_stop" => &[(0.008, 0.025, false), (5e4, 5e5, true)],
+        "tyre_damping" => &[(600.0, 1500.0, false)],
+        "accel_lowpass" => &[(3.0, 30.0, true)],
+        "accel_bias" => &[(0.1, 0.5, false)],
+        "state_delay" => &[(0.002, 0.02, true)],
+        "progressive_spring" => &[(1e7, 3e7, true)],
+        "tyre_stiffness" => &[(150e3, 200e3, false)],
+        _ => &[],
+    }
+}
+
+/// The library effects a benchmark draws for a damper.
+fn drawable(kind: DamperKind) -> Vec<&'static str> {
+    let mut v = vec![
+        "mount_compliance",
+        "seal_friction",
+        "thermal_fade",
+        "payload",
+        "bump_stop",
+        "tyre_lift_off",
+        "tyre_damping",
+        "accel_lowpass",
+        "accel_bias",
+        "state_delay",
+    ];
+    match kind {
+        DamperKind::Mrd => v.extend([
+            "command_delay",
+            "coil_lag",
+            "coil_slew_limit",
+            "magnetic_saturation",
+            "asymmetric_damping",
+        ]),
+        DamperKind::Fd => v.extend(["command_delay", "nonlinear_hydraulics"]),
+        DamperKind::Passive => v.push("asymmetric_damping"),
+    }
+    v
+}
+
+fn draw_setting(name: &str, rng: &mut impl Rng) -> Option<EffectSetting> {
+    let info = effect(name)?;
+    let mut values = Vec::new();
+    for &(lo, hi, log) in size_range(name) {
+        let u: f64 = rng.random();
+        values.push(if log {
+            lo * (hi / lo).powf(u)
+        } else {
+            lo + u * (hi - lo)
+        });
+    }
+    // Asymmetry and a bias either way.
+    if name == "asymmetric_damping" && rng.random::<f64>() < 0.4 {
+        values[0] = 1.0 / values[0];
+    }
+    if name == "accel_bias" && rng.random::<f64>() < 0.5 {
+        values[0] = -values[0];
+    }
+    (values.len() == info.parameters.len()).then_some(EffectSetting { info, values })
+}
+
+/// What a run is made of, before it runs.
+#[derive(Debug, Clone)]
+struct Plan {
+    damper: DamperKind,
+    road: &'static str,
+    speed_kmh: f64,
+    kind: RunKind,
+    effects: Vec<EffectSetting>,
+    quantise: Option<f64>,
+    noise_in_loop: bool,
+}
+
+fn plan(seed: u64) -> Plan {
+    let mut rng = ChaCha20Rng::seed_from_u64(seed);
+    let u: f64 = rng.random();
+    let damper = if u < 0.45 {
+        DamperKind::Mrd
+    } else if u < 0.8 {
+        DamperKind::Fd
+    } else {
+        DamperKind::Passive
+    };
+    let road = if rng.random::<f64>() < 0.5 { "A" } else { "B" };
+    let speed_kmh = if rng.random::<f64>() < 0.5 {
+        50.0
+    } else {
+        90.0
+    };
+    let k: f64 = rng.random();
+    let kind = if k < 0.15 {
+        RunKind::NoEffect
+    } else if k < 0.75 {
+        RunKind::OneEffect
+    } else if k < 0.85 {
+        RunKind::TwoEffects
+    } else {
+        RunKind::OutsideLibrary
+    };
+    let pool = drawable(damper);
+    let mut effects = Vec::new();
+    let mut quantise = None;
+    match kind {
+        RunKind::NoEffect => {}
+        RunKind::OneEffect | RunKind::TwoEffects => {
+            let n = if kind == RunKind::TwoEffects { 2 } else { 1 };
+            while effects.len() < n {
+                let name = pool[rng.random_range(0..pool.len())];
+                let clash = effects.iter().any(|e: &EffectSetting| {
+                    e.info.name == name
+                        // Two effects on one block would be told apart only by luck.
+                        || e.info.block == effect(name).map_or(Block::Road, |i| i.block)
+                });
+                if clash {
+                    continue;
+                }
+                if let Some(s) = draw_setting(name, &mut rng) {
+                    effects.push(s);
+                }
+            }
+        }
+        RunKind::OutsideLibrary => match rng.random_range(0..3) {
+            0 => effects.extend(draw_setting("progressive_spring", &mut rng)),
+            1 => effects.extend(draw_setting("tyre_stiffness", &mut rng)),
+            _ => quantise = Some(0.05 + 0.15 * rng.random::<f64>()),
+        },
+    }
+    Plan {
+        damper,
+        road,
+        speed_kmh,
+        kind,
+        effects,
+        quantise,
+        noise_in_loop: rng.random::<f64>() < 0.5,
+    }
+}
+
+fn scenario_of(
+    p: &Plan,
+    seed: u64,
+    duration_s: f64,
+    effects: &[EffectSetting],
+) -> Option<Scenario> {
+    let d = p.damper.as_str();
+    let mut ov: Vec<(&str, String)> = vec![
+        ("damper", format!("damper_type:={d}")),
+        ("controller", format!("actuator:={d}")),
+        (
+            "controller",
+            format!(
+                "law:={}",
+                if p.damper == DamperKind::Passive {
+                    "passive"
+                } else {
+                    "fuzzy"
+                }
+            ),
+        ),
+        ("road_generator", format!("profile:={}", p.road)),
+        ("road_generator", format!("speed_kmh:={:?}", p.speed_kmh)),
+        ("road_generator", format!("seed:={}", seed % 1_000_000)),
+        ("quarter_car", format!("duration_s:={duration_s:?}")),
+    ];
+    for e in effects {
+        ov.extend(e.overrides());
+    }
+    Scenario::load(&default_param_files(), &ov).ok()
+}
+
+/// Whether `truth` differs from `nominal` in some recorded channel by more than twice its
+/// noise (r.m.s. over the run): whether the effect acts at all.
+fn acts(
+    truth: &[dbw_physics::runner::StepRecord],
+    nominal: &[dbw_physics::runner::StepRecord],
+    noise: &SensorNoise,
+) -> bool {
+    let rms =
+        |f: &dyn Fn(&dbw_physics::runner::StepRecord, &dbw_physics::runner::StepRecord) -> f64| {
+            let n = truth.len().min(nominal.len()).max(1);
+            (truth
+                .iter()
+                .zip(nominal)
+                .map(|(a, b)| f(a, b).powi(2))
+                .sum::<f64>()
+                / n as f64)
+                .sqrt()
+        };
+    rms(&|a, b| a.state.sprung_acceleration_m_s2 - b.state.sprung_acceleration_m_s2)
+        > 2.0 * noise.acceleration_m_s2
+        || rms(&|a, b| a.damper.force_n - b.damper.force_n) > 2.0 * noise.force_n
+        || rms(&|a, b| a.damper.current_a - b.damper.current_a) > 2.0 * noise.current_a
+        || rms(&|a, b| a.damper.actuator_pressure_pa - b.damper.actuator_pressure_pa)
+            > 2.0 * noise.pressure_pa
+        || rms(&|a, b| a.state.tyre_deflection_m - b.state.tyre_deflection_m)
+            > 2.0 * noise.displacement_m
+        || rms(&|a, b| a.state.unsprung_acceleration_m_s2 - b.state.unsprung_acceleration_m_s2)
+            > 2.0 * noise.acceleration_m_s2
+}
+
+fn hidden_of(e: &EffectSetting) -> Hidden {
+    Hidden {
+        effect: e.info.name.to_string(),
+        block: e.info.block,
+        parameters: e
+            .info
+            .parameters
+            .iter()
+            .zip(&e.values)
+            .map(|(p, v)| (p.name.to_string(), *v))
+            .collect(),
+    }
+}
+
+/// Runs one benchmark run.
+pub fn run_one(
+    index: usize,
+    seed: u64,
+    duration_s: f64,
+    noise: &SensorNoise,
+    threads: usize,
+) -> Option<RunResult> {
+    let mut p = plan(seed);
+    let nominal_sc = scenario_of(&p, seed, duration_s, &[])?;
+    let mut opts = MeasuredOptions::new(*noise, seed ^ 0x5eed);
+    opts.noise_in_loop = p.noise_in_loop;
+    if let Some(q) = p.quantise {
+        opts.quantised.push(("sprung_acceleration_m_s2".into(), q));
+    }
+    // Redraw an effect that does not act (at most a few times, then make it a no-effect
+    // run, which is what it is).
+    let mut attempt = 0u64;
+    let measured = loop {
+        let truth = scenario_of(&p, seed, duration_s, &p.effects)?;
+        let recs = make_measured(&truth, &opts).ok()?;
+        if p.effects.is_empty() {
+            break recs;
+        }
+        let clean = MeasuredOptions {
+            noise: SensorNoise::none(),
+            noise_in_loop: false,
+            quantised: Vec::new(),
+            ..opts.clone()
+        };
+        let truth_clean = make_measured(&truth, &clean).ok()?;
+        let nominal_clean = make_measured(&nominal_sc, &clean).ok()?;
+        if acts(&truth_clean, &nominal_clean, noise) {
+            break recs;
+        }
+        attempt += 1;
+        let mut rng = ChaCha20Rng::seed_from_u64(seed.wrapping_add(7919 * attempt));
+        if attempt > 4 {
+            p.kind = RunKind::NoEffect;
+            p.effects.clear();
+            continue;
+        }
+        let pool = drawable(p.damper);
+        let kept: Vec<EffectSetting> = p.effects.iter().skip(1).cloned().collect();
+        let fresh = loop {
+            let name = pool[rng.random_range(0..pool.len())];
+            if kept
+                .iter()
+                .any(|k| k.info.block == effect(name).map_or(Block::Road, |i| i.block))
+            {
+                continue;
+            }
+            if p.kind == RunKind::OutsideLibrary {
+                break p.effects[0].clone();
+            }
+            if let Some(s) = draw_setting(name, &mut rng) {
+                break s;
+            }
+        };
+        if p.kind == RunKind::OutsideLibrary {
+            // A spring or tyre change that does not act at its drawn size: redraw the size.
+            if let Some(s) = draw_setting(fresh.info.name, &mut rng) {
+                p.effects[0] = s;
+            }
+        } else {
+            p.effects = std::iter::once(fresh).chain(kept).collect();
+        }
+    };
+    let trace = Trace::from_records(&measured, nominal_sc.period_s(), "benchmark");
+    let diag_opts = Options {
+        threads,
+        ..Options::default()
+    };
+    let parts = Parts::split(
+        Series::of(&trace),
+        diag_opts.holdout_fraction,
+        diag_opts.warmup_s,
+    );
+    let d = diagnose(&nominal_sc, &parts, &diag_opts);
+    Some(score(index, seed, &p, &d))
+}
+
+fn score(index: usize, seed: u64, p: &Plan, d: &Diagnosis) -> RunResult {
+    let hidden: Vec<Hidden> = p.effects.iter().map(hidden_of).collect();
+    let found: Vec<Hidden> = d.chosen.iter().map(hidden_of).collect();
+    let library = matches!(p.kind, RunKind::OneEffect | RunKind::TwoEffects);
+    let block_right = library.then(|| {
+        d.located_block
+            .is_some_and(|b| hidden.iter().any(|h| h.block == b))
+    });
+    let effect_right = library.then(|| {
+        found
+            .first()
+            .is_some_and(|f| hidden.iter().any(|h| h.effect == f.effect))
+    });
+    let mut errors = Vec::new();
+    for h in &hidden {
+        if let Some(f) = found.iter().find(|f| f.effect == h.effect) {
+            for ((_, tv), (_, fv)) in h.parameters.iter().zip(&f.parameters) {
+                errors.push(((fv - tv) / tv).abs());
+            }
+        }
+    }
+    let size_error = (!errors.is_empty()).then(|| errors.iter().copied().fold(0.0, f64::max));
+    RunResult {
+        run: index,
+        seed,
+        damper: p.damper,
+        road: p.road.to_string(),
+        speed_kmh: p.speed_kmh,
+        noise_in_loop: p.noise_in_loop,
+        kind: p.kind,
+        hidden: if let Some(q) = p.quantise {
+            vec![Hidden {
+                effect: "quantised_accelerometer".into(),
+                block: Block::Sensors,
+                parameters: vec![("step_m_s2".into(), q)],
+            }]
+        } else {
+            hidden
+        },
+        status: d.verdict.status.to_string(),
+        located_block: d.located_block,
+        found,
+        block_right,
+        effect_right,
+        size_error,
+        shrink: library.then_some(d.shrink.fraction),
+        wall_s: d.wall_s,
+    }
+}
+
+fn median(mut v: Vec<f64>) -> f64 {
+    v.retain(|x| x.is_finite());
+    if v.is_empty() {
+        return f64::NAN;
+    }
+    v.sort_by(f64::total_cmp);
+    let n = v.len();
+    if n % 2 == 1 {
+        v[n / 2]
+    } else {
+        0.5 * (v[n / 2 - 1] + v[n / 2])
+    }
+}
+
+/// The scores of `runs`.
+pub fn scores(runs: &[RunResult], wall_s: f64) -> Scores {
+    let share = |f: &dyn Fn(&RunResult) -> Option<bool>| {
+        let v: Vec<bool> = runs.iter().filter_map(f).collect();
+        if v.is_empty() {
+            f64::NAN
+        } else {
+            v.iter().filter(|b| **b).count() as f64 / v.len() as f64
+        }
+    };
+    let kinds = [
+        RunKind::NoEffect,
+        RunKind::OneEffect,
+        RunKind::TwoEffects,
+        RunKind::OutsideLibrary,
+    ]
+    .into_iter()
+    .map(|k| (k, runs.iter().filter(|r| r.kind == k).count()))
+    .collect();
+    Scores {
+        runs: runs.len(),
+        block_accuracy: share(&|r| r.block_right),
+        effect_top1: share(&|r| r.effect_right),
+        median_size_error: median(runs.iter().filter_map(|r| r.size_error).collect()),
+        median_shrink: median(runs.iter().filter_map(|r| r.shrink).collect()),
+        false_alarms: share(&|r| (r.kind == RunKind::NoEffect).then(|| r.status != "none")),
+        unexplained_outside_library: share(&|r| {
+            (r.kind == RunKind::OutsideLibrary).then(|| r.status == "unexplained")
+        }),
+        kinds,
+        median_wall_s: median(runs.iter().map(|r| r.wall_s).collect()),
+        wall_s,
+    }
+}
