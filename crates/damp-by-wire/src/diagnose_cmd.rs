@@ -48,6 +48,10 @@ pub struct MakeMeasuredArgs {
     /// The graph's namespace in the bag.
     #[arg(long, default_value = "/")]
     pub namespace: String,
+    /// The topics to write, comma-separated (road_profile, car_state, damper_command,
+    /// damper_state, /clock) [default: all of them]: a car that logs fewer.
+    #[arg(long, value_delimiter = ',')]
+    pub topics: Vec<String>,
     /// The bag directory to write (must not exist, or be empty).
     #[arg(long)]
     pub out: PathBuf,
@@ -95,6 +99,22 @@ pub fn make_measured_cmd(args: &MakeMeasuredArgs) -> Result<()> {
         }
         opts.quantised.push((field.to_string(), step));
     }
+    let topics = if args.topics.is_empty() {
+        None
+    } else {
+        Some(
+            args.topics
+                .iter()
+                .map(|t| {
+                    dbw_msgs::topics::GraphTopic::parse(t).with_context(|| {
+                        format!(
+                            "--topics: unknown topic `{t}`; the graph's are road_profile, car_state, damper_command, damper_state, /clock"
+                        )
+                    })
+                })
+                .collect::<Result<Vec<_>>>()?,
+        )
+    };
     let records = make_measured(&truth, &opts)?;
     let mut custom = std::collections::BTreeMap::new();
     // Only what a car's logger would know: nothing of the truth's effects.
@@ -113,6 +133,7 @@ pub fn make_measured_cmd(args: &MakeMeasuredArgs) -> Result<()> {
         &RunBagOptions {
             namespace: args.namespace.clone(),
             custom_data: custom,
+            topics,
             ..Default::default()
         },
     )?;
@@ -368,6 +389,12 @@ pub struct BenchmarkArgs {
     /// Threads (runs in parallel).
     #[arg(long, default_value_t = 2)]
     pub threads: usize,
+    /// Write run RUN's measured bag into --keep (to reproduce it with diagnose) and stop.
+    #[arg(long = "only")]
+    pub only: Option<usize>,
+    /// The bag directory for --only.
+    #[arg(long = "keep")]
+    pub keep: Option<PathBuf>,
     /// Print one JSON object.
     #[arg(long)]
     pub json: bool,
@@ -386,6 +413,39 @@ pub fn benchmark_cmd(args: &BenchmarkArgs) -> Result<()> {
         );
     }
     let noise = noise_of(&args.noise)?;
+    if let Some(run) = args.only {
+        let dir = args
+            .keep
+            .as_ref()
+            .context("--only RUN needs --keep DIR for its bag")?;
+        let seed = args.seed.wrapping_add(run as u64);
+        let made = dbw_diagnose::benchmark::make_run(seed, args.duration_s, &noise)
+            .context("the run could not be made")?;
+        write_run(
+            dir,
+            &made.records,
+            made.nominal.period_s(),
+            &RunBagOptions {
+                namespace: "/".into(),
+                custom_data: [(
+                    "control_period_s".to_string(),
+                    format!("{:?}", made.nominal.period_s()),
+                )]
+                .into_iter()
+                .collect(),
+                ..Default::default()
+            },
+        )?;
+        println!(
+            "wrote run {run} (seed {seed}) to {}: {} damper, {} road, {} km/h; hidden: {}",
+            dir.display(),
+            made.nominal.damper.damper_type.as_str(),
+            made.nominal.road.profile.as_str(),
+            made.nominal.road.speed_kmh,
+            serde_json::to_string(&made.hidden)?
+        );
+        return Ok(());
+    }
     let started = std::time::Instant::now();
     let indices: Vec<usize> = (0..args.runs).collect();
     let results = dbw_ident::optim::par_map(&indices, args.threads.max(1), |&i| {
@@ -491,5 +551,332 @@ pub fn benchmark_cmd(args: &BenchmarkArgs) -> Result<()> {
         "unexplained, outside    {:>6.1} %   (target >= 80 %)",
         100.0 * s.unexplained_outside_library
     );
+    Ok(())
+}
+
+/// Flags of `diagnose-bench`.
+#[derive(Debug, Clone, Args)]
+pub struct DiagnoseBenchArgs {
+    /// mrd or fd.
+    #[arg(long)]
+    pub model: String,
+    /// The data: the data root, one published data set, or a directory in the generic
+    /// bench format [default: DBW_DATA_DIR or the repository's data/].
+    #[arg(long)]
+    pub data: Option<PathBuf>,
+    /// Training rule: a preset or a filter (as identify).
+    #[arg(long)]
+    pub train: Option<String>,
+    /// Validation rule: a preset, a filter or `rest`.
+    #[arg(long)]
+    pub validate: Option<String>,
+    /// The effects that may be tried, comma-separated [default: the bench library].
+    #[arg(long, value_delimiter = ',')]
+    pub effects: Vec<String>,
+    /// The most effects kept one after another.
+    #[arg(long = "max-effects", default_value_t = 2)]
+    pub max_effects: usize,
+    /// Write plots and diagnosis.json into this directory.
+    #[arg(long)]
+    pub out: Option<PathBuf>,
+    /// Write a parameter file with the refitted damper and the effects kept.
+    #[arg(long = "params-out")]
+    pub params_out: Option<PathBuf>,
+    /// Seed of the nominal fit's global search.
+    #[arg(long, default_value_t = 1)]
+    pub seed: u64,
+    /// Print one JSON object.
+    #[arg(long)]
+    pub json: bool,
+}
+
+/// `diagnose-bench`.
+pub fn diagnose_bench_cmd(args: &DiagnoseBenchArgs) -> Result<()> {
+    use dbw_diagnose::bench::{BenchOptions, diagnose_bench};
+    use dbw_ident::data::Family;
+    let family = match args.model.as_str() {
+        "mrd" => Family::Mrd,
+        "fd" => Family::Fd,
+        other => bail!("--model `{other}`: expected mrd or fd"),
+    };
+    let allowed = effects_of(&args.effects, true)?;
+    let data = args
+        .data
+        .clone()
+        .unwrap_or_else(dbw_ident::default_data_dir);
+    let tests = dbw_ident::generic::load_any(family, &data)
+        .with_context(|| format!("loading {}", data.display()))?;
+    let param_files = crate::scenario_args::DEFAULT_FILES
+        .iter()
+        .map(|f| default_params_dir().join(f))
+        .collect::<Vec<_>>();
+    let opts = BenchOptions {
+        family,
+        tests,
+        train: args.train.clone(),
+        validate: args.validate.clone(),
+        effects: allowed,
+        max_effects: args.max_effects,
+        fit: dbw_ident::fit::FitConfig {
+            seed: args.seed,
+            ..Default::default()
+        },
+        param_files: param_files.clone(),
+    };
+    let d = diagnose_bench(&opts)?;
+    let value = bench_json(&d);
+    if let Some(path) = &args.params_out {
+        let model_keys = bench_file_keys(&d, &opts)?;
+        let header = vec![
+            format!(
+                "Refitted damper and effects from `damp-by-wire diagnose-bench --model {}` on {}.",
+                args.model,
+                data.display()
+            ),
+            format!("Verdict: {}: {}.", d.status, d.reason),
+            "Read after the project's files: simulate --params FILE.".into(),
+        ];
+        dbw_ident::paramfile::write_and_verify(path, &header, &model_keys, &param_files)?;
+    }
+    if let Some(dir) = &args.out {
+        write_bench_dir(dir, &d, &value)?;
+    }
+    if args.json {
+        println!("{}", serde_json::to_string(&value)?);
+    } else {
+        print!("{}", bench_text(&d));
+    }
+    Ok(())
+}
+
+fn bench_json(d: &dbw_diagnose::bench::BenchDiagnosis) -> serde_json::Value {
+    let params = |f: &dbw_ident::fit::FitResult| -> serde_json::Map<String, serde_json::Value> {
+        f.estimates
+            .iter()
+            .chain(&f.derived)
+            .map(|e| (e.name.clone(), serde_json::json!(e.value)))
+            .collect()
+    };
+    let ses = |f: &dbw_ident::fit::FitResult| -> serde_json::Map<String, serde_json::Value> {
+        f.estimates
+            .iter()
+            .chain(&f.derived)
+            .map(|e| {
+                (
+                    e.name.clone(),
+                    match (&e.note, e.standard_error) {
+                        (Some(note), _) => serde_json::json!(note),
+                        (None, se) => serde_json::json!(se),
+                    },
+                )
+            })
+            .collect()
+    };
+    serde_json::json!({
+        "model": d.model,
+        "train_rule": d.train_rule,
+        "validate_rule": d.validate_rule,
+        "nominal": {
+            "parameters": params(&d.nominal),
+            "standard_errors": ses(&d.nominal),
+            "tests": d.nominal_tests.iter().map(|m| serde_json::json!({
+                "name": m.name, "set": m.set, "nrmse": m.nrmse,
+                "peak_force_error": m.peak_force_error, "energy_ratio": m.energy_ratio,
+            })).collect::<Vec<_>>(),
+            "pattern": d.pattern,
+        },
+        "candidates": d.candidates,
+        "verdict": {
+            "status": d.status,
+            "reason": d.reason,
+            "effects": d.effects.iter().zip(&d.effect_standard_errors).map(|(e, se)| serde_json::json!({
+                "effect": e.info.name,
+                "block": e.info.block,
+                "parameters": e.info.parameters.iter().zip(&e.values).map(|(p, v)| (p.name.to_string(), serde_json::json!(v))).collect::<serde_json::Map<_, _>>(),
+                "standard_errors": e.info.parameters.iter().zip(se).map(|(p, v)| (p.name.to_string(), serde_json::json!(v))).collect::<serde_json::Map<_, _>>(),
+            })).collect::<Vec<_>>(),
+        },
+        "final": {"parameters": params(&d.final_fit), "standard_errors": ses(&d.final_fit)},
+        "tests": d.tests,
+        "validation_nrmse_worst": {"before": d.validation_before.0, "after": d.validation_after.0},
+        "validation_nrmse_median": {"before": d.validation_before.1, "after": d.validation_after.1},
+        "notes": d.notes,
+        "wall_s": d.wall_s,
+    })
+}
+
+fn bench_text(d: &dbw_diagnose::bench::BenchDiagnosis) -> String {
+    use std::fmt::Write as _;
+    let mut s = String::new();
+    let _ = writeln!(s, "bench diagnosis, {} model", d.model);
+    let _ = writeln!(
+        s,
+        "  train    {}\n  validate {}",
+        d.train_rule, d.validate_rule
+    );
+    for p in &d.pattern {
+        let _ = writeln!(s, "  nominal residual: {p}");
+    }
+    let _ = writeln!(
+        s,
+        "\ncandidates, fitted jointly with the nominal parameters on the training tests:"
+    );
+    let _ = writeln!(
+        s,
+        "  {:<22} {:>5} {:>9} {:>9} {:>10}  parameters",
+        "effect", "round", "val worst", "val med", "val cost"
+    );
+    for c in &d.candidates {
+        let p: Vec<String> = c
+            .parameters
+            .iter()
+            .map(|(k, v)| {
+                let se = c
+                    .standard_errors
+                    .get(k)
+                    .and_then(serde_json::Value::as_f64)
+                    .map_or(String::new(), |e| format!(" ± {e:.2e}"));
+                format!("{k} = {:.4e}{se}", v.as_f64().unwrap_or(f64::NAN))
+            })
+            .collect();
+        let _ = writeln!(
+            s,
+            "  {:<22} {:>5} {:>9.4} {:>9.4} {:>4.3}->{:<5.3}  {}{}",
+            c.effect,
+            c.round,
+            c.validation_nrmse_worst,
+            c.validation_nrmse_median,
+            c.validation_cost.0,
+            c.validation_cost.1,
+            p.join(", "),
+            if c.on_bound { " (on a bound)" } else { "" }
+        );
+    }
+    let _ = writeln!(s, "\nverdict: {} — {}", d.status, d.reason);
+    let _ = writeln!(
+        s,
+        "\n{:<24} {:<9} {:>10} {:>10} {:>8}",
+        "test", "set", "NRMSE was", "now", "floor"
+    );
+    for t in &d.tests {
+        let _ = writeln!(
+            s,
+            "{:<24} {:<9} {:>10.4} {:>10.4} {:>8.4}",
+            t.name,
+            format!("{:?}", t.set).to_lowercase(),
+            t.nrmse_before,
+            t.nrmse_after,
+            t.floor_nrmse
+        );
+    }
+    let _ = writeln!(
+        s,
+        "validation NRMSE: worst {:.4} -> {:.4}, median {:.4} -> {:.4}",
+        d.validation_before.0, d.validation_after.0, d.validation_before.1, d.validation_after.1
+    );
+    for n in &d.notes {
+        let _ = writeln!(s, "note: {n}");
+    }
+    let _ = writeln!(s, "({:.1} s)", d.wall_s);
+    s
+}
+
+fn bench_file_keys(
+    d: &dbw_diagnose::bench::BenchDiagnosis,
+    opts: &dbw_diagnose::bench::BenchOptions,
+) -> Result<Vec<dbw_ident::model::FileKey>> {
+    use dbw_ident::data::Family;
+    use dbw_ident::model::ForceModel;
+    let template = dbw_ident::damper_template(&opts.param_files)?;
+    let effects: Vec<&'static dbw_physics::effects::EffectInfo> =
+        d.effects.iter().map(|e| e.info).collect();
+    let train: Vec<&dbw_ident::data::Test> = d
+        .test_data
+        .iter()
+        .zip(&d.tests)
+        .filter(|(_, r)| r.set == dbw_ident::metrics::Side::Train)
+        .map(|(t, _)| t)
+        .collect();
+    Ok(match opts.family {
+        Family::Mrd => dbw_ident::mrd::MrdIdent::new(&template.mrd)
+            .with_effects(&effects)
+            .file_keys(&d.final_fit.params),
+        Family::Fd => {
+            dbw_ident::fd::FdIdent::new(false, &template.fd, dbw_ident::reference_drive(&train))
+                .with_effects(&effects)
+                .file_keys(&d.final_fit.params)
+        }
+    })
+}
+
+fn write_bench_dir(
+    dir: &std::path::Path,
+    d: &dbw_diagnose::bench::BenchDiagnosis,
+    value: &serde_json::Value,
+) -> Result<()> {
+    use dbw_diagnose::plot::{Curve, curves};
+    std::fs::create_dir_all(dir).with_context(|| format!("creating {}", dir.display()))?;
+    std::fs::write(
+        dir.join("diagnosis.json"),
+        serde_json::to_string_pretty(value)?,
+    )
+    .with_context(|| format!("writing {}", dir.join("diagnosis.json").display()))?;
+    // The worst validation test after the effects, before and after.
+    let Some((k, _)) = d
+        .tests
+        .iter()
+        .enumerate()
+        .filter(|(_, t)| t.set == dbw_ident::metrics::Side::Validate)
+        .max_by(|a, b| a.1.nrmse_before.total_cmp(&b.1.nrmse_before))
+    else {
+        return Ok(());
+    };
+    let t = &d.test_data[k];
+    let from = t.warmup_samples();
+    let pts = |x: &[f64], f: &[f64], xs: f64| -> Vec<(f64, f64)> {
+        (from..t.len().min(f.len()))
+            .map(|i| (x[i] * xs, f[i] * 1e-3))
+            .collect()
+    };
+    for (name, x, xs, label) in [
+        (
+            "force-displacement",
+            &t.displacement_m,
+            1e3,
+            "displacement [mm]",
+        ),
+        ("force-velocity", &t.velocity_m_s, 1e3, "velocity [mm/s]"),
+    ] {
+        let measured = t.as_measured(&t.force_n);
+        let mut cs = vec![
+            Curve {
+                name: "measured",
+                points: pts(x, &measured, xs),
+                dots: true,
+            },
+            Curve {
+                name: "nominal model",
+                points: pts(x, &d.forces_before[k], xs),
+                dots: false,
+            },
+        ];
+        if !d.effects.is_empty() {
+            cs.push(Curve {
+                name: "with the effects",
+                points: pts(x, &d.forces_after[k], xs),
+                dots: false,
+            });
+        }
+        curves(
+            &dir.join(format!("worst-{name}.svg")),
+            &format!(
+                "{} (validation): NRMSE {:.3} -> {:.3}",
+                t.name, d.tests[k].nrmse_before, d.tests[k].nrmse_after
+            ),
+            label,
+            "force [kN]",
+            &cs,
+        )?;
+    }
     Ok(())
 }

@@ -31,7 +31,7 @@ pub struct IdentifyArgs {
     #[arg(long)]
     pub validate: Option<String>,
     /// Output directory for the parameter file, plots and report.json [default:
-    /// identify-<model>-<rule>].
+    /// build/identify-<model>-<rule>].
     #[arg(long)]
     pub out: Option<PathBuf>,
     /// Print one JSON object instead of tables.
@@ -151,7 +151,8 @@ pub fn run(args: &IdentifyArgs) -> Result<()> {
             .chars()
             .map(|c| if c.is_ascii_alphanumeric() { c } else { '_' })
             .collect();
-        PathBuf::from(format!(
+        // A build directory, never the source tree.
+        PathBuf::from("build").join(format!(
             "identify-{}-{safe}",
             args.model.to_ascii_lowercase()
         ))

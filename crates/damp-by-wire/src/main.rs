@@ -2,6 +2,7 @@
 
 mod bag_cmd;
 mod bench;
+mod bench_convert;
 mod characteristics;
 mod coupling;
 mod diagnose_cmd;
@@ -51,6 +52,11 @@ enum Command {
     Diagnose(diagnose_cmd::DiagnoseArgs),
     /// The blind benchmark of the diagnosis: hidden effects, hidden sizes, scored.
     DiagnoseBenchmark(diagnose_cmd::BenchmarkArgs),
+    /// Diagnoses the damper's own gap on bench tests: which effect, how large, how far it
+    /// shrinks on the validation tests.
+    DiagnoseBench(diagnose_cmd::DiagnoseBenchArgs),
+    /// Converts a bench data set into the generic format (one CSV per test, tests.yaml).
+    BenchConvert(bench_convert::BenchConvertArgs),
 }
 
 fn run(cli: Cli) -> anyhow::Result<()> {
@@ -68,6 +74,8 @@ fn run(cli: Cli) -> anyhow::Result<()> {
         Command::MakeMeasured(args) => diagnose_cmd::make_measured_cmd(&args),
         Command::Diagnose(args) => diagnose_cmd::diagnose_cmd(&args),
         Command::DiagnoseBenchmark(args) => diagnose_cmd::benchmark_cmd(&args),
+        Command::DiagnoseBench(args) => diagnose_cmd::diagnose_bench_cmd(&args),
+        Command::BenchConvert(args) => bench_convert::run(&args),
     }
 }
 

@@ -28,6 +28,8 @@ pub struct RunBagOptions {
     pub custom_data: BTreeMap<String, String>,
     /// Storage options.
     pub bag: BagOptions,
+    /// The topics to write (None: every topic of the graph).
+    pub topics: Option<Vec<GraphTopic>>,
 }
 
 fn topic_name(namespace: &str, t: GraphTopic) -> String {
@@ -67,7 +69,8 @@ pub fn write_run(
     let data_qos = [QosProfile::reliable(DATA_DEPTH as u32)];
     let clock_qos = [QosProfile::best_effort(CLOCK_WRITER_DEPTH)];
     let mut ids = BTreeMap::new();
-    for t in GraphTopic::ALL {
+    let wanted = |t: GraphTopic| options.topics.as_ref().is_none_or(|v| v.contains(&t));
+    for t in GraphTopic::ALL.into_iter().filter(|t| wanted(*t)) {
         let q: &[QosProfile] = if t == GraphTopic::Clock {
             &clock_qos
         } else {
@@ -86,10 +89,12 @@ pub fn write_run(
         let t_ns = (r.state.step as f64 * period_s * 1e9).round() as u64;
         let stamp = Time::from_nanos(t_ns as i64);
         let mut put = |t: GraphTopic, data: Vec<u8>| -> Result<(), BagError> {
-            let (id, _) = &ids[&t];
-            bag.write(*id, t_ns, t_ns, &data)
+            match ids.get(&t) {
+                Some((id, _)) => bag.write(*id, t_ns, t_ns, &data),
+                None => Ok(()),
+            }
         };
-        let name = |t: GraphTopic| ids[&t].1.clone();
+        let name = |t: GraphTopic| topic_name(&options.namespace, t);
         put(
             GraphTopic::Road,
             encode(&road_to_wire(&r.road, stamp), &name(GraphTopic::Road), i)?,

@@ -6,8 +6,9 @@
 //! 60 %, two 10 %, an effect outside the library 15 %), the effects and their sizes, and
 //! whether the sensors' noise is in the loop, all from the run's seed. A size is drawn in
 //! a range where the effect acts on these cars (its benchmark range, narrower than the fit
-//! range the diagnosis searches); an effect that leaves every recorded channel within its
-//! noise (a tyre that never lifts on a good road) is drawn again, so that the benchmark
+//! range the diagnosis searches); an effect that leaves every block's replay by the nominal
+//! model within twice what the sensors' noise alone leaves there (a tyre that never lifts on
+//! a good road, a progressive spring on short strokes) is drawn again, so that the benchmark
 //! scores what a diagnosis could find.
 
 use rand::{Rng, RngExt, SeedableRng};
@@ -292,34 +293,46 @@ fn scenario_of(
     Scenario::load(&default_param_files(), &ov).ok()
 }
 
-/// Whether `truth` differs from `nominal` in some recorded channel by more than twice its
-/// noise (r.m.s. over the run): whether the effect acts at all.
+/// The r.m.s. residual of each channel of the nominal model's block replays (the replays
+/// the diagnosis reads) on `records`, after the first second.
+fn replay_residuals(
+    nominal: &Scenario,
+    records: &[dbw_physics::runner::StepRecord],
+) -> Vec<(&'static str, f64)> {
+    use crate::hypothesis::Hypothesis;
+    use crate::replay::StrokeFrom;
+    let trace = Trace::from_records(records, nominal.period_s(), "truth");
+    let s = Series::of(&trace);
+    let range = 0..s.len();
+    let blocks = [Block::Drive, Block::Damper, Block::Plant];
+    Hypothesis::nominal(nominal)
+        .replay(&s, &blocks, StrokeFrom::Hermite, &range)
+        .iter()
+        .flat_map(|r| r.channels.iter())
+        .map(|c| {
+            (
+                c.name,
+                crate::stats::channel_stats(c, &(1000..s.len())).rms_residual,
+            )
+        })
+        .collect()
+}
+
+/// Whether the effect in the noise-free `truth` shows in some block's replay by the nominal
+/// model by more than twice what the sensors' noise alone leaves there (`noisy_nominal`:
+/// the same replays on a measured run without the effect): whether it acts at all.
 fn acts(
+    nominal: &Scenario,
     truth: &[dbw_physics::runner::StepRecord],
-    nominal: &[dbw_physics::runner::StepRecord],
-    noise: &SensorNoise,
+    noisy_nominal: &[dbw_physics::runner::StepRecord],
 ) -> bool {
-    let rms =
-        |f: &dyn Fn(&dbw_physics::runner::StepRecord, &dbw_physics::runner::StepRecord) -> f64| {
-            let n = truth.len().min(nominal.len()).max(1);
-            (truth
-                .iter()
-                .zip(nominal)
-                .map(|(a, b)| f(a, b).powi(2))
-                .sum::<f64>()
-                / n as f64)
-                .sqrt()
-        };
-    rms(&|a, b| a.state.sprung_acceleration_m_s2 - b.state.sprung_acceleration_m_s2)
-        > 2.0 * noise.acceleration_m_s2
-        || rms(&|a, b| a.damper.force_n - b.damper.force_n) > 2.0 * noise.force_n
-        || rms(&|a, b| a.damper.current_a - b.damper.current_a) > 2.0 * noise.current_a
-        || rms(&|a, b| a.damper.actuator_pressure_pa - b.damper.actuator_pressure_pa)
-            > 2.0 * noise.pressure_pa
-        || rms(&|a, b| a.state.tyre_deflection_m - b.state.tyre_deflection_m)
-            > 2.0 * noise.displacement_m
-        || rms(&|a, b| a.state.unsprung_acceleration_m_s2 - b.state.unsprung_acceleration_m_s2)
-            > 2.0 * noise.acceleration_m_s2
+    let floor = replay_residuals(nominal, noisy_nominal);
+    replay_residuals(nominal, truth).iter().any(|(name, r)| {
+        floor
+            .iter()
+            .find(|(n, _)| n == name)
+            .is_some_and(|(_, f)| *r > 2.0 * f)
+    })
 }
 
 fn hidden_of(e: &EffectSetting) -> Hidden {
@@ -336,6 +349,18 @@ fn hidden_of(e: &EffectSetting) -> Hidden {
     }
 }
 
+/// A benchmark run made but not yet diagnosed: its truth and its measured records.
+#[derive(Debug, Clone)]
+pub struct MadeRun {
+    plan: Plan,
+    /// The nominal model the diagnosis is given.
+    pub nominal: Scenario,
+    /// The measured-like records.
+    pub records: Vec<dbw_physics::runner::StepRecord>,
+    /// What was hidden, for a person (not for the diagnosis).
+    pub hidden: Vec<Hidden>,
+}
+
 /// Runs one benchmark run.
 pub fn run_one(
     index: usize,
@@ -344,6 +369,23 @@ pub fn run_one(
     noise: &SensorNoise,
     threads: usize,
 ) -> Option<RunResult> {
+    let made = make_run(seed, duration_s, noise)?;
+    let trace = Trace::from_records(&made.records, made.nominal.period_s(), "benchmark");
+    let diag_opts = Options {
+        threads,
+        ..Options::default()
+    };
+    let parts = Parts::split(
+        Series::of(&trace),
+        diag_opts.holdout_fraction,
+        diag_opts.warmup_s,
+    );
+    let d = diagnose(&made.nominal, &parts, &diag_opts);
+    Some(score(index, seed, &made.plan, &d))
+}
+
+/// Makes the measured-like run of `seed` (its scenario, effects and noise drawn from it).
+pub fn make_run(seed: u64, duration_s: f64, noise: &SensorNoise) -> Option<MadeRun> {
     let mut p = plan(seed);
     let nominal_sc = scenario_of(&p, seed, duration_s, &[])?;
     let mut opts = MeasuredOptions::new(*noise, seed ^ 0x5eed);
@@ -367,8 +409,8 @@ pub fn run_one(
             ..opts.clone()
         };
         let truth_clean = make_measured(&truth, &clean).ok()?;
-        let nominal_clean = make_measured(&nominal_sc, &clean).ok()?;
-        if acts(&truth_clean, &nominal_clean, noise) {
+        let nominal_noisy = make_measured(&nominal_sc, &opts).ok()?;
+        if acts(&nominal_sc, &truth_clean, &nominal_noisy) {
             break recs;
         }
         attempt += 1;
@@ -404,18 +446,13 @@ pub fn run_one(
             p.effects = std::iter::once(fresh).chain(kept).collect();
         }
     };
-    let trace = Trace::from_records(&measured, nominal_sc.period_s(), "benchmark");
-    let diag_opts = Options {
-        threads,
-        ..Options::default()
-    };
-    let parts = Parts::split(
-        Series::of(&trace),
-        diag_opts.holdout_fraction,
-        diag_opts.warmup_s,
-    );
-    let d = diagnose(&nominal_sc, &parts, &diag_opts);
-    Some(score(index, seed, &p, &d))
+    let hidden = p.effects.iter().map(hidden_of).collect();
+    Some(MadeRun {
+        plan: p,
+        nominal: nominal_sc,
+        records: measured,
+        hidden,
+    })
 }
 
 fn score(index: usize, seed: u64, p: &Plan, d: &Diagnosis) -> RunResult {

@@ -5,7 +5,8 @@
 //!    ([`crate::replay`]); each output channel's residual is measured against its floor
 //!    ([`crate::floor`]) as χ² = mean square residual / floor², about 1 (or less) where the
 //!    model is right. A block is significant when its training χ² exceeds 1 by more than
-//!    [`SIGNIFICANCE_Z`] standard errors of a χ² of its effective sample count.
+//!    the floor's own uncertainty ([`FLOOR_UNCERTAINTY`]) and [`SIGNIFICANCE_Z`] standard
+//!    errors of a χ² of its effective sample count.
 //! 2. **Candidates.** Every library effect whose footprint (the blocks whose replays it
 //!    changes) meets a significant block is fitted on the training part by least squares
 //!    on the footprint's residuals in floor units (a grid over its physical range, then
@@ -18,7 +19,7 @@
 //!    standing in for something else). Then the remaining residual is diagnosed again, up
 //!    to `max_effects`, and the chosen effects are refitted together.
 //! 4. **Verdict.** `none` when no block was significant; `explained` when every block that
-//!    was is left with at most [`RESIDUAL_SHARE`] of its excess (or no significant excess);
+//!    was is left with a held-out χ² of at most [`EXPLAINED_CHI2`] (or not significant);
 //!    `unexplained` otherwise, naming where the gap lies.
 
 use std::ops::Range;
@@ -26,7 +27,7 @@ use std::time::Instant;
 
 use dbw_ident::optim::{LmConfig, jacobian, levenberg_marquardt, par_map};
 use dbw_physics::effects::{Block, CATALOGUE, EffectInfo, EffectSetting, Library};
-use dbw_physics::params::DamperKind;
+use dbw_physics::params::{ControllerParams, DamperKind};
 use dbw_physics::runner::Scenario;
 use serde::Serialize;
 
@@ -40,12 +41,20 @@ use crate::stats::{self, ChannelStats};
 /// How many standard errors above 1 a block's χ² must be to count as a gap.
 pub const SIGNIFICANCE_Z: f64 = 4.0;
 
+/// How far above 1 a block's χ² may be for want of a better floor: the floor is estimated,
+/// to about 5 % of its r.m.s. on a minute of data, and a χ² within that of 1 is no gap.
+pub const FLOOR_UNCERTAINTY: f64 = 0.1;
+
 /// The least share of its footprint's excess an effect must remove on the held-out part to
 /// be chosen.
 pub const CLEAR_MARGIN: f64 = 0.5;
 
-/// The most of a block's excess that may remain for the gap to count as explained.
-pub const RESIDUAL_SHARE: f64 = 0.2;
+/// The most held-out χ² a block that was significant may keep for its gap to count as
+/// explained: its residual at most √2 times its floor. What an effect leaves beyond that,
+/// however small a share of a large gap it is, is a gap the library does not explain (a
+/// bump stop fitted to a progressive spring removes nine tenths of the gap and leaves four
+/// times the floor).
+pub const EXPLAINED_CHI2: f64 = 2.0;
 
 /// The blocks that are replayed.
 pub const REPLAYED: [Block; 4] = [Block::Controller, Block::Drive, Block::Damper, Block::Plant];
@@ -738,11 +747,148 @@ pub fn vehicle_library(
         .collect()
 }
 
+/// The controller NRMSE of `params` on the recorded car states of `s` over `range`.
+fn controller_nrmse(params: &ControllerParams, s: &Series, range: &Range<usize>) -> f64 {
+    crate::replay::controller(s, params, range.end)
+        .map_or(f64::INFINITY, |r| nrmse_of(&stats::block_stats(&r, range)))
+}
+
+/// The controller that gave the recorded commands: the one of the parameter files, or the
+/// crisp VSC, the fuzzy VSC or a constant command with their settings fitted to the
+/// commands, when one of those replays them far better (a car runs the controller it runs;
+/// the diagnosis is of the physics). Returns the controller and what was found.
+fn identify_controller(
+    given: &ControllerParams,
+    s: &Series,
+    range: &Range<usize>,
+) -> (ControllerParams, Option<String>) {
+    if crate::replay::controller(s, given, range.end).is_none() {
+        return (given.clone(), None);
+    }
+    // A constant recorded command has no spread: its NRMSE is infinite for any residual.
+    let base = controller_nrmse(given, s, range);
+    if base < 0.02 {
+        return (given.clone(), None);
+    }
+    let pressure = given.actuator == DamperKind::Fd;
+    let fit = |dims: usize,
+               build: &(dyn Fn(&[f64]) -> ControllerParams + Sync)|
+     -> (ControllerParams, f64) {
+        let residual = |u: &[f64]| -> Vec<f64> {
+            let p = build(u);
+            crate::replay::controller(s, &p, range.end)
+                .map_or(vec![1e3], |r| stats::residuals(&r.channels[0], range))
+        };
+        let per = if dims == 1 { 25 } else { 9 };
+        let mut best = (f64::INFINITY, vec![0.5; dims]);
+        let mut grid: Vec<Vec<f64>> = vec![vec![]];
+        for _ in 0..dims {
+            grid = grid
+                .into_iter()
+                .flat_map(|g| {
+                    (0..per).map(move |j| {
+                        let mut g = g.clone();
+                        g.push(j as f64 / (per - 1) as f64);
+                        g
+                    })
+                })
+                .collect();
+        }
+        for u in &grid {
+            let c: f64 = residual(u).iter().map(|x| x * x).sum();
+            if c < best.0 {
+                best = (c, u.clone());
+            }
+        }
+        let lm = levenberg_marquardt(
+            &best.1,
+            &residual,
+            &LmConfig {
+                max_iterations: 15,
+                step: 1e-4,
+                threads: 1,
+                tolerance: 1e-8,
+            },
+        );
+        let p = build(&lm.u);
+        let e = controller_nrmse(&p, s, range);
+        (p, e)
+    };
+    let log = |lo: f64, hi: f64, u: f64| lo * (hi / lo).powf(u.clamp(0.0, 1.0));
+    let fuzzy = fit(2, &|u: &[f64]| {
+        let mut p = given.clone();
+        p.law = dbw_physics::params::ControlLaw::Fuzzy;
+        p.fuzzy.deflection_scale_m = log(1e-4, 0.2, u[0]);
+        p.fuzzy.velocity_scale_m_per_s = log(1e-3, 3.0, u[1]);
+        p
+    });
+    let vsc = fit(1, &|u: &[f64]| {
+        let mut p = given.clone();
+        p.law = dbw_physics::params::ControlLaw::Vsc;
+        p.vsc.gain_delta = log(0.01, 20.0, u[0]);
+        p
+    });
+    let recorded = if pressure {
+        &s.pressure_demand
+    } else {
+        &s.current_demand
+    };
+    let vals: Vec<f64> = recorded[range.clone()]
+        .iter()
+        .copied()
+        .filter(|v| v.is_finite())
+        .collect();
+    let mean = vals.iter().sum::<f64>() / vals.len().max(1) as f64;
+    let mut passive = given.clone();
+    passive.law = dbw_physics::params::ControlLaw::Passive;
+    if pressure {
+        passive.passive_pressure_pa = mean.clamp(0.0, passive.max_pressure_pa);
+    } else {
+        passive.passive_current_a = mean.clamp(0.0, passive.max_current_a);
+    }
+    let passive_e = controller_nrmse(&passive, s, range);
+    let mut options = [
+        (fuzzy.0, fuzzy.1, "the fuzzy VSC"),
+        (vsc.0, vsc.1, "the crisp VSC of eq 10"),
+        (passive, passive_e, "a constant command"),
+    ];
+    options.sort_by(|a, b| a.1.total_cmp(&b.1));
+    let (best, e, what) = options[0].clone();
+    if e < 0.5 * base || (base.is_infinite() && e.is_finite()) {
+        let settings = match best.law {
+            dbw_physics::params::ControlLaw::Fuzzy => format!(
+                "deflection scale {:.4e} m, velocity scale {:.4e} m/s",
+                best.fuzzy.deflection_scale_m, best.fuzzy.velocity_scale_m_per_s
+            ),
+            dbw_physics::params::ControlLaw::Vsc => format!("gain {:.4}", best.vsc.gain_delta),
+            dbw_physics::params::ControlLaw::Passive => {
+                if pressure {
+                    format!("{:.4e} Pa", best.passive_pressure_pa)
+                } else {
+                    format!("{:.4} A", best.passive_current_a)
+                }
+            }
+        };
+        let note = format!(
+            "the recorded commands are those of {what} ({settings}): command NRMSE {e:.4}, against {base:.4} for the controller of the parameter files; the model runs that controller"
+        );
+        (best, Some(note))
+    } else {
+        (given.clone(), None)
+    }
+}
+
 /// Diagnoses `parts` against the model `scenario` (its damper set to the run's).
 pub fn diagnose(scenario: &Scenario, parts: &Parts, opts: &Options) -> Diagnosis {
     let started = Instant::now();
     let mut notes = Vec::new();
     let kind = parts.train.kind.unwrap_or(scenario.damper.damper_type);
+    let (controller, found) =
+        identify_controller(&scenario.controller, &parts.train, &parts.train_range);
+    notes.extend(found);
+    let mut scenario = scenario.clone();
+    scenario.controller = controller;
+    let scenario = &scenario;
     let nominal = Hypothesis::nominal(scenario);
     // The inputs' noise from the identities of the message semantics; then the nominal
     // replays, the stroke rebuild that replays the damper best, and the outputs' noise from
@@ -767,7 +913,14 @@ pub fn diagnose(scenario: &Scenario, parts: &Parts, opts: &Options) -> Diagnosis
             }
         }
     }
-    let base_train = replays_for(&nominal, &parts.train, &REPLAYED, from, &parts.train_range);
+    let mut base_train = replays_for(&nominal, &parts.train, &REPLAYED, from, &parts.train_range);
+    // A replay with nothing recorded to compare (a drive without its measured current) is
+    // no replay.
+    base_train.replays.retain(|r| {
+        stats::block_stats(r, &parts.train_range)
+            .iter()
+            .any(|c| c.samples > 0)
+    });
     let outputs: Vec<NoiseEstimate> =
         floor::residual_noise(&base_train.replays, &parts.train, &parts.train_range)
             .into_iter()
@@ -793,12 +946,12 @@ pub fn diagnose(scenario: &Scenario, parts: &Parts, opts: &Options) -> Diagnosis
         per_block: base_train
             .replays
             .iter()
-            .zip(&base_noisy.replays)
-            .map(|(a, b)| {
-                (
+            .filter_map(|a| {
+                let b = base_noisy.replays.iter().find(|b| b.block == a.block)?;
+                Some((
                     a.block,
                     floor::block_floor(a, b, &residual_white, &parts.train_range),
-                )
+                ))
             })
             .collect(),
     };
@@ -824,7 +977,7 @@ pub fn diagnose(scenario: &Scenario, parts: &Parts, opts: &Options) -> Diagnosis
             .unwrap_or_default();
         let c2 = chi2(r, fl, &parts.train_range);
         let n_eff = effective_samples(r, &parts.train_range);
-        let threshold = 1.0 + SIGNIFICANCE_Z * (2.0 / n_eff).sqrt();
+        let threshold = 1.0 + FLOOR_UNCERTAINTY + SIGNIFICANCE_Z * (2.0 / n_eff).sqrt();
         let floor_nrmse = nrmse_of(
             &st.iter()
                 .zip(fl)
@@ -850,8 +1003,8 @@ pub fn diagnose(scenario: &Scenario, parts: &Parts, opts: &Options) -> Diagnosis
                     channel: s.name,
                     nrmse: s.nrmse(),
                     holdout_nrmse: hold.get(i).map_or(f64::NAN, |h| h.nrmse()),
-                    floor_nrmse: if s.signal_std > 0.0 {
-                        f.total() / s.signal_std
+                    floor_nrmse: if s.scale() > 0.0 {
+                        f.total() / s.scale()
                     } else {
                         0.0
                     },
@@ -887,13 +1040,6 @@ pub fn diagnose(scenario: &Scenario, parts: &Parts, opts: &Options) -> Diagnosis
     let mut chosen: Vec<EffectSetting> = Vec::new();
     let mut chosen_se: Vec<Vec<Option<f64>>> = Vec::new();
     let mut current = nominal.clone();
-    // The held-out excess of each block under the nominal model: what "explained" is
-    // measured against.
-    let (hold_nominal, _) = holdout_score(&nominal, parts, &floors, &REPLAYED, from);
-    let initial_excess: Vec<(Block, f64)> = hold_nominal
-        .iter()
-        .map(|h| (h.block, (h.chi2_noise - 1.0).max(0.0)))
-        .collect();
     let threshold_of = |b: Block| {
         blocks
             .iter()
@@ -1022,14 +1168,9 @@ pub fn diagnose(scenario: &Scenario, parts: &Parts, opts: &Options) -> Diagnosis
         if !significant.contains(&b) {
             continue;
         }
-        let initial = initial_excess
-            .iter()
-            .find(|(x, _)| *x == b)
-            .map_or(0.0, |(_, e)| *e);
-        let left = (h.chi2_noise - 1.0).max(0.0);
-        // Explained when it is no longer significant, or what is left of its excess is a
-        // small share; with nothing chosen, any significant block stays open.
-        if chosen.is_empty() || (h.chi2 > threshold_of(b) && left > RESIDUAL_SHARE * initial) {
+        // Explained when it is no longer significant or close to its floor; with nothing
+        // chosen, any significant block stays open.
+        if chosen.is_empty() || h.chi2 > threshold_of(b).max(EXPLAINED_CHI2) {
             unexplained_blocks.push(b);
         }
     }

@@ -135,8 +135,13 @@ pub fn identity_noise(s: &Series) -> Vec<NoiseEstimate> {
     .collect()
 }
 
-/// The inputs of a block at the indices of its outputs: the columns a residual is
-/// regressed on before its noise is estimated.
+/// The inputs of a block whose own signal is white-like at the sample rate (a road's rate,
+/// and the wheel's velocity and tyre deflection it drives), at the indices of the block's
+/// outputs: a model error proportional to one of them (another tyre damping) is as white
+/// as noise, so the residual is regressed on them before its noise is estimated. Smooth
+/// inputs are left out: an error that follows them is smooth and the differences ignore
+/// it, while regressing on several noisy, nearly collinear inputs (a velocity and the
+/// next one) would isolate their noise and take the propagated noise out of the floor.
 pub fn block_inputs(block: Block, s: &Series) -> Vec<Vec<f64>> {
     let n = s.len();
     let lag = |v: &Vec<f64>| -> Vec<f64> {
@@ -144,36 +149,9 @@ pub fn block_inputs(block: Block, s: &Series) -> Vec<Vec<f64>> {
             .map(|i| if i == 0 { f64::NAN } else { v[i - 1] })
             .collect()
     };
-    let lead = |v: &Vec<f64>| -> Vec<f64> {
-        (0..n)
-            .map(|i| if i + 1 < n { v[i + 1] } else { f64::NAN })
-            .collect()
-    };
     match block {
-        Block::Controller => vec![s.deflection.clone(), s.deflection_rate.clone()],
-        Block::Drive => vec![
-            s.current_demand.clone(),
-            lag(&s.current_demand),
-            s.pressure_demand.clone(),
-            lag(&s.pressure_demand),
-        ],
-        Block::Damper => vec![
-            s.deflection_rate.clone(),
-            lead(&s.deflection_rate),
-            s.deflection.clone(),
-            s.current.clone(),
-            s.pressure.clone(),
-            s.deflection_rate.iter().map(|v| v.signum()).collect(),
-        ],
         // The plant's output at k + 1 comes from its inputs at k.
-        Block::Plant => vec![
-            lag(&s.tyre),
-            lag(&s.v2),
-            lag(&s.z0_rate),
-            lag(&s.force),
-            lag(&s.deflection),
-            lag(&s.v1),
-        ],
+        Block::Plant => vec![lag(&s.z0_rate), lag(&s.v2), lag(&s.tyre)],
         _ => Vec::new(),
     }
 }
@@ -355,7 +333,7 @@ pub fn block_floor(
                 finite.iter().map(|d| d * d).sum::<f64>() / finite.len() as f64
             };
             let white2 = noise_sigma(&diffs).powi(2);
-            let spread = channel_stats(c, range).signal_std;
+            let spread = channel_stats(c, range).scale();
             ChannelFloor {
                 channel: c.name,
                 white_noise: white,

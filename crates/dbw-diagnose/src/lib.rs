@@ -12,6 +12,7 @@
 //!   signals and the indices.
 #![warn(missing_docs)]
 
+pub mod bench;
 pub mod benchmark;
 pub mod closed_loop;
 pub mod diagnose;

@@ -19,13 +19,22 @@ pub struct ChannelStats {
     pub signal_std: f64,
     /// Mean of model − measured [channel unit].
     pub mean_residual: f64,
+    /// r.m.s. of the measured channel [channel unit].
+    pub measured_rms: f64,
 }
 
 impl ChannelStats {
-    /// rms residual / signal std (0 for a flat signal without residual).
+    /// The residual's scale: the measured channel's standard deviation, and at least a
+    /// hundredth of its r.m.s. (a constant command has no spread).
+    pub fn scale(&self) -> f64 {
+        self.signal_std.max(0.01 * self.measured_rms)
+    }
+
+    /// rms residual / [`ChannelStats::scale`] (0 for a zero signal without residual).
     pub fn nrmse(&self) -> f64 {
-        if self.signal_std > 0.0 {
-            self.rms_residual / self.signal_std
+        let scale = self.scale();
+        if scale > 0.0 {
+            self.rms_residual / scale
         } else if self.rms_residual > 0.0 {
             f64::INFINITY
         } else {
@@ -67,6 +76,7 @@ pub fn channel_stats(c: &ChannelReplay, range: &Range<usize>) -> ChannelStats {
             rms_residual: 0.0,
             signal_std: 0.0,
             mean_residual: 0.0,
+            measured_rms: 0.0,
         };
     }
     let nf = n as f64;
@@ -77,6 +87,7 @@ pub fn channel_stats(c: &ChannelReplay, range: &Range<usize>) -> ChannelStats {
         rms_residual: (sr2 / nf).sqrt(),
         signal_std: (sy2 / nf - mean_y * mean_y).max(0.0).sqrt(),
         mean_residual: sr / nf,
+        measured_rms: (sy2 / nf).sqrt(),
     }
 }
 

@@ -34,6 +34,40 @@ pub enum IdentError {
         /// What was expected.
         message: String,
     },
+    /// A table without a column the format requires (the generic bench format's header).
+    #[error(
+        "{file}:{line}: no {what} column: expected one of {}; found {}",
+        .expected.join(", "),
+        if .found.is_empty() { "no column".to_string() } else { .found.join(", ") }
+    )]
+    MissingColumn {
+        /// The file.
+        file: PathBuf,
+        /// The 1-based line of the header row.
+        line: usize,
+        /// Which quantity is missing (`displacement`, `force`, `drive (coil current)`, ...).
+        what: String,
+        /// The column names (or other sources) that would have supplied it.
+        expected: Vec<String>,
+        /// The column names the header holds.
+        found: Vec<String>,
+    },
+    /// A data set's description (the generic format's `tests.yaml`) that does not parse,
+    /// holds an unknown key, or states facts that contradict each other or the data.
+    #[error("{file}: {message}")]
+    BadDescription {
+        /// The description file.
+        file: PathBuf,
+        /// What is wrong, naming the test and key at fault.
+        message: String,
+    },
+    /// An output directory that already holds files: a conversion never mixes its files
+    /// with others or overwrites them.
+    #[error("{dir}: refusing to write into a directory that is not empty")]
+    OutputNotEmpty {
+        /// The directory.
+        dir: PathBuf,
+    },
     /// A binary file (the MATLAB record) whose structure is not the documented one.
     #[error("{file}: byte {offset}: {message}")]
     Binary {

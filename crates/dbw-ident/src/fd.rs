@@ -176,10 +176,15 @@ impl ForceModel for FdIdent {
         if self.linear_params().is_empty() {
             return None;
         }
-        let t = test.tension_n()?;
         let fx = self.damper_effects(p);
         let out = self.run(p, test, end)?;
         let n = out.len();
+        // The drive level at each sample: the test's constant one, or its trace as the run
+        // imposed (or, commanded, reached) it.
+        let level: Vec<f64> = match test.pressure_trace() {
+            Some(_) => out.iter().map(|o| o.actuator_pressure_pa).collect(),
+            None => vec![test.tension_n()?; n],
+        };
         let v = &test.velocity_m_s[..n];
         let stribeck = |u: f64| match fx.stribeck.as_ref() {
             None => 1.0,
@@ -203,7 +208,7 @@ impl ForceModel for FdIdent {
                 .collect(),
         };
         Some(Basis {
-            columns: vec![zs.iter().map(|zk| t * zk).collect(), zs],
+            columns: vec![zs.iter().zip(&level).map(|(zk, t)| t * zk).collect(), zs],
             rest,
         })
     }

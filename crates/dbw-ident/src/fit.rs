@@ -330,6 +330,147 @@ pub fn fit(model: &dyn ForceModel, tests: &[&Test], cfg: &FitConfig) -> Result<F
         p_global = full;
     }
     let global_cost = objective.cost(&p_global);
+    refine(
+        model,
+        &objective,
+        p_global,
+        global_cost,
+        de.evaluations,
+        de.generations,
+        searched.iter().map(|&i| specs[i].name.clone()).collect(),
+        cfg,
+        start,
+    )
+}
+
+/// Fits `model` to `tests` from `start`, a point near the optimum (a nominal fit, with the
+/// extra parameters of an effect at any value): a grid over the parameters `grid` (9
+/// points for one, 5 per axis for two or more, the rest held at `start`, the linear ones
+/// solved at each point when the force is separable), then Levenberg-Marquardt over every
+/// free parameter from the grid's best point, and standard errors as [`fit`] gives them.
+pub fn fit_from(
+    model: &dyn ForceModel,
+    tests: &[&Test],
+    start_point: &[f64],
+    grid: &[usize],
+    cfg: &FitConfig,
+) -> Result<FitResult> {
+    let start = Instant::now();
+    let objective = Objective::new(model, tests, cfg.fit_cycles)?;
+    let specs = model.params();
+    let clamp = |p: &[f64]| -> Vec<f64> {
+        p.iter()
+            .zip(specs)
+            .map(|(v, s)| v.clamp(s.lo.min(s.hi), s.hi.max(s.lo)))
+            .collect()
+    };
+    let base = clamp(start_point);
+    let separable = objective.solve_linear(&base).is_some();
+    let score = |p: &[f64]| -> (Vec<f64>, f64) {
+        if separable && let Some((full, c)) = objective.solve_linear(p) {
+            return (full, c);
+        }
+        let c = objective.cost(p);
+        (p.to_vec(), if c.is_finite() { c } else { f64::INFINITY })
+    };
+    let per = if grid.len() <= 1 { 9 } else { 5 };
+    let mut points: Vec<Vec<f64>> = vec![base.clone()];
+    for &g in grid {
+        points = points
+            .into_iter()
+            .flat_map(|p| {
+                (0..per).map(move |j| {
+                    let mut q = p.clone();
+                    q[g] = specs[g].from_unit(j as f64 / (per - 1) as f64);
+                    q
+                })
+            })
+            .collect();
+    }
+    let scored: Vec<(Vec<f64>, f64)> = par_map(&points, cfg.threads, |p| score(p));
+    let (mut best, mut best_cost) = scored
+        .into_iter()
+        .chain(std::iter::once(score(&base)))
+        .min_by(|a, b| a.1.total_cmp(&b.1))
+        .unwrap_or((base.clone(), f64::INFINITY));
+    let mut evaluations = points.len() + 1;
+    if separable {
+        // Variable projection: Levenberg-Marquardt over the nonlinear parameters only, the
+        // linear ones solved at each point; far fewer dimensions than the full refinement,
+        // which then only polishes and gives the standard errors.
+        let linear = model.linear_params();
+        let nonlinear: Vec<usize> = (0..specs.len())
+            .filter(|i| !specs[*i].is_fixed() && !linear.contains(i))
+            .collect();
+        let at = |u: &[f64]| -> Vec<f64> {
+            let mut p = best.clone();
+            for (a, &i) in nonlinear.iter().enumerate() {
+                p[i] = specs[i].from_unit(u[a]);
+            }
+            objective.solve_linear(&p).map_or(p, |(full, _)| full)
+        };
+        let residual_fn = |u: &[f64]| objective.residuals(&at(u));
+        let u0: Vec<f64> = nonlinear
+            .iter()
+            .map(|&i| specs[i].to_unit(best[i]))
+            .collect();
+        let lm = levenberg_marquardt(
+            &u0,
+            &residual_fn,
+            &LmConfig {
+                max_iterations: cfg.lm_iterations,
+                step: 1e-5,
+                threads: cfg.threads,
+                tolerance: 1e-10,
+            },
+        );
+        evaluations += lm.evaluations;
+        if lm.cost < best_cost {
+            best = at(&lm.u);
+            best_cost = lm.cost;
+        }
+    }
+    let polish = FitConfig {
+        lm_iterations: if separable { 3 } else { cfg.lm_iterations },
+        ..*cfg
+    };
+    refine(
+        model,
+        &objective,
+        best,
+        best_cost,
+        evaluations,
+        0,
+        grid.iter().map(|&i| specs[i].name.clone()).collect(),
+        &polish,
+        start,
+    )
+}
+
+/// The refinement and the standard errors from `p_global`, a point found by a search.
+#[allow(clippy::too_many_arguments)]
+fn refine(
+    model: &dyn ForceModel,
+    objective: &Objective<'_>,
+    p_global: Vec<f64>,
+    global_cost: f64,
+    global_evaluations: usize,
+    generations: usize,
+    searched: Vec<String>,
+    cfg: &FitConfig,
+    start: Instant,
+) -> Result<FitResult> {
+    let specs = model.params();
+    let np = specs.len();
+    let free: Vec<usize> = (0..np).filter(|&i| !specs[i].is_fixed()).collect();
+    let fixed_value: Vec<f64> = specs.iter().map(|s| s.lo).collect();
+    let point = |idx: &[usize], u: &[f64], base: &[f64]| -> Vec<f64> {
+        let mut p = base.to_vec();
+        for (a, &i) in idx.iter().enumerate() {
+            p[i] = specs[i].from_unit(u[a]);
+        }
+        p
+    };
 
     // The refinement over every free parameter at once, in unit coordinates.
     let u0: Vec<f64> = free
@@ -437,10 +578,59 @@ pub fn fit(model: &dyn ForceModel, tests: &[&Test], cfg: &FitConfig) -> Result<F
                 .collect()
         })
         .collect();
+    // A derived quantity that moves with a parameter held on a bound, or fixed by its
+    // bounds, gets that said and no standard error: its uncertainty is not the data's.
+    let held: Vec<usize> = (0..np)
+        .filter(|&i| !inside.iter().any(|&a| free[a] == i))
+        .collect();
+    let held_dependence: Vec<Vec<&str>> = base
+        .iter()
+        .enumerate()
+        .map(|(q, (_, _, value))| {
+            held.iter()
+                .filter(|&&i| {
+                    let span = (specs[i].hi - specs[i].lo)
+                        .abs()
+                        .max(p_best[i].abs())
+                        .max(1e-9);
+                    let h = 1e-6 * span;
+                    let mut moved = p_best.clone();
+                    moved[i] = if p_best[i] + h <= specs[i].hi || specs[i].is_fixed() {
+                        p_best[i] + h
+                    } else {
+                        p_best[i] - h
+                    };
+                    let d = model.derived(&moved)[q].2 - value;
+                    d.abs() > 1e-9 * value.abs().max(1e-12)
+                })
+                .map(|&i| specs[i].name.as_str())
+                .collect()
+        })
+        .collect();
     let derived = base
         .iter()
         .enumerate()
         .map(|(q, (name, unit, value))| {
+            if !held_dependence[q].is_empty() {
+                let what: Vec<String> = held_dependence[q]
+                    .iter()
+                    .map(|n| {
+                        let i = specs.iter().position(|s| s.name == *n).unwrap_or(0);
+                        if specs[i].is_fixed() {
+                            format!("{n} (fixed)")
+                        } else {
+                            format!("{n} (on a bound)")
+                        }
+                    })
+                    .collect();
+                return Estimate {
+                    name: name.clone(),
+                    unit: unit.clone(),
+                    value: *value,
+                    standard_error: None,
+                    note: Some(format!("fixed by the constraint on {}", what.join(", "))),
+                };
+            }
             let standard_error = covariance.as_ref().map(|c| {
                 let mut v = 0.0;
                 for a in 0..k {
@@ -465,11 +655,11 @@ pub fn fit(model: &dyn ForceModel, tests: &[&Test], cfg: &FitConfig) -> Result<F
         derived,
         cost,
         global_cost,
-        global_evaluations: de.evaluations,
-        generations: de.generations,
+        global_evaluations,
+        generations,
         refinement_iterations: lm.iterations,
         autocorrelation_samples: tau,
-        searched: searched.iter().map(|&i| specs[i].name.clone()).collect(),
+        searched,
         wall_s: start.elapsed().as_secs_f64(),
     })
 }

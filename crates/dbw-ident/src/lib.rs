@@ -16,6 +16,7 @@ pub mod data;
 pub mod error;
 pub mod fd;
 pub mod fit;
+pub mod generic;
 pub mod mat;
 pub mod metrics;
 pub mod model;
@@ -185,9 +186,11 @@ pub fn model_for(family: Family, train: &[&Test], template: &DamperParams) -> Bo
 }
 
 fn describe_estimate(e: &Estimate) -> String {
-    match (e.standard_error, &e.note) {
+    match (e.standard_error, e.note.as_deref()) {
         (Some(se), _) => format!("fitted, standard error {se:.4e} {}", e.unit),
-        (None, Some(note)) => format!("fitted, {note}: no standard error"),
+        (None, Some("fixed")) => "fixed by its bounds: no standard error".into(),
+        (None, Some("on a bound")) => "fitted to a bound of its range: no standard error".into(),
+        (None, Some(note)) => format!("{note}: no standard error"),
         (None, None) => "fitted, no standard error (singular Jacobian)".into(),
     }
 }
@@ -206,7 +209,7 @@ fn file_stem(name: &str) -> String {
 
 /// Loads the data, splits them, fits, measures every test and writes the results.
 pub fn identify(opts: &Options) -> Result<Identification> {
-    let tests = data::load_family(opts.family, &opts.data_dir)?;
+    let tests = generic::load_any(opts.family, &opts.data_dir)?;
     let split = rules::split(
         &tests,
         opts.family,
@@ -218,6 +221,18 @@ pub fn identify(opts: &Options) -> Result<Identification> {
     let validate: Vec<&Test> = split.validate.iter().map(|&i| &tests[i]).collect();
     let template = damper_template(&opts.base_param_files)?;
     let model = model_for(opts.family, &train, &template);
+    // Every test must drive the model, the validation tests too: a test the model cannot
+    // run would otherwise be scored on a force of NaN.
+    for t in train.iter().chain(&validate) {
+        if !model.accepts(t) {
+            return Err(IdentError::Fit(format!(
+                "the {} model cannot be driven from test {} ({})",
+                model.name(),
+                t.name,
+                t.conditions()
+            )));
+        }
+    }
     let result = fit::fit(model.as_ref(), &train, &opts.fit)?;
     let all: Vec<&Test> = train.iter().chain(&validate).copied().collect();
     let forces = fit::simulate_all(model.as_ref(), &result.params, &all, opts.fit.threads);
@@ -333,9 +348,10 @@ pub fn identify(opts: &Options) -> Result<Identification> {
                 "Identified by `{}` (seed {}).",
                 opts.command_line, opts.fit.seed
             ),
-            match opts.family {
-                Family::Mrd => "Data: shared/data/utfsm-mr-damper (M. Quiroz 2022, DanielMaurelE/vRTHS_AMBC_MRdamper, MIT licence).".to_string(),
-                Family::Fd => "Data: shared/data/arts-friction-damper (ARTS Lab, ARTS-Laboratory/Dataset-Friction-Damper-with-Backlash, CC BY-SA 4.0).".to_string(),
+            match (opts.family, generic::is_generic_dir(&opts.data_dir).unwrap_or(false)) {
+                (_, true) => format!("Data: {} (generic bench format).", opts.data_dir.display()),
+                (Family::Mrd, false) => "Data: shared/data/utfsm-mr-damper (M. Quiroz 2022, DanielMaurelE/vRTHS_AMBC_MRdamper, MIT licence).".to_string(),
+                (Family::Fd, false) => "Data: shared/data/arts-friction-damper (ARTS Lab, ARTS-Laboratory/Dataset-Friction-Damper-with-Backlash, CC BY-SA 4.0).".to_string(),
             },
             format!("Rule `{}`: train `{}`, validate `{}`.", split.label, split.train_rule, split.validate_rule),
         ];

@@ -5,14 +5,23 @@
 //! a clause is `key=value|value|...` with the keys
 //! `current_a`, `tension_lb`, `frequency_hz`, `amplitude_mm`, `amplitude_in`,
 //! `kind` (`sine` or `record`), `dataset` (`utfsm-sinusoidal`, `utfsm-earthquake`,
-//! `arts-2`, `arts-3`, ...), or `name~text` (the name contains the text). Numbers match to
-//! 1e-6 relative. `--validate rest` takes every usable test not in training.
+//! `arts-2`, `arts-3`, a generic set's label, ...), `name` (exact test names), `set`
+//! (`train` or `validate`: the side a generic data set's `tests.yaml` declares), or
+//! `name~text` (the name contains the text). Numbers match to 1e-6 relative.
+//! `--validate rest` takes every usable test not in training.
+//!
+//! The declared set travels in the test's data set label (`<label>/<set>`, see
+//! [`crate::generic`]): `set=` reads it with [`generic::declared_set`] and `dataset=`
+//! matches the label without it ([`generic::dataset_label`]), so that a generic set split
+//! by its own declaration is `--train set=train --validate set=validate`. A test without a
+//! declared set matches no `set=` clause.
 //!
 //! Only tests a model can be driven from are ever selected; a split that puts a test on
 //! both sides, or leaves a side empty, is an error.
 
 use crate::data::{Drive, Excitation, Family, M_PER_IN, M_PER_MM, N_PER_LBF, Test};
 use crate::error::{IdentError, Result};
+use crate::generic::{self, DeclaredSet};
 
 /// A named held-out protocol.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -87,6 +96,11 @@ enum Clause {
     Number(&'static str, Vec<f64>),
     Kind(Vec<bool>),
     Dataset(Vec<String>),
+    /// Exact test names.
+    Names(Vec<String>),
+    /// The declared set of a generic data set's `tests.yaml`.
+    Set(Vec<DeclaredSet>),
+    /// A text the name contains.
     Name(String),
 }
 
@@ -111,7 +125,12 @@ impl Filter {
         for alt in text.split(';') {
             let mut clauses = Vec::new();
             for clause in alt.split(',').map(str::trim).filter(|c| !c.is_empty()) {
-                if let Some((key, value)) = clause.split_once('~') {
+                // `~` only when it comes before any `=`, so that `name=a~b` names `a~b`.
+                let contains = clause
+                    .find('~')
+                    .filter(|&t| clause.find('=').is_none_or(|e| t < e));
+                if let Some(at) = contains {
+                    let (key, value) = (&clause[..at], &clause[at + 1..]);
                     if key.trim() != "name" {
                         return Err(bad(text, format!("`~` only applies to name, not `{key}`")));
                     }
@@ -152,11 +171,27 @@ impl Filter {
                             .collect::<Result<Vec<bool>>>()?,
                     ),
                     "dataset" => Clause::Dataset(values.iter().map(|s| s.to_string()).collect()),
+                    "name" => {
+                        if values.iter().any(|v| v.is_empty()) {
+                            return Err(bad(text, "name: an empty test name"));
+                        }
+                        Clause::Names(values.iter().map(|s| s.to_string()).collect())
+                    }
+                    "set" => Clause::Set(
+                        values
+                            .iter()
+                            .map(|v| {
+                                DeclaredSet::parse(v).ok_or_else(|| {
+                                    bad(text, format!("set `{v}`: expected train or validate"))
+                                })
+                            })
+                            .collect::<Result<Vec<DeclaredSet>>>()?,
+                    ),
                     other => {
                         return Err(bad(
                             text,
                             format!(
-                                "unknown key `{other}`; expected current_a, tension_lb, frequency_hz, amplitude_mm, amplitude_in, kind, dataset or name~"
+                                "unknown key `{other}`; expected current_a, tension_lb, frequency_hz, amplitude_mm, amplitude_in, kind, dataset, name, set or name~"
                             ),
                         ));
                     }
@@ -220,7 +255,12 @@ fn clause_matches(c: &Clause, t: &Test) -> bool {
             value.is_some_and(|v| values.iter().any(|w| close(v, *w)))
         }
         Clause::Kind(kinds) => kinds.contains(&sine.is_some()),
-        Clause::Dataset(sets) => sets.contains(&t.dataset),
+        Clause::Dataset(sets) => {
+            let label = generic::dataset_label(t);
+            sets.iter().any(|s| s == label)
+        }
+        Clause::Names(names) => names.contains(&t.name),
+        Clause::Set(sets) => generic::declared_set(t).is_some_and(|s| sets.contains(&s)),
         Clause::Name(text) => t.name.contains(text.as_str()),
     }
 }

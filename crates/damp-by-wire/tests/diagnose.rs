@@ -1,0 +1,284 @@
+//! End-to-end tests of `make-measured` and `diagnose`: a hidden effect found through a bag,
+//! the parameter file and report it writes, and clear refusals of bad input with nothing
+//! written half.
+
+use std::path::{Path, PathBuf};
+use std::process::{Command, Output};
+
+use serde_json::Value;
+
+struct TempDir(PathBuf);
+
+impl TempDir {
+    fn new(test: &str) -> Self {
+        let dir = std::env::temp_dir().join(format!("dbw-diag-{}-{test}", std::process::id()));
+        let _ = std::fs::remove_dir_all(&dir);
+        std::fs::create_dir_all(&dir).expect("create the temporary directory");
+        TempDir(dir)
+    }
+
+    fn path(&self) -> &Path {
+        &self.0
+    }
+}
+
+impl Drop for TempDir {
+    fn drop(&mut self) {
+        let _ = std::fs::remove_dir_all(&self.0);
+    }
+}
+
+fn run(args: &[&str]) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_damp-by-wire"))
+        .env_remove("DBW_PARAMS_DIR")
+        .args(args)
+        .output()
+        .expect("run damp-by-wire")
+}
+
+fn text(out: &Output) -> String {
+    format!(
+        "status {}\nstdout:\n{}\nstderr:\n{}",
+        out.status,
+        String::from_utf8_lossy(&out.stdout),
+        String::from_utf8_lossy(&out.stderr)
+    )
+}
+
+fn ok(args: &[&str]) -> String {
+    let out = run(args);
+    assert!(out.status.success(), "{args:?} failed:\n{}", text(&out));
+    String::from_utf8_lossy(&out.stdout).into_owned()
+}
+
+fn fails(args: &[&str]) -> String {
+    let out = run(args);
+    assert!(
+        !out.status.success(),
+        "{args:?} should fail:\n{}",
+        text(&out)
+    );
+    String::from_utf8_lossy(&out.stderr).into_owned()
+}
+
+fn measured(dir: &Path, name: &str, extra: &[&str]) -> PathBuf {
+    let bag = dir.join(name);
+    let mut args = vec![
+        "make-measured",
+        "--duration-s",
+        "30",
+        "--seed",
+        "4",
+        "--out",
+        bag.to_str().expect("utf-8 path"),
+    ];
+    args.extend_from_slice(extra);
+    ok(&args);
+    bag
+}
+
+#[test]
+fn a_hidden_bush_is_found_through_a_bag_and_its_parameter_file_runs() {
+    let tmp = TempDir::new("bush");
+    let bag = measured(
+        tmp.path(),
+        "bag",
+        &["--effect", "mount_compliance:stiffness_n_per_m=2e5"],
+    );
+    // The bag says nothing of the truth.
+    let meta = std::fs::read_to_string(bag.join("metadata.yaml")).expect("metadata");
+    assert!(
+        !meta.contains("mount_compliance") && !meta.contains("effects"),
+        "{meta}"
+    );
+    let params = tmp.path().join("corrected.yaml");
+    let report = tmp.path().join("report");
+    let stdout = ok(&[
+        "diagnose",
+        bag.to_str().expect("utf-8"),
+        "--json",
+        "--params-out",
+        params.to_str().expect("utf-8"),
+        "--out",
+        report.to_str().expect("utf-8"),
+    ]);
+    let v: Value = serde_json::from_str(stdout.trim()).expect("one JSON object");
+    assert_eq!(v["verdict"]["status"], "explained", "{v}");
+    assert_eq!(v["located_block"], "damper");
+    let found = &v["verdict"]["effects"][0];
+    assert_eq!(found["effect"], "mount_compliance");
+    let k = found["parameters"]["stiffness_n_per_m"]
+        .as_f64()
+        .expect("a number");
+    assert!((k / 2e5 - 1.0).abs() < 0.1, "k_b = {k}");
+    for key in ["gap", "blocks", "candidates", "shrink"] {
+        assert!(v.get(key).is_some(), "no `{key}` in {v}");
+    }
+    assert!(
+        v["gap"]["indices"]["measured"]["comfort_ms2"]
+            .as_f64()
+            .is_some()
+    );
+    assert!(v["shrink"]["fraction"].as_f64().expect("a fraction") > 0.5);
+    // The parameter file loads after the project's and runs the corrected model.
+    let file = std::fs::read_to_string(&params).expect("the parameter file");
+    assert!(file.contains("mount_compliance:") && file.contains("stiffness_n_per_m:"));
+    let sim = ok(&[
+        "simulate",
+        "--duration-s",
+        "5",
+        "--params",
+        params.to_str().expect("utf-8"),
+        "--json",
+    ]);
+    let s: Value = serde_json::from_str(sim.trim()).expect("simulate's JSON");
+    assert!(s["comfort_ms2"].as_f64().expect("comfort") > 0.0);
+    // The report directory holds the report and its plots.
+    for f in [
+        "diagnosis.json",
+        "report.md",
+        "blocks.svg",
+        "candidates.svg",
+        "traces.svg",
+        "force-velocity.svg",
+    ] {
+        assert!(report.join(f).is_file(), "no {f} in the report");
+    }
+    let j: Value = serde_json::from_str(
+        &std::fs::read_to_string(report.join("diagnosis.json")).expect("diagnosis.json"),
+    )
+    .expect("JSON");
+    assert_eq!(j["verdict"]["status"], "explained");
+}
+
+#[test]
+fn a_bag_without_the_damper_state_is_diagnosed_at_the_level_that_can_be_separated() {
+    let tmp = TempDir::new("nodamper");
+    let bag = measured(
+        tmp.path(),
+        "bag",
+        &["--topics", "road_profile,car_state,damper_command"],
+    );
+    let stdout = ok(&["diagnose", bag.to_str().expect("utf-8"), "--json"]);
+    let v: Value = serde_json::from_str(stdout.trim()).expect("JSON");
+    let notes = v["notes"].to_string();
+    assert!(notes.contains("no /damper_state"), "{notes}");
+    assert!(notes.contains("the damper cannot be replayed"), "{notes}");
+    let blocks: Vec<&str> = v["blocks"]
+        .as_array()
+        .expect("blocks")
+        .iter()
+        .filter_map(|b| b["block"].as_str())
+        .collect();
+    assert!(
+        !blocks.contains(&"damper") && !blocks.contains(&"plant"),
+        "{blocks:?}"
+    );
+}
+
+#[test]
+fn bad_bags_are_refused_naming_what_and_where() {
+    let tmp = TempDir::new("badbags");
+    // A bag with none of the graph's topics.
+    let clock_only = measured(tmp.path(), "clock", &["--topics", "/clock"]);
+    let err = fails(&["diagnose", clock_only.to_str().expect("utf-8")]);
+    assert!(err.contains("no topic of the suspension graph"), "{err}");
+    // A truncated bag: its MCAP file cut in half.
+    let cut = measured(tmp.path(), "cut", &[]);
+    let mcap = std::fs::read_dir(&cut)
+        .expect("bag dir")
+        .filter_map(|e| e.ok().map(|e| e.path()))
+        .find(|p| p.extension().is_some_and(|x| x == "mcap"))
+        .expect("an mcap file");
+    let bytes = std::fs::read(&mcap).expect("read");
+    std::fs::write(&mcap, &bytes[..bytes.len() / 2]).expect("cut");
+    let report = tmp.path().join("never");
+    let err = fails(&[
+        "diagnose",
+        cut.to_str().expect("utf-8"),
+        "--out",
+        report.to_str().expect("utf-8"),
+    ]);
+    assert!(
+        err.contains(mcap.file_name().and_then(|n| n.to_str()).expect("name")),
+        "{err}"
+    );
+    assert!(
+        !report.exists(),
+        "a failed diagnosis wrote its report directory"
+    );
+    // A missing bag.
+    let err = fails(&[
+        "diagnose",
+        tmp.path().join("nothing").to_str().expect("utf-8"),
+    ]);
+    assert!(err.contains("nothing"), "{err}");
+}
+
+#[test]
+fn a_bag_of_another_graph_is_refused_naming_the_topic_and_types() {
+    use dbw_bag::{BagOptions, BagWriter, cdr};
+    let tmp = TempDir::new("othergraph");
+    let dir = tmp.path().join("other");
+    let mut w = BagWriter::create(&dir, &BagOptions::default()).expect("bag");
+    let id = w
+        .add_topic("/car_state", "std_msgs/msg/Float64", "float64 data\n", &[])
+        .expect("topic");
+    for k in 0..10u64 {
+        let data = cdr::encode(&(k as f64)).expect("cdr");
+        w.write(id, k * 1_000_000, k * 1_000_000, &data)
+            .expect("write");
+    }
+    w.finish(Default::default()).expect("finish");
+    let err = fails(&["diagnose", dir.to_str().expect("utf-8")]);
+    assert!(
+        err.contains("/car_state")
+            && err.contains("std_msgs/msg/Float64")
+            && err.contains("suspension_msgs/msg/CarState"),
+        "{err}"
+    );
+}
+
+#[test]
+fn unknown_effects_and_sizes_out_of_range_are_refused() {
+    let tmp = TempDir::new("badeffects");
+    let bag = tmp.path().join("bag");
+    let err = fails(&[
+        "make-measured",
+        "--effect",
+        "payload:mass_kg=-1000",
+        "--duration-s",
+        "5",
+        "--out",
+        bag.to_str().expect("utf-8"),
+    ]);
+    assert!(err.contains("effects.payload.mass_kg"), "{err}");
+    assert!(!bag.exists(), "a refused make-measured wrote its bag");
+    let err = fails(&[
+        "make-measured",
+        "--effect",
+        "mount_complience:stiffness_n_per_m=1e5",
+        "--out",
+        bag.to_str().expect("utf-8"),
+    ]);
+    assert!(err.contains("unknown effect `mount_complience`"), "{err}");
+    assert!(
+        err.contains("mount_compliance"),
+        "the library is listed: {err}"
+    );
+    let ok_bag = measured(tmp.path(), "ok", &[]);
+    let err = fails(&[
+        "diagnose",
+        ok_bag.to_str().expect("utf-8"),
+        "--effects",
+        "payload,tyre_pressure",
+    ]);
+    assert!(err.contains("unknown effect `tyre_pressure`"), "{err}");
+    let err = fails(&[
+        "diagnose",
+        ok_bag.to_str().expect("utf-8"),
+        "--effects",
+        "progressive_spring",
+    ]);
+    assert!(err.contains("not in the vehicle library"), "{err}");
+}

@@ -1,0 +1,563 @@
+//! The damper's own sim-to-real gap on bench tests: the paper's model fitted on training
+//! tests (as `identify` does), then every effect of the bench library fitted jointly with
+//! the nominal parameters and judged on the validation tests the fit never saw; the best
+//! kept only with a clear margin, then the rest diagnosed again.
+//!
+//! The effects are the library's ([`dbw_physics::effects`]), run by the one damper model
+//! through [`dbw_ident::mrd::MrdIdent`] and [`dbw_ident::fd::FdIdent`]. Drive effects need
+//! a test whose drive input varies in time and is the command (a rig stepping the coil):
+//! at a constant, settled current they do nothing, and are not tried.
+
+use std::path::PathBuf;
+use std::time::Instant;
+
+use dbw_ident::data::{Family, Test};
+use dbw_ident::fd::FdIdent;
+use dbw_ident::fit::{FitConfig, FitResult, fit, fit_from, simulate_all};
+use dbw_ident::metrics::{Side, TestMetrics, measure, residual_pattern};
+use dbw_ident::model::ForceModel;
+use dbw_ident::mrd::MrdIdent;
+use dbw_ident::{IdentError, damper_template, reference_drive, rules};
+use dbw_physics::effects::{Block, CATALOGUE, EffectInfo, EffectSetting, Library};
+use dbw_physics::params::{DamperKind, DamperParams};
+use serde::Serialize;
+
+use crate::noise::noise_sigma;
+
+/// The least relative drop of the validation cost (Σ NRMSE² over the validation tests) an
+/// effect must bring, after its penalty, to be kept.
+pub const CLEAR_MARGIN: f64 = 0.1;
+
+/// The model tolerance on a bench, as a fraction of each test's force spread (as
+/// [`crate::floor::MODEL_TOLERANCE`] on a car).
+pub const MODEL_TOLERANCE: f64 = crate::floor::MODEL_TOLERANCE;
+
+/// The most χ² a validation test may keep for the gap to count as explained.
+pub const EXPLAINED_CHI2: f64 = crate::diagnose::EXPLAINED_CHI2;
+
+/// Settings of a bench diagnosis.
+#[derive(Debug, Clone)]
+pub struct BenchOptions {
+    /// Which damper.
+    pub family: Family,
+    /// The tests.
+    pub tests: Vec<Test>,
+    /// Training rule (preset or filter; None for the default preset).
+    pub train: Option<String>,
+    /// Validation rule.
+    pub validate: Option<String>,
+    /// The effects that may be tried (None: the bench library).
+    pub effects: Option<Vec<&'static EffectInfo>>,
+    /// The most effects kept one after another.
+    pub max_effects: usize,
+    /// The nominal fit's settings.
+    pub fit: FitConfig,
+    /// The project's parameter files (the coil and hydraulics the bench does not fit).
+    pub param_files: Vec<PathBuf>,
+}
+
+/// One test before and after.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct TestResult {
+    /// The test.
+    pub name: String,
+    /// Train or validate.
+    pub set: Side,
+    /// NRMSE of the nominal model.
+    pub nrmse_before: f64,
+    /// NRMSE with the chosen effects.
+    pub nrmse_after: f64,
+    /// The floor of its force (white noise of the residual, and the tolerance) as an NRMSE.
+    pub floor_nrmse: f64,
+}
+
+/// A candidate effect, fitted and judged.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct BenchCandidate {
+    /// The effect.
+    pub effect: &'static str,
+    /// Its block.
+    pub block: Block,
+    /// Its parameters as fitted, in the library's units.
+    pub parameters: serde_json::Map<String, serde_json::Value>,
+    /// Their standard errors.
+    pub standard_errors: serde_json::Map<String, serde_json::Value>,
+    /// The worst validation NRMSE with it.
+    pub validation_nrmse_worst: f64,
+    /// The median.
+    pub validation_nrmse_median: f64,
+    /// Σ NRMSE² over the validation tests, before and with it.
+    pub validation_cost: (f64, f64),
+    /// Whether a parameter of the effect ended on the edge of its range.
+    pub on_bound: bool,
+    /// The round of the search.
+    pub round: usize,
+    /// Wall time of its fit [s].
+    pub wall_s: f64,
+}
+
+/// What a bench diagnosis found.
+#[derive(Debug, Clone, Serialize)]
+pub struct BenchDiagnosis {
+    /// `mrd` or `fd`.
+    pub model: &'static str,
+    /// The training rule.
+    pub train_rule: String,
+    /// The validation rule.
+    pub validate_rule: String,
+    /// The nominal fit.
+    pub nominal: FitResult,
+    /// The nominal model's measures per test.
+    pub nominal_tests: Vec<TestMetrics>,
+    /// Where the nominal residual lies.
+    pub pattern: Vec<String>,
+    /// Every candidate tried.
+    pub candidates: Vec<BenchCandidate>,
+    /// `none`, `explained`, `partly explained` or `unexplained`.
+    pub status: &'static str,
+    /// Why.
+    pub reason: String,
+    /// The chosen effects with their parameters.
+    #[serde(skip)]
+    pub effects: Vec<EffectSetting>,
+    /// Their standard errors.
+    pub effect_standard_errors: Vec<Vec<Option<f64>>>,
+    /// The final fit (nominal parameters and the effects').
+    pub final_fit: FitResult,
+    /// Every test before and after.
+    pub tests: Vec<TestResult>,
+    /// Validation NRMSE worst and median, before and after.
+    pub validation_before: (f64, f64),
+    /// After.
+    pub validation_after: (f64, f64),
+    /// What was noticed.
+    pub notes: Vec<String>,
+    /// Wall time [s].
+    pub wall_s: f64,
+    /// The final model's force per test (training first), for plots.
+    #[serde(skip)]
+    pub forces_after: Vec<Vec<f64>>,
+    /// The nominal model's.
+    #[serde(skip)]
+    pub forces_before: Vec<Vec<f64>>,
+    /// The tests, training first.
+    #[serde(skip)]
+    pub test_data: Vec<Test>,
+}
+
+/// The bench library for a damper.
+pub fn bench_library(
+    family: Family,
+    allowed: Option<&[&'static EffectInfo]>,
+) -> Vec<&'static EffectInfo> {
+    let kind = match family {
+        Family::Mrd => DamperKind::Mrd,
+        Family::Fd => DamperKind::Fd,
+    };
+    CATALOGUE
+        .iter()
+        .filter(|e| matches!(e.library, Library::Both | Library::Bench))
+        .filter(|e| e.dampers.contains(&kind))
+        .filter(|e| allowed.is_none_or(|a| a.iter().any(|x| x.name == e.name)))
+        .collect()
+}
+
+enum Model {
+    Mrd(MrdIdent),
+    Fd(FdIdent),
+}
+
+impl Model {
+    fn as_dyn(&self) -> &dyn ForceModel {
+        match self {
+            Model::Mrd(m) => m,
+            Model::Fd(m) => m,
+        }
+    }
+
+    fn nominal_len(&self) -> usize {
+        match self {
+            Model::Mrd(_) => dbw_ident::mrd::NOMINAL,
+            Model::Fd(_) => dbw_ident::fd::NOMINAL,
+        }
+    }
+}
+
+fn model_with(
+    family: Family,
+    train: &[&Test],
+    template: &DamperParams,
+    effects: &[&'static EffectInfo],
+) -> Model {
+    match family {
+        Family::Mrd => Model::Mrd(MrdIdent::new(&template.mrd).with_effects(effects)),
+        Family::Fd => {
+            let mut tensions: Vec<f64> = train.iter().filter_map(|t| t.tension_n()).collect();
+            tensions.sort_by(f64::total_cmp);
+            tensions.dedup_by(|a, b| (*a - *b).abs() < 1e-6);
+            Model::Fd(
+                FdIdent::new(tensions.len() >= 2, &template.fd, reference_drive(train))
+                    .with_effects(effects),
+            )
+        }
+    }
+}
+
+fn median(mut v: Vec<f64>) -> f64 {
+    v.retain(|x| x.is_finite());
+    if v.is_empty() {
+        return f64::NAN;
+    }
+    v.sort_by(f64::total_cmp);
+    let n = v.len();
+    if n % 2 == 1 {
+        v[n / 2]
+    } else {
+        0.5 * (v[n / 2 - 1] + v[n / 2])
+    }
+}
+
+struct Judged {
+    metrics: Vec<TestMetrics>,
+    forces: Vec<Vec<f64>>,
+}
+
+fn judge(
+    model: &dyn ForceModel,
+    p: &[f64],
+    all: &[&Test],
+    n_train: usize,
+    threads: usize,
+) -> Judged {
+    let forces = simulate_all(model, p, all, threads);
+    let metrics = all
+        .iter()
+        .zip(&forces)
+        .enumerate()
+        .map(|(k, (t, f))| {
+            measure(
+                t,
+                f,
+                if k < n_train {
+                    Side::Train
+                } else {
+                    Side::Validate
+                },
+            )
+        })
+        .collect();
+    Judged { metrics, forces }
+}
+
+fn validation_cost(m: &[TestMetrics]) -> f64 {
+    m.iter()
+        .filter(|t| t.set == Side::Validate)
+        .map(|t| {
+            if t.nrmse.is_finite() {
+                t.nrmse * t.nrmse
+            } else {
+                1e6
+            }
+        })
+        .sum()
+}
+
+fn worst_median(m: &[TestMetrics]) -> (f64, f64) {
+    let v: Vec<f64> = m
+        .iter()
+        .filter(|t| t.set == Side::Validate)
+        .map(|t| t.nrmse)
+        .collect();
+    (v.iter().copied().fold(0.0, f64::max), median(v))
+}
+
+/// The floor of each test's force as an NRMSE: the white noise of the residual and the
+/// model tolerance.
+fn floors(all: &[&Test], forces: &[Vec<f64>]) -> Vec<f64> {
+    all.iter()
+        .zip(forces)
+        .map(|(t, f)| {
+            let from = t.warmup_samples();
+            let res: Vec<f64> = (from..t.len().min(f.len()))
+                .map(|k| f[k] - t.force_n[k])
+                .collect();
+            let meas = &t.force_n[from.min(t.len())..];
+            let n = meas.len().max(1) as f64;
+            let rms = (meas.iter().map(|x| x * x).sum::<f64>() / n).sqrt();
+            let noise = noise_sigma(&res);
+            let floor = (noise * noise + (MODEL_TOLERANCE * rms).powi(2)).sqrt();
+            if rms > 0.0 { floor / rms } else { 0.0 }
+        })
+        .collect()
+}
+
+fn map_of(info: &EffectInfo, values: &[f64]) -> serde_json::Map<String, serde_json::Value> {
+    info.parameters
+        .iter()
+        .zip(values)
+        .map(|(p, v)| (p.name.to_string(), serde_json::json!(v)))
+        .collect()
+}
+
+/// Diagnoses the bench tests of `opts`.
+pub fn diagnose_bench(opts: &BenchOptions) -> Result<BenchDiagnosis, IdentError> {
+    let started = Instant::now();
+    let tests = &opts.tests;
+    let split = rules::split(
+        tests,
+        opts.family,
+        opts.train.as_deref(),
+        opts.validate.as_deref(),
+        &|t: &Test| t.usable(),
+    )?;
+    rules::check_disjoint(tests, &split)?;
+    let train: Vec<&Test> = split.train.iter().map(|&i| &tests[i]).collect();
+    let validate: Vec<&Test> = split.validate.iter().map(|&i| &tests[i]).collect();
+    let all: Vec<&Test> = train.iter().chain(&validate).copied().collect();
+    let template = damper_template(&opts.param_files)?;
+    let mut notes = Vec::new();
+    let nominal_model = model_with(opts.family, &train, &template, &[]);
+    for t in &all {
+        if !nominal_model.as_dyn().accepts(t) {
+            return Err(IdentError::Fit(format!(
+                "the {} model cannot be driven from test {} ({})",
+                nominal_model.as_dyn().name(),
+                t.name,
+                t.conditions()
+            )));
+        }
+    }
+    let nominal = fit(nominal_model.as_dyn(), &train, &opts.fit)?;
+    let before = judge(
+        nominal_model.as_dyn(),
+        &nominal.params,
+        &all,
+        train.len(),
+        opts.fit.threads,
+    );
+    let pattern = residual_pattern(&all, &before.metrics);
+    let floor_nrmse = floors(&all, &before.forces);
+    let varying = all.iter().any(|t| {
+        t.current_trace().is_some_and(|(_, c)| c) || t.pressure_trace().is_some_and(|(_, c)| c)
+    });
+    let library: Vec<&'static EffectInfo> = bench_library(opts.family, opts.effects.as_deref())
+        .into_iter()
+        .filter(|e| varying || e.block != Block::Drive)
+        .collect();
+    if !varying {
+        notes.push("every test holds a constant drive input (or gives the measured one): the drive's effects (command delay, coil lag and slew, the hydraulics) do nothing there and are not tried".into());
+    }
+    let mut chosen: Vec<&'static EffectInfo> = Vec::new();
+    let mut current_params = nominal.params.clone();
+    let mut current_fit = nominal.clone();
+    let mut current_judged = before;
+    let mut candidates = Vec::new();
+    let fit_cfg = FitConfig {
+        lm_iterations: opts.fit.lm_iterations.min(20),
+        ..opts.fit
+    };
+    for round in 1..=opts.max_effects {
+        let base_cost = validation_cost(&current_judged.metrics);
+        let mut best: Option<(f64, &'static EffectInfo, FitResult, Judged)> = None;
+        for &e in library
+            .iter()
+            .filter(|e| !chosen.iter().any(|c| c.name == e.name))
+        {
+            let t0 = Instant::now();
+            let mut effects = chosen.clone();
+            effects.push(e);
+            let model = model_with(opts.family, &train, &template, &effects);
+            let specs = model.as_dyn().params();
+            // Start from the current fit with the new effect's parameters mid-range.
+            let mut start = current_params.clone();
+            let first_new = start.len();
+            for s in &specs[first_new..] {
+                start.push(s.from_unit(0.5));
+            }
+            let grid: Vec<usize> = (first_new..specs.len()).collect();
+            let Ok(result) = fit_from(model.as_dyn(), &train, &start, &grid, &fit_cfg) else {
+                continue;
+            };
+            let judged = judge(
+                model.as_dyn(),
+                &result.params,
+                &all,
+                train.len(),
+                opts.fit.threads,
+            );
+            let cost = validation_cost(&judged.metrics);
+            let (worst, med) = worst_median(&judged.metrics);
+            let new_specs = &specs[first_new..];
+            let new_values = &result.params[first_new..];
+            let on_bound = new_specs.iter().zip(new_values).any(|(s, v)| {
+                let u = s.to_unit(*v);
+                !s.is_fixed() && !(1e-3..=1.0 - 1e-3).contains(&u)
+            });
+            let se: Vec<Option<f64>> = result.estimates[first_new..]
+                .iter()
+                .map(|est| est.standard_error)
+                .collect();
+            let n_val: usize = validate.iter().map(|t| t.len()).sum();
+            let n_eff = (n_val as f64 / result.autocorrelation_samples.max(1.0)).max(1.0);
+            let penalty = (2.0 * e.parameters.len() as f64 / n_eff).exp();
+            candidates.push(BenchCandidate {
+                effect: e.name,
+                block: e.block,
+                parameters: map_of(e, new_values),
+                standard_errors: e
+                    .parameters
+                    .iter()
+                    .zip(&se)
+                    .map(|(p, v)| (p.name.to_string(), serde_json::json!(v)))
+                    .collect(),
+                validation_nrmse_worst: worst,
+                validation_nrmse_median: med,
+                validation_cost: (base_cost, cost),
+                on_bound,
+                round,
+                wall_s: t0.elapsed().as_secs_f64(),
+            });
+            let penalised = cost * penalty;
+            let clear = penalised < (1.0 - CLEAR_MARGIN) * base_cost && !on_bound;
+            if clear && best.as_ref().is_none_or(|(c, _, _, _)| penalised < *c) {
+                best = Some((penalised, e, result, judged));
+            }
+        }
+        let Some((_, e, result, judged)) = best else {
+            break;
+        };
+        chosen.push(e);
+        current_params = result.params.clone();
+        current_fit = result;
+        current_judged = judged;
+    }
+    let final_model = model_with(opts.family, &train, &template, &chosen);
+    let nominal_len = final_model.nominal_len();
+    let mut effects = Vec::new();
+    let mut effect_se = Vec::new();
+    let mut at = nominal_len;
+    for e in &chosen {
+        let k = e.parameters.len();
+        effects.push(EffectSetting {
+            info: e,
+            values: current_params[at..at + k].to_vec(),
+        });
+        effect_se.push(
+            current_fit.estimates[at..at + k]
+                .iter()
+                .map(|est| est.standard_error)
+                .collect(),
+        );
+        at += k;
+    }
+    let before_metrics = judge(
+        nominal_model.as_dyn(),
+        &nominal.params,
+        &all,
+        train.len(),
+        opts.fit.threads,
+    );
+    let validation_before = worst_median(&before_metrics.metrics);
+    let validation_after = worst_median(&current_judged.metrics);
+    let chi2 = |m: &TestMetrics, fl: f64| {
+        if fl > 0.0 {
+            (m.nrmse / fl).powi(2)
+        } else {
+            f64::INFINITY
+        }
+    };
+    let significant_before = before_metrics
+        .metrics
+        .iter()
+        .zip(&floor_nrmse)
+        .any(|(m, f)| {
+            m.set == Side::Validate && chi2(m, *f) > 1.0 + crate::diagnose::FLOOR_UNCERTAINTY
+        });
+    let open_after: Vec<String> = current_judged
+        .metrics
+        .iter()
+        .zip(&floor_nrmse)
+        .filter(|(m, f)| m.set == Side::Validate && chi2(m, **f) > EXPLAINED_CHI2)
+        .map(|(m, _)| m.name.clone())
+        .collect();
+    let (status, reason) = if !significant_before {
+        (
+            "none",
+            "every validation test is replayed to within its noise floor".to_string(),
+        )
+    } else if chosen.is_empty() {
+        (
+            "unexplained",
+            "no effect of the bench library lowers the validation residual by a clear margin"
+                .to_string(),
+        )
+    } else if open_after.is_empty() {
+        (
+            "explained",
+            format!(
+                "{} bring every validation test to its noise floor",
+                effects
+                    .iter()
+                    .map(|s| s.spec())
+                    .collect::<Vec<_>>()
+                    .join(" and ")
+            ),
+        )
+    } else {
+        (
+            "partly explained",
+            format!(
+                "{} lower the validation residual (worst NRMSE {:.3} to {:.3}, median {:.3} to {:.3}), but {} of {} validation tests stay above their noise floor",
+                effects
+                    .iter()
+                    .map(|s| s.spec())
+                    .collect::<Vec<_>>()
+                    .join(" and "),
+                validation_before.0,
+                validation_after.0,
+                validation_before.1,
+                validation_after.1,
+                open_after.len(),
+                validate.len()
+            ),
+        )
+    };
+    let tests_out = before_metrics
+        .metrics
+        .iter()
+        .zip(&current_judged.metrics)
+        .zip(&floor_nrmse)
+        .map(|((b, a), f)| TestResult {
+            name: b.name.clone(),
+            set: b.set,
+            nrmse_before: b.nrmse,
+            nrmse_after: a.nrmse,
+            floor_nrmse: *f,
+        })
+        .collect();
+    Ok(BenchDiagnosis {
+        model: match opts.family {
+            Family::Mrd => "mrd",
+            Family::Fd => "fd",
+        },
+        train_rule: split.train_rule.clone(),
+        validate_rule: split.validate_rule.clone(),
+        nominal,
+        nominal_tests: before_metrics.metrics.clone(),
+        pattern,
+        candidates,
+        status,
+        reason,
+        effects,
+        effect_standard_errors: effect_se,
+        final_fit: current_fit,
+        tests: tests_out,
+        validation_before,
+        validation_after,
+        notes,
+        wall_s: started.elapsed().as_secs_f64(),
+        forces_after: current_judged.forces,
+        forces_before: before_metrics.forces,
+        test_data: all.iter().map(|t| (*t).clone()).collect(),
+    })
+}

@@ -1,0 +1,236 @@
+//! Recovery: a measured-like run with one effect of the library at one size (the truth
+//! exchanging ten times per period, default sensor noise) is diagnosed, without being told,
+//! to that effect's block, the effect, and its size within 10 %; a run without an effect is
+//! diagnosed `none`; one with an effect outside the library `unexplained`.
+
+use dbw_diagnose::diagnose::{Diagnosis, Options, Parts, diagnose};
+use dbw_diagnose::measured::{MeasuredOptions, make_measured};
+use dbw_diagnose::series::Series;
+use dbw_physics::effects::{Block, parse_effect_spec};
+use dbw_physics::measurement::SensorNoise;
+use dbw_physics::params::{default_param_files, default_params_dir};
+use dbw_physics::runner::Scenario;
+use dbw_physics::trace::Trace;
+
+fn scenario(damper: &str, extra: &[(&str, String)]) -> Scenario {
+    let law = if damper == "passive" {
+        "passive"
+    } else {
+        "fuzzy"
+    };
+    let mut ov: Vec<(&str, String)> = vec![
+        ("damper", format!("damper_type:={damper}")),
+        ("controller", format!("actuator:={damper}")),
+        ("controller", format!("law:={law}")),
+        ("quarter_car", "duration_s:=30.0".into()),
+        ("road_generator", "seed:=11".into()),
+    ];
+    ov.extend(extra.iter().cloned());
+    Scenario::load(&default_param_files(), &ov).expect("the scenario loads")
+}
+
+fn noise() -> SensorNoise {
+    SensorNoise::from_file(&default_params_dir().join("sensor-noise.yaml")).expect("noise")
+}
+
+/// Diagnoses a run of `damper` with the effects `specs` (and scenario overrides `extra`)
+/// against the nominal model.
+fn diagnosed(damper: &str, specs: &[&str], extra: &[(&str, String)]) -> Diagnosis {
+    let nominal = scenario(damper, extra);
+    let mut ov: Vec<(&str, String)> = extra.to_vec();
+    for s in specs {
+        ov.extend(parse_effect_spec(s).expect("a valid spec").overrides());
+    }
+    let truth = scenario(damper, &ov);
+    let records = make_measured(&truth, &MeasuredOptions::new(noise(), 5)).expect("the truth runs");
+    let trace = Trace::from_records(&records, truth.period_s(), "test");
+    let opts = Options::default();
+    let parts = Parts::split(Series::of(&trace), opts.holdout_fraction, opts.warmup_s);
+    diagnose(&nominal, &parts, &opts)
+}
+
+fn assert_found(damper: &str, spec: &str, block: Block) {
+    assert_found_with(damper, spec, block, &[]);
+}
+
+fn assert_found_with(damper: &str, spec: &str, block: Block, extra: &[(&str, String)]) {
+    let truth = parse_effect_spec(spec).expect("a valid spec");
+    let d = diagnosed(damper, &[spec], extra);
+    assert_eq!(
+        d.verdict.status, "explained",
+        "{damper} {spec}: {} ({:?})",
+        d.verdict.reason, d.notes
+    );
+    assert_eq!(d.located_block, Some(block), "{damper} {spec}");
+    let found = d.chosen.first().expect("an effect");
+    assert_eq!(found.info.name, truth.info.name, "{damper} {spec}");
+    for ((p, want), got) in truth
+        .info
+        .parameters
+        .iter()
+        .zip(&truth.values)
+        .zip(&found.values)
+    {
+        let rel = ((got - want) / want).abs();
+        assert!(
+            rel < 0.10,
+            "{damper} {spec}: {} = {got}, true {want} ({:.1} %)",
+            p.name,
+            100.0 * rel
+        );
+    }
+    assert!(
+        d.shrink.fraction > 0.5,
+        "{damper} {spec}: the closed-loop gap shrinks by {:.2} only",
+        d.shrink.fraction
+    );
+}
+
+#[test]
+fn no_effect_is_none() {
+    for damper in ["mrd", "fd", "passive"] {
+        let d = diagnosed(damper, &[], &[]);
+        assert_eq!(d.verdict.status, "none", "{damper}: {}", d.verdict.reason);
+        assert_eq!(d.located_block, None);
+        assert!(d.chosen.is_empty());
+    }
+}
+
+#[test]
+fn command_delay() {
+    assert_found("mrd", "command_delay:delay_s=0.006", Block::Drive);
+    assert_found("fd", "command_delay:delay_s=0.004", Block::Drive);
+}
+
+#[test]
+fn coil_lag() {
+    assert_found("mrd", "coil_lag:time_constant_s=0.015", Block::Drive);
+}
+
+#[test]
+fn coil_slew_limit() {
+    assert_found("mrd", "coil_slew_limit:slew_a_per_s=50", Block::Drive);
+}
+
+#[test]
+fn nonlinear_hydraulics() {
+    let d = diagnosed("fd", &["nonlinear_hydraulics"], &[]);
+    assert_eq!(d.verdict.status, "explained", "{}", d.verdict.reason);
+    assert_eq!(d.located_block, Some(Block::Drive));
+    assert_eq!(d.chosen[0].info.name, "nonlinear_hydraulics");
+}
+
+#[test]
+fn magnetic_saturation() {
+    assert_found(
+        "mrd",
+        "magnetic_saturation:saturation_current_a=0.9",
+        Block::Damper,
+    );
+}
+
+#[test]
+fn mount_compliance() {
+    assert_found(
+        "mrd",
+        "mount_compliance:stiffness_n_per_m=1.5e5",
+        Block::Damper,
+    );
+    assert_found(
+        "fd",
+        "mount_compliance:stiffness_n_per_m=3e5",
+        Block::Damper,
+    );
+}
+
+#[test]
+fn seal_friction() {
+    assert_found("passive", "seal_friction:force_n=40", Block::Damper);
+}
+
+#[test]
+fn asymmetric_damping() {
+    assert_found("mrd", "asymmetric_damping:rebound_ratio=1.6", Block::Damper);
+}
+
+#[test]
+fn thermal_fade() {
+    assert_found("mrd", "thermal_fade:fade_energy_j=4000", Block::Damper);
+}
+
+#[test]
+fn payload() {
+    assert_found("fd", "payload:mass_kg=70", Block::Plant);
+}
+
+#[test]
+fn bump_stop() {
+    assert_found(
+        "mrd",
+        "bump_stop:clearance_m=0.015,stiffness_n_per_m=1.5e5",
+        Block::Plant,
+    );
+}
+
+#[test]
+fn tyre_lift_off() {
+    // The wheel leaves the poor road at 90 km/h now and then.
+    let d = diagnosed(
+        "mrd",
+        &["tyre_lift_off"],
+        &[("road_generator", "speed_kmh:=90.0".into())],
+    );
+    assert_eq!(d.verdict.status, "explained", "{}", d.verdict.reason);
+    assert_eq!(d.located_block, Some(Block::Plant));
+    assert_eq!(d.chosen[0].info.name, "tyre_lift_off");
+}
+
+#[test]
+fn tyre_damping() {
+    assert_found("mrd", "tyre_damping:damping_n_s_per_m=1000", Block::Plant);
+}
+
+#[test]
+fn accel_lowpass() {
+    assert_found("mrd", "accel_lowpass:cutoff_hz=10", Block::Sensors);
+}
+
+#[test]
+fn accel_bias() {
+    assert_found("passive", "accel_bias:bias_m_s2=-0.25", Block::Sensors);
+}
+
+#[test]
+fn state_delay() {
+    assert_found("mrd", "state_delay:delay_s=0.005", Block::Sensors);
+}
+
+#[test]
+fn outside_the_library_is_unexplained() {
+    for spec in [
+        "progressive_spring:cubic_n_per_m3=2.5e7",
+        "tyre_stiffness:stiffness_n_per_m=170000",
+    ] {
+        let d = diagnosed("mrd", &[spec], &[]);
+        assert_eq!(
+            d.verdict.status, "unexplained",
+            "{spec}: {}",
+            d.verdict.reason
+        );
+        assert_eq!(d.located_block, Some(Block::Plant), "{spec}");
+        assert!(d.chosen.is_empty(), "{spec}: {:?}", d.chosen);
+    }
+}
+
+#[test]
+fn two_effects_are_found_one_after_the_other() {
+    let d = diagnosed(
+        "mrd",
+        &["coil_lag:time_constant_s=0.02", "payload:mass_kg=80"],
+        &[],
+    );
+    assert_eq!(d.verdict.status, "explained", "{}", d.verdict.reason);
+    let mut names: Vec<&str> = d.chosen.iter().map(|s| s.info.name).collect();
+    names.sort();
+    assert_eq!(names, ["coil_lag", "payload"]);
+}
