@@ -296,6 +296,19 @@ pub fn read_trace(path: &Path, namespace: Option<&str>) -> Result<TraceRead, Tra
             .collect();
         Ok((!data.is_empty()).then_some(data))
     };
+    // The damper states' arrival times: in a real-time run the plant applies, over its step
+    // k, the latest damper state that reached it before it published car state k.
+    let arrivals = |t: GraphTopic| -> Vec<u64> {
+        let name = full(t);
+        let bare = name.trim_start_matches('/').to_string();
+        bag.messages
+            .iter()
+            .filter(|m| m.topic == name || m.topic == bare)
+            .map(|m| m.log_time_ns)
+            .collect()
+    };
+    let damper_arrivals = arrivals(GraphTopic::Damper);
+    let road_arrivals = arrivals(GraphTopic::Road);
     let road_raw = decode(GraphTopic::Road)?;
     let state_raw = decode(GraphTopic::State)?;
     let command_raw = decode(GraphTopic::Command)?;
@@ -422,10 +435,59 @@ pub fn read_trace(path: &Path, namespace: Option<&str>) -> Result<TraceRead, Tra
         repeats[2] += usize::from(s.command.is_some());
         s.command = Some(command_from_wire(m, period_s).map_err(field)?);
     }
-    for m in &dampers {
-        let s = entry(&mut by_step, m.step, period_s);
-        repeats[3] += usize::from(s.damper.is_some());
-        s.damper = Some(damper_from_wire(m, period_s).map_err(field)?);
+    let realtime = bag.custom("mode") == Some("realtime");
+    if realtime {
+        // The plant's pairing: by arrival, not by the steps the messages carry (timers
+        // repeat and skip them). Over its step k the plant applies the latest damper state
+        // and road sample that reached it before it published car state k.
+        let mut by_stamp: Vec<(u64, i64)> = states
+            .iter()
+            .map(|m| (m.step, m.header.stamp.as_nanos()))
+            .collect();
+        by_stamp.sort();
+        let latest_before = |times: &[u64]| -> Vec<(u64, Option<usize>)> {
+            let mut order: Vec<usize> = (0..times.len()).collect();
+            order.sort_by_key(|&i| times[i]);
+            let mut next = 0;
+            let mut latest = None;
+            by_stamp
+                .iter()
+                .map(|&(k, stamp)| {
+                    while next < order.len() && (times[order[next]] as i64) <= stamp {
+                        latest = Some(order[next]);
+                        next += 1;
+                    }
+                    (k, latest)
+                })
+                .collect()
+        };
+        for (k, i) in latest_before(&damper_arrivals) {
+            if let Some(i) = i {
+                let mut d = damper_from_wire(&dampers[i], period_s).map_err(field)?;
+                d.step = k;
+                d.time_s = k as f64 * period_s;
+                entry(&mut by_step, k, period_s).damper = Some(d);
+            }
+        }
+        // The road the plant used replaces the road samples paired by step.
+        for s in by_step.values_mut() {
+            s.road = None;
+        }
+        for (k, i) in latest_before(&road_arrivals) {
+            if let Some(i) = i {
+                let mut r = road_from_wire(&roads[i], period_s);
+                r.step = k;
+                r.time_s = k as f64 * period_s;
+                entry(&mut by_step, k, period_s).road = Some(r);
+            }
+        }
+        notes.push("real-time run: each step's road sample and damper state are the latest that reached the plant before its car state of that step (what it applied over the step); commands stay with the car state they answered, and the drive holds the latest".into());
+    } else {
+        for m in &dampers {
+            let s = entry(&mut by_step, m.step, period_s);
+            repeats[3] += usize::from(s.damper.is_some());
+            s.damper = Some(damper_from_wire(m, period_s).map_err(field)?);
+        }
     }
     for (t, r) in data_topics.iter().zip(repeats) {
         if r > 0 {

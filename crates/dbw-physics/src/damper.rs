@@ -940,6 +940,13 @@ impl DamperModel {
     /// The largest rate of the bush's deflection dynamics at state `s` [1/s] (0 without a
     /// viscous bush): (k_b + k0 + α·Φ_max)/c, which an explicit integrator must resolve.
     pub fn mount_stiffness_rate(&self, s: &DamperState) -> f64 {
+        self.mount_stiffness_rate_at(s, None)
+    }
+
+    /// As [`DamperModel::mount_stiffness_rate`], over a step in which the MRD's current
+    /// stays at or below `current_a` (the coil's reach over the step: the larger of its
+    /// current and its demand, or a prescribed current); None takes the coil's maximum.
+    pub fn mount_stiffness_rate_at(&self, s: &DamperState, current_a: Option<f64>) -> f64 {
         let Mount::Viscous { stiffness_n_per_m } = self.mount else {
             return 0.0;
         };
@@ -950,9 +957,12 @@ impl DamperModel {
         let (alpha, c, k, shape_slope) = match &self.law {
             DamperLaw::Passive { damping_n_s_per_m } => (0.0, *damping_n_s_per_m, 0.0, 0.0),
             DamperLaw::Mrd(m) => {
-                // The largest yield force and the smallest viscous slope the coil can give.
-                let (a, _, k) = m.coefficients(m.i_max);
-                let (_, c0, _) = m.coefficients(0.0);
+                // The largest yield force the current reaches over the step, over the
+                // smallest viscous slope (at the lowest current it can have then).
+                let top = current_a.map_or(m.i_max, |i| i.abs().min(m.i_max));
+                let low = s.current_a.abs().min(top);
+                let (a, _, k) = m.coefficients(top);
+                let (_, c0, _) = m.coefficients(low);
                 (a, c0, k, m.bouc_wen_at(s.current_a).max_slope())
             }
             DamperLaw::Fd(_) => return 0.0,
@@ -1330,7 +1340,22 @@ impl Damper {
             self.mismatched_commands += 1;
         }
         let start = self.state;
-        let substeps = self.substeps_for(&start, h_s);
+        // The coil's reach over the step: a prescribed current's, or the larger of the
+        // current and its demand (a first-order coil moves between them).
+        let reach = match (drive.at(0.0), drive.at(h_s)) {
+            (Some((a, _)), Some((b, _))) => Some(a.abs().max(b.abs())),
+            _ => match self.model.law {
+                DamperLaw::Mrd(_) => Some(
+                    start
+                        .current_a
+                        .abs()
+                        .max(start.lagged_demand_a.abs())
+                        .max(demand.value.abs()),
+                ),
+                _ => None,
+            },
+        };
+        let substeps = self.substeps_for(&start, h_s, reach);
         let advanced = match self.model.command_delay_s {
             None => self.model.advance(
                 &start,
@@ -1376,8 +1401,8 @@ impl Damper {
     /// stiff bush needs them. The bush's fast mode relaxes at the rate λ of
     /// [`DamperModel::mount_stiffness_rate`]; RK4 is stable to h·λ = 2.78 on the real axis,
     /// and at h·λ ≤ 2 it damps that mode by at least a factor 3 per sub-step (at most 4000).
-    fn substeps_for(&self, state: &DamperState, h_s: f64) -> u32 {
-        let rate = self.model.mount_stiffness_rate(state);
+    fn substeps_for(&self, state: &DamperState, h_s: f64, current_a: Option<f64>) -> u32 {
+        let rate = self.model.mount_stiffness_rate_at(state, current_a);
         if rate <= 0.0 {
             return self.substeps;
         }
