@@ -63,6 +63,7 @@ def endpoint_owners(probe, ns: str) -> dict[str, list]:
 
 
 def check_graph(ros, run, ns: str):
+    assert run.wait_graph_matched(), "the graph did not come together:\n" + run.diagnostics()
     probe = ros.node("graph_probe")
     ros.start_spinning()
     t0 = time.monotonic()

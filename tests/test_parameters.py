@@ -23,10 +23,12 @@ def param_value(pv):
 
 
 def test_parameters(ros, launch):
+    # Real time, for discovery's sake; the probe joins a running graph (see
+    # test_graph_names and Launch.wait_graph_matched).
+    run = launch(["--duration-s", "120", "--mode", "realtime"])
+    assert run.wait_graph_matched(), "the graph did not come together:\n" + run.diagnostics()
     node = ros.node("param_probe")
     ros.start_spinning()
-    # Real time, for discovery's sake (see test_graph_names).
-    run = launch(["--duration-s", "120", "--mode", "realtime"])
     client = AsyncParameterClient(node, "controller")
     assert client.wait_for_services(timeout_sec=DISCOVERY_TIMEOUT_S), (
         f"the /controller parameter services are not ready after {DISCOVERY_TIMEOUT_S} s; the graph lists the "

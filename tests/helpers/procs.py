@@ -126,6 +126,14 @@ class Launch:
         path = self.run_dir / f"{node}.log"
         return path.read_text(errors="replace") if path.exists() else ""
 
+    def wait_graph_matched(self, timeout_s: float = 30.0) -> bool:
+        """Waits until the plant logs that the graph's nodes found each other: every node
+        and its endpoints exist then. A ROS 2 tool that starts its participant at the same
+        moment as the nodes was seen to miss some of their node names and services for
+        good (README, "Known limitations"); probes of the graph's names join after this."""
+        return wait_until(lambda: "graph matched" in self.log("quarter_car")
+                          or self.popen.poll() is not None, timeout_s, 0.05) and self.popen.poll() is None
+
     def wait(self, timeout_s: float) -> int | None:
         """The launcher's exit status, or None if it is still running after timeout_s."""
         try:

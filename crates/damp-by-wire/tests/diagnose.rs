@@ -282,3 +282,156 @@ fn unknown_effects_and_sizes_out_of_range_are_refused() {
     ]);
     assert!(err.contains("not in the vehicle library"), "{err}");
 }
+
+fn json(stdout: &str) -> Value {
+    serde_json::from_str(stdout).unwrap_or_else(|e| panic!("not one JSON object ({e}):\n{stdout}"))
+}
+
+fn utf8(p: &Path) -> &str {
+    p.to_str().expect("utf-8 path")
+}
+
+/// README's `bench-convert` and `diagnose-bench`: a published data set written in the
+/// generic bench format and read back diagnoses exactly as the original, the `--json`
+/// object holds the keys of the contract, and `--out`/`--params-out` write what they say
+/// (the parameter file runs in `simulate`).
+#[test]
+fn a_data_set_converted_to_the_generic_format_diagnoses_as_the_original() {
+    let tmp = TempDir::new("bench-convert");
+    let generic = tmp.path().join("arts-generic");
+    let said = ok(&["bench-convert", "--model", "fd", "--out", utf8(&generic)]);
+    assert!(said.contains("wrote 14 tests"), "{said}");
+    assert!(generic.join("tests.yaml").exists());
+
+    let common = [
+        "diagnose-bench",
+        "--model",
+        "fd",
+        "--effects",
+        "seal_friction",
+        "--max-effects",
+        "1",
+        "--json",
+    ];
+    let original = json(&ok(&common));
+    let out = tmp.path().join("report");
+    let file = tmp.path().join("refit.yaml");
+    let mut args = common.to_vec();
+    args.extend([
+        "--data",
+        utf8(&generic),
+        "--out",
+        utf8(&out),
+        "--params-out",
+        utf8(&file),
+    ]);
+    let converted = json(&ok(&args));
+
+    for key in ["nominal", "candidates", "verdict", "tests"] {
+        assert!(converted.get(key).is_some(), "no `{key}` in {converted}");
+    }
+    let nominal = |v: &Value| -> Vec<(String, String, f64)> {
+        v["nominal"]["tests"]
+            .as_array()
+            .expect("nominal.tests")
+            .iter()
+            .map(|t| {
+                (
+                    t["name"].as_str().expect("name").to_string(),
+                    t["set"].as_str().expect("set").to_string(),
+                    t["nrmse"].as_f64().expect("nrmse"),
+                )
+            })
+            .collect()
+    };
+    let (a, b) = (nominal(&original), nominal(&converted));
+    assert!(a.len() >= 10, "{a:?}");
+    assert!(a.iter().any(|t| t.1 == "validate"), "{a:?}");
+    assert_eq!(a, b, "the generic copy fits differently from the original");
+    assert_eq!(original["verdict"], converted["verdict"]);
+    let candidate = &converted["candidates"][0];
+    assert_eq!(candidate["effect"], "seal_friction", "{candidate}");
+    for key in [
+        "parameters",
+        "standard_errors",
+        "validation_nrmse_worst",
+        "validation_nrmse_median",
+    ] {
+        assert!(candidate.get(key).is_some(), "no `{key}` in {candidate}");
+    }
+    for t in converted["tests"].as_array().expect("tests") {
+        for key in ["name", "set", "nrmse_before", "nrmse_after"] {
+            assert!(t.get(key).is_some(), "no `{key}` in {t}");
+        }
+    }
+
+    assert!(out.join("diagnosis.json").exists());
+    let plots: Vec<_> = std::fs::read_dir(&out)
+        .expect("the report directory")
+        .filter_map(|e| e.ok())
+        .filter(|e| e.path().extension().is_some_and(|x| x == "svg"))
+        .collect();
+    assert!(!plots.is_empty(), "no plot in {}", out.display());
+    let sim = json(&ok(&[
+        "simulate",
+        "--damper",
+        "fd",
+        "--duration-s",
+        "3",
+        "--params",
+        utf8(&file),
+        "--json",
+    ]));
+    assert!(sim.to_string().contains("comfort_ms2"), "{sim}");
+}
+
+/// README's `diagnose-benchmark`, shortened: every run is scored, the scores carry the
+/// targets' figures, and `--only RUN --keep DIR` writes that run's bag, which `diagnose`
+/// reads to the same verdict as the benchmark's.
+#[test]
+fn the_benchmark_scores_its_runs_and_one_run_reproduces_through_its_bag() {
+    let tmp = TempDir::new("benchmark");
+    let seed = "500";
+    let v = json(&ok(&[
+        "diagnose-benchmark",
+        "--runs",
+        "3",
+        "--seed",
+        seed,
+        "--duration-s",
+        "30",
+        "--json",
+    ]));
+    let runs = v["runs"].as_array().expect("runs");
+    assert_eq!(runs.len(), 3, "{v}");
+    for key in [
+        "block_accuracy",
+        "effect_top1",
+        "median_size_error",
+        "median_shrink",
+        "false_alarms",
+        "unexplained_outside_library",
+    ] {
+        assert!(
+            v["scores"].get(key).is_some(),
+            "no `{key}` in {}",
+            v["scores"]
+        );
+    }
+    let first = &runs[0];
+    let bag = tmp.path().join("run0");
+    let said = ok(&[
+        "diagnose-benchmark",
+        "--only",
+        "0",
+        "--seed",
+        seed,
+        "--duration-s",
+        "30",
+        "--keep",
+        utf8(&bag),
+    ]);
+    assert!(said.contains("hidden"), "{said}");
+    let d = json(&ok(&["diagnose", utf8(&bag), "--json"]));
+    assert_eq!(d["verdict"]["status"], first["status"], "{d}\n{first}");
+}

@@ -389,10 +389,18 @@ pub fn diagnose_bench(opts: &BenchOptions) -> Result<BenchDiagnosis, IdentError>
             let (worst, med) = worst_median(&judged.metrics);
             let new_specs = &specs[first_new..];
             let new_values = &result.params[first_new..];
-            let on_bound = new_specs.iter().zip(new_values).any(|(s, v)| {
-                let u = s.to_unit(*v);
-                !s.is_fixed() && !(1e-3..=1.0 - 1e-3).contains(&u)
-            });
+            // Rejected when its main (first) parameter, or every one, ended on the edge of
+            // its range: pushed there, the effect stands in for something else.
+            let edge: Vec<bool> = new_specs
+                .iter()
+                .zip(new_values)
+                .map(|(s, v)| {
+                    let u = s.to_unit(*v);
+                    !s.is_fixed() && !(1e-3..=1.0 - 1e-3).contains(&u)
+                })
+                .collect();
+            let on_bound = edge.first().copied().unwrap_or(false)
+                || (!edge.is_empty() && edge.iter().all(|e| *e));
             let se: Vec<Option<f64>> = result.estimates[first_new..]
                 .iter()
                 .map(|est| est.standard_error)

@@ -14,9 +14,9 @@
 //!    residuals' autocorrelation time.
 //! 3. **Choice.** Each candidate is judged on the held-out part: the χ² it removes from its
 //!    footprint, as a fraction of the excess there. The best is kept only if it removes at
-//!    least [`CLEAR_MARGIN`] of that excess, more than its parameters' penalty, and no
-//!    parameter ended on the edge of its physical range (an effect pushed to its bound is
-//!    standing in for something else). Then the remaining residual is diagnosed again, up
+//!    least [`CLEAR_MARGIN`] of that excess, more than its parameters' penalty, and neither
+//!    its main (first) parameter nor all of them ended on the edge of its physical range
+//!    (an effect pushed to its bound is standing in for something else). Then the remaining residual is diagnosed again, up
 //!    to `max_effects`, and the chosen effects are refitted together.
 //! 4. **Verdict.** `none` when no block was significant; `explained` when every block that
 //!    was is left with a held-out χ² of at most [`EXPLAINED_CHI2`] (or not significant);
@@ -529,7 +529,11 @@ fn fit_candidate(
         (best.1.clone(), best.0)
     };
     let r = residual_fn(&u);
-    let on_bound = u.iter().any(|x| *x < 1e-3 || *x > 1.0 - 1e-3);
+    // An effect whose main (first) parameter, or every one, ended on the edge of its
+    // physical range stands in for something else (a bump stop at zero clearance is a
+    // stiffer spring).
+    let edge: Vec<bool> = u.iter().map(|x| *x < 1e-3 || *x > 1.0 - 1e-3).collect();
+    let on_bound = edge.first().copied().unwrap_or(false) || edge.iter().all(|e| *e);
     // Standard errors: s²·τ·(JᵀJ)⁻¹ in unit coordinates, then in physical units.
     let jac = jacobian(&u, &r, &residual_fn, 1e-4, 1);
     let mut jtj = nalgebra::DMatrix::<f64>::zeros(k, k);

@@ -267,7 +267,7 @@ impl Test {
                 frequency_hz,
             } => match self.family {
                 Family::Mrd => format!("{:.0} mm, {frequency_hz} Hz", amplitude_m / M_PER_MM),
-                Family::Fd => format!("{} in, {frequency_hz} Hz", amplitude_m / M_PER_IN),
+                Family::Fd => format!("{:.2} in, {frequency_hz} Hz", amplitude_m / M_PER_IN),
             },
             Excitation::Record => "record".to_string(),
         };

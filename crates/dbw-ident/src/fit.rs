@@ -144,9 +144,10 @@ impl<'a> Objective<'a> {
         out
     }
 
-    /// Σ NRMSE² over the windows.
+    /// Σ NRMSE² over the windows (infinite where the model cannot run).
     pub fn cost(&self, p: &[f64]) -> f64 {
-        self.residuals(p).iter().map(|r| r * r).sum()
+        let c: f64 = self.residuals(p).iter().map(|r| r * r).sum();
+        if c.is_nan() { f64::INFINITY } else { c }
     }
 
     /// For the model's nonlinear parameters in `p`, the best linear ones by bounded least
@@ -192,8 +193,12 @@ impl<'a> Objective<'a> {
         for (a, &i) in lin.iter().enumerate() {
             full[i] = theta[a];
         }
-        // Cost from the quadratic form: yy − 2hᵀθ + θᵀGθ.
+        // Cost from the quadratic form: yy − 2hᵀθ + θᵀGθ. A model that cannot run at `p`
+        // (a NaN in its basis) costs infinity: NaN.max(0.0) would make it the best.
         let cost = yy - 2.0 * h.dot(&theta) + theta.dot(&(&g * &theta));
+        if !cost.is_finite() || theta.iter().any(|t| !t.is_finite()) {
+            return Some((full, f64::INFINITY));
+        }
         Some((full, cost.max(0.0)))
     }
 }

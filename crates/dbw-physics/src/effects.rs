@@ -1398,6 +1398,51 @@ mod tests {
     }
 
     #[test]
+    fn the_documented_table_is_the_catalogue() {
+        let path = concat!(env!("CARGO_MANIFEST_DIR"), "/../../docs/diagnosis.md");
+        let doc = std::fs::read_to_string(path).expect("docs/diagnosis.md");
+        for e in CATALOGUE
+            .iter()
+            .filter(|e| matches!(e.library, Library::Both | Library::Vehicle))
+        {
+            let row = doc
+                .lines()
+                .find(|l| l.starts_with(&format!("| `{}` | {} |", e.name, e.block)))
+                .unwrap_or_else(|| panic!("no row for {} ({}) in {path}", e.name, e.block));
+            for p in e.parameters {
+                let cell = format!("`{}` [{}]", p.name, p.unit.replace("^2", "²"));
+                assert!(row.contains(&cell), "{}: {row} lacks {cell}", e.name);
+            }
+            if e.parameters.is_empty() {
+                assert!(row.contains("(none)"), "{}: {row}", e.name);
+            }
+        }
+    }
+
+    #[test]
+    fn every_effect_is_applied_by_its_own_node() {
+        for e in CATALOGUE {
+            let s = EffectSetting {
+                info: e,
+                values: e.parameters.iter().map(|p| p.fit_lo.max(1e-3)).collect(),
+            };
+            let mut d = DamperEffects::default();
+            let mut p = PlantEffects::default();
+            let on_damper = s.apply_to_damper(&mut d);
+            let on_plant = s.apply_to_plant(&mut p);
+            assert_ne!(on_damper, on_plant, "{}", e.name);
+            assert_eq!(
+                on_damper,
+                e.node == crate::params::node::DAMPER,
+                "{}",
+                e.name
+            );
+            let names = if on_damper { d.names() } else { p.names() };
+            assert_eq!(names, vec![e.name], "{}", e.name);
+        }
+    }
+
+    #[test]
     fn fit_ranges_are_inside_the_validation_ranges() {
         for e in CATALOGUE {
             for p in e.parameters {

@@ -1,0 +1,97 @@
+"""`damp-by-wire diagnose` on bags it did not write itself: a bag written by the rosbags
+library (no metadata of our recorder, the period taken from the stamps) diagnoses as ours
+does, and a bag the real-time graph recorded (real DDS latency) shows a delay in the loop
+of the size the plant measured."""
+
+from __future__ import annotations
+
+import json
+import subprocess
+from pathlib import Path
+
+from helpers.bags import MSG_DIR, metadata
+from helpers.procs import BIN_DIR, ROOT
+
+CLI = BIN_DIR / "damp-by-wire"
+# The effects that put time into the loop, and their time parameter. A latency that jitters
+# from step to step acts as a delay smeared over its spread, which a first-order lag of
+# the same size fits as well as a pure delay: both count.
+TIMING_EFFECTS = {"command_delay": "delay_s", "coil_lag": "time_constant_s", "state_delay": "delay_s"}
+
+
+def cli(*args: str, timeout_s: float = 300.0) -> subprocess.CompletedProcess:
+    done = subprocess.run([str(CLI), *args], cwd=str(ROOT), capture_output=True, text=True,
+                          timeout=timeout_s, stdin=subprocess.DEVNULL)
+    assert done.returncode == 0, f"{args} failed ({done.returncode}):\n{done.stdout[-3000:]}\n{done.stderr[-3000:]}"
+    return done
+
+
+def diagnose_json(bag: Path) -> dict:
+    return json.loads(cli("diagnose", str(bag), "--json").stdout)
+
+
+def rewrite_with_rosbags(src: Path, dst: Path) -> int:
+    """Copies every message of `src` into a new rosbag2 MCAP bag written by rosbags, with
+    the message definitions of msgs/ registered from the .msg files (rosbags' own types
+    for /clock); returns the number of messages."""
+    from rosbags.highlevel import AnyReader
+    from rosbags.rosbag2 import StoragePlugin, Writer
+    from rosbags.typesys import Stores, get_types_from_msg, get_typestore
+
+    store = get_typestore(Stores.ROS2_JAZZY)
+    for msg in sorted(MSG_DIR.glob("*.msg")):
+        store.register(get_types_from_msg(msg.read_text(), f"suspension_msgs/msg/{msg.stem}"))
+    count = 0
+    with AnyReader([src], default_typestore=get_typestore(Stores.EMPTY)) as reader, \
+            Writer(dst, version=9, storage_plugin=StoragePlugin.MCAP) as writer:
+        out = {c.topic: writer.add_connection(c.topic, c.msgtype, typestore=store) for c in reader.connections}
+        for c, timestamp, raw in reader.messages():
+            writer.write(out[c.topic], timestamp, bytes(raw))
+            count += 1
+    return count
+
+
+def test_a_bag_written_by_rosbags_diagnoses_as_ours(tmp_path):
+    ours = tmp_path / "ours"
+    cli("make-measured", "--effect", "mount_compliance:stiffness_n_per_m=2e5", "--duration-s", "30",
+        "--seed", "4", "--out", str(ours))
+    theirs = tmp_path / "theirs"
+    n = rewrite_with_rosbags(ours, theirs)
+    assert n > 4 * 29_000, n
+    meta = metadata(theirs)
+    assert "control_period_s" not in json.dumps(meta.get("custom_data") or {}), meta.get("custom_data")
+    assert metadata(ours)["custom_data"], "our writer's metadata should carry the period"
+
+    a, b = diagnose_json(ours), diagnose_json(theirs)
+    print("ours:", a["verdict"], "\ntheirs:", b["verdict"])
+    assert a["verdict"]["status"] == "explained", a["verdict"]
+    assert b["verdict"] == a["verdict"]
+    assert b["located_block"] == a["located_block"] == "damper"
+    assert b["blocks"] == a["blocks"]
+    assert b["gap"]["indices"] == a["gap"]["indices"]
+    assert b["shrink"] == a["shrink"]
+
+
+def test_a_real_time_bag_shows_the_loop_latency_as_a_delay(launch, tmp_path):
+    bag = tmp_path / "realtime"
+    run = launch(["--mode", "realtime", "--duration-s", "20", "--record", str(bag)])
+    assert run.wait(120.0) == 0, run.diagnostics()
+    latency = json.loads((run.run_dir / "latency.json").read_text())
+    d = diagnose_json(bag)
+    print("latency.json:", latency)
+    print("verdict:", d["verdict"], "located:", d["located_block"])
+    # The first pass's candidates (a second pass, after an effect was kept, repeats names).
+    first: dict[str, dict] = {}
+    for c in d["candidates"]:
+        print("candidate", c["effect"], c["parameters"], c["holdout_nrmse_before"], c["holdout_nrmse_after"])
+        first.setdefault(c["effect"], c)
+    assert d["verdict"]["status"] != "none", "the real-time loop's latency went unseen"
+    timing = [c for name, c in first.items() if name in TIMING_EFFECTS]
+    assert timing, f"no timing effect was tried: {sorted(first)}"
+    best = min(first.values(), key=lambda c: c["holdout_nrmse_after"] / c["holdout_nrmse_before"])
+    assert best["effect"] in TIMING_EFFECTS, f"the best candidate is {best['effect']}, not a timing effect"
+    found = best["parameters"][TIMING_EFFECTS[best["effect"]]]
+    # The loop latency (car state -> command -> force at the plant) spans the controller's
+    # and the damper's hops; what the drive replay sees is the part after the command, so
+    # it may lie below the whole loop but must be of its size.
+    assert 0.3 * latency["median_s"] <= found <= 1.5 * latency["median_s"], (best, latency)
