@@ -24,7 +24,26 @@ use crate::runtime::{
 use dbw_msgs::convert::{damper_from_wire, road_from_wire, state_to_wire};
 
 fn live(key: &str) -> bool {
-    !is_run_constant(key)
+    // An effect sets up state at the start of the run (a delay line's memory, the static
+    // equilibrium of a payload): switching one mid-run has no defined meaning.
+    !is_run_constant(key) && !key.starts_with("effects.")
+}
+
+/// Refuses the plant effects the graph cannot run as the in-process model does.
+///
+/// `state_delay` delays every field of `car_state`; in process only the controller and
+/// the log see the late state, but in the graph the damper node strokes on `car_state`
+/// too, so it would stroke late: a different physical effect. (The acceleration effects
+/// touch no field the damper reads.)
+pub fn graph_refusal(p: &VehicleParams) -> Option<String> {
+    p.effects.state_delay.as_ref().map(|d| {
+        format!(
+            "quarter_car.effects.state_delay (delay_s {}) cannot run in the graph: the damper node \
+             strokes on car_state, so it would stroke late as well; run it with \
+             `damp-by-wire simulate` or `make-measured`",
+            d.delay_s
+        )
+    })
 }
 
 /// What the plant writes to `indices.json` at the end of a run.
@@ -42,6 +61,9 @@ pub struct RunResult {
 /// Runs the node.
 pub async fn run(args: Vec<String>) -> Result<()> {
     let (mut rt, cfg) = NodeRuntime::start::<VehicleParams>("quarter_car", args, live)?;
+    if let Some(why) = graph_refusal(&cfg.own) {
+        anyhow::bail!(why);
+    }
     let h = cfg.shared.control_period_s;
     let n = cfg.shared.steps();
     let clock = rt.publisher::<msg::Clock>("/clock", &clock_writer_qos())?;
@@ -281,4 +303,37 @@ fn report_latency(
         std::fs::write(&path, text).map_err(|source| NodeError::Io { path, source })?;
     }
     Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use dbw_physics::effects::{AccelBias, StateDelay};
+
+    fn defaults() -> VehicleParams {
+        let files = dbw_physics::params::default_param_files();
+        dbw_physics::runner::Scenario::load(&files, &[])
+            .expect("the project's parameters")
+            .vehicle
+    }
+
+    #[test]
+    fn the_graph_refuses_a_state_delay_and_runs_the_other_sensor_effects() {
+        let mut p = defaults();
+        assert_eq!(graph_refusal(&p), None);
+        p.effects.accel_bias = Some(AccelBias { bias_m_s2: 0.1 });
+        assert_eq!(graph_refusal(&p), None);
+        p.effects.state_delay = Some(StateDelay { delay_s: 0.004 });
+        let why = graph_refusal(&p).expect("refused");
+        assert!(
+            why.contains("state_delay") && why.contains("0.004"),
+            "{why}"
+        );
+    }
+
+    #[test]
+    fn effects_are_not_changed_live() {
+        assert!(!live("effects.payload.mass_kg"));
+        assert!(live("sprung_mass_kg"));
+    }
 }

@@ -350,11 +350,19 @@ pub fn diagnose_cmd(args: &DiagnoseArgs) -> Result<()> {
                 path.display()
             );
         } else {
+            let graph_ok = d.chosen.iter().all(|e| e.info.name != "state_delay");
             let header = vec![
                 format!("Effects found by `damp-by-wire diagnose {}`.", source),
                 format!("Verdict: {}.", d.verdict.reason),
-                "Read after the project's files: simulate --params FILE, sim.sh --params FILE."
-                    .to_string(),
+                if graph_ok {
+                    "Read after the project's files: simulate --params FILE, sim.sh --params FILE."
+                        .to_string()
+                } else {
+                    // The graph's damper strokes on car_state (docs/diagnosis.md, "Limits").
+                    "Read after the project's files: simulate --params FILE (not sim.sh: the \
+                     graph refuses state_delay)."
+                        .to_string()
+                },
             ];
             let body = report::params_file(&d.chosen, &d.chosen_standard_errors, &header);
             report::write_params_file(path, &body, &scenario_args.files())?;
@@ -689,7 +697,8 @@ fn bench_json(d: &dbw_diagnose::bench::BenchDiagnosis) -> serde_json::Value {
         "verdict": {
             "status": d.status,
             "reason": d.reason,
-            "effects": d.effects.iter().zip(&d.effect_standard_errors).map(|(e, se)| serde_json::json!({
+            // As the car's verdict: effects are named only when they explain the gap.
+            "effects": d.effects.iter().zip(&d.effect_standard_errors).filter(|_| d.status == "explained").map(|(e, se)| serde_json::json!({
                 "effect": e.info.name,
                 "block": e.info.block,
                 "parameters": e.info.parameters.iter().zip(&e.values).map(|(p, v)| (p.name.to_string(), serde_json::json!(v))).collect::<serde_json::Map<_, _>>(),

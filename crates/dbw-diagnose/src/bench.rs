@@ -113,7 +113,8 @@ pub struct BenchDiagnosis {
     pub pattern: Vec<String>,
     /// Every candidate tried.
     pub candidates: Vec<BenchCandidate>,
-    /// `none`, `explained`, `partly explained` or `unexplained`.
+    /// `none`, `explained` or `unexplained` (as the car's verdict; effects kept that lower
+    /// the residual without closing it leave it `unexplained`, named in the reason).
     pub status: &'static str,
     /// Why.
     pub reason: String,
@@ -204,7 +205,8 @@ fn model_with(
 }
 
 fn median(mut v: Vec<f64>) -> f64 {
-    v.retain(|x| x.is_finite());
+    // Infinities (diverged tests) count; NaNs carry no order.
+    v.retain(|x| !x.is_nan());
     if v.is_empty() {
         return f64::NAN;
     }
@@ -266,7 +268,14 @@ fn worst_median(m: &[TestMetrics]) -> (f64, f64) {
     let v: Vec<f64> = m
         .iter()
         .filter(|t| t.set == Side::Validate)
-        .map(|t| t.nrmse)
+        // A test whose simulation diverged counts as infinitely bad, not as absent.
+        .map(|t| {
+            if t.nrmse.is_finite() {
+                t.nrmse
+            } else {
+                f64::INFINITY
+            }
+        })
         .collect();
     (v.iter().copied().fold(0.0, f64::max), median(v))
 }
@@ -513,7 +522,7 @@ pub fn diagnose_bench(opts: &BenchOptions) -> Result<BenchDiagnosis, IdentError>
         )
     } else {
         (
-            "partly explained",
+            "unexplained",
             format!(
                 "{} lower the validation residual (worst NRMSE {:.3} to {:.3}, median {:.3} to {:.3}), but {} of {} validation tests stay above their noise floor",
                 effects
