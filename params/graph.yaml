@@ -8,7 +8,8 @@
       mode: lockstep
       # How long a node waits at start for the readers and writers it needs [s].
       start_timeout_s: 30.0
-      # Lockstep: how long a node waits for one step's input before it fails [s].
+      # Lockstep: how long a node waits for one step's input before it fails [s]; for step 0,
+      # which ends the start, start_timeout_s.
       step_timeout_s: 10.0
       # After its last step a node stays up until SIGTERM or this long [s], so that readers
       # still catching up (probes, recorders) can have its last messages repaired.

@@ -81,11 +81,13 @@ def test_stalled_clock_reader_does_not_stop_the_plant(ros, launch, clock_listene
     its acknowledgements."""
     from suspension_msgs.msg import CarState
 
+    run = launch(["--duration-s", "60"])
+    # The rclpy participants join a running graph (see Launch.wait_graph_matched).
+    assert run.wait_graph_matched(), "the graph did not come together:\n" + run.diagnostics()
     probe = ros.node("stall_probe")
     rec = Recorder(probe)
     rec.subscribe("/car_state", CarState)
     ros.start_spinning()
-    run = launch(["--duration-s", "60"])
     listener = clock_listener()
     line = read_line(listener, 20.0)
     assert line.startswith("ready "), f"clock listener: {line!r}\n" + run.diagnostics()

@@ -45,7 +45,7 @@ pub async fn run(args: Vec<String>) -> Result<()> {
                     &states,
                     k,
                     |m| m.step,
-                    cfg.graph.step_timeout_s,
+                    cfg.graph.input_timeout_s(k),
                     &mut shutdown,
                 )
                 .await

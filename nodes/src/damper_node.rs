@@ -42,11 +42,11 @@ pub async fn run(args: Vec<String>) -> Result<()> {
     rt.wait_for_readers(&out, cfg.graph.readers(1), t).await?;
     rt.wait_for_writers(&states, 1, t).await?;
     rt.wait_for_writers(&commands, 1, t).await?;
-    let timeout = cfg.graph.step_timeout_s;
     let mut warned = false;
     match cfg.graph.mode {
         Mode::Lockstep => {
             for k in 0..n {
+                let timeout = cfg.graph.input_timeout_s(k);
                 let state = match expect_step(&states, k, |m| m.step, timeout, &mut shutdown).await
                 {
                     Ok(m) => m,

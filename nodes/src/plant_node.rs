@@ -93,7 +93,6 @@ pub async fn run(args: Vec<String>) -> Result<()> {
     rt.wait_for_writers(&dampers, 1, t).await?;
     rt.log(LogLevel::Info, "graph matched; step 0");
     let started = std::time::Instant::now();
-    let timeout = cfg.graph.step_timeout_s;
     let mut plant: Option<QuarterCar> = None;
     let mut acc = IndexAccumulator::new(cfg.shared.settle_time_s);
     match cfg.graph.mode {
@@ -102,6 +101,7 @@ pub async fn run(args: Vec<String>) -> Result<()> {
             // published one tick per step, and it says so in its log.
             let mut clock_published = 0u64;
             for k in 0..n {
+                let timeout = cfg.graph.input_timeout_s(k);
                 let stamp = msg::Time::from_seconds(k as f64 * h);
                 let road_msg =
                     match expect_step(&roads, k, |m| m.step, timeout, &mut shutdown).await {

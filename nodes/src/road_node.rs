@@ -58,17 +58,20 @@ pub async fn run(args: Vec<String>) -> Result<()> {
                 Ok(())
             };
             publish_until(lead, &mut published)?;
+            let mut ticked = false;
             while published < n {
                 tokio::select! {
                     m = clock.next() => {
+                        ticked = true;
                         let step = (m?.clock.as_seconds() / h).round() as u64;
                         publish_until(step + 1 + lead, &mut published)?;
                     }
                     _ = shutdown.recv() => {
                         return Err(crate::runtime::NodeError::StoppedMidRun { step: published, steps: n }.into());
                     }
-                    _ = tokio::time::sleep(std::time::Duration::from_secs_f64(cfg.graph.step_timeout_s)) => {
-                        anyhow::bail!("no /clock for {} s after {published} road samples", cfg.graph.step_timeout_s);
+                    // Until the first tick the graph is still starting (see input_timeout_s).
+                    _ = tokio::time::sleep(std::time::Duration::from_secs_f64(cfg.graph.input_timeout_s(u64::from(ticked)))) => {
+                        anyhow::bail!("no /clock for {} s after {published} road samples", cfg.graph.input_timeout_s(u64::from(ticked)));
                     }
                 }
             }

@@ -43,7 +43,8 @@ pub struct GraphParams {
     pub mode: Mode,
     /// How long a node waits at start for the readers and writers it needs [s].
     pub start_timeout_s: f64,
-    /// In lockstep, how long a node waits for one input before it gives up [s].
+    /// In lockstep, how long a node waits for one input before it gives up [s] (for step
+    /// 0, see [`GraphParams::input_timeout_s`]).
     pub step_timeout_s: f64,
     /// After its last step a node stays up, so that late readers get its last messages,
     /// until SIGTERM or this long [s].
@@ -71,6 +72,18 @@ impl GraphParams {
     /// observers.
     pub fn readers(&self, graph_readers: usize) -> usize {
         graph_readers + self.observers as usize
+    }
+
+    /// How long a node waits for step `k`'s input in lockstep [s]: `start_timeout_s` for
+    /// step 0, which ends the graph's start (a node may still be discovering a peer that
+    /// already discovered it: one-sided matches were seen to take over 10 s while other
+    /// participants started), `step_timeout_s` after it.
+    pub fn input_timeout_s(&self, k: u64) -> f64 {
+        if k == 0 {
+            self.start_timeout_s.max(self.step_timeout_s)
+        } else {
+            self.step_timeout_s
+        }
     }
 }
 
@@ -817,5 +830,31 @@ where
             eprintln!("[FATAL] [{program}]: {e:#}");
             std::process::ExitCode::FAILURE
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn step_zero_waits_as_long_as_the_start_and_later_steps_the_step_timeout() {
+        let mut g = GraphParams {
+            mode: Mode::Lockstep,
+            start_timeout_s: 30.0,
+            step_timeout_s: 10.0,
+            linger_s: 1.0,
+            observers: 0,
+            clock_readers: 1,
+            state_readers: 2,
+            road_lead_steps: 100,
+            result_dir: String::new(),
+        };
+        assert_eq!(g.input_timeout_s(0), 30.0);
+        assert_eq!(g.input_timeout_s(1), 10.0);
+        assert_eq!(g.input_timeout_s(59_999), 10.0);
+        // A start timeout shorter than a step's never shortens step 0.
+        g.start_timeout_s = 2.0;
+        assert_eq!(g.input_timeout_s(0), 10.0);
     }
 }
