@@ -303,10 +303,15 @@ fn a_data_set_converted_to_the_generic_format_diagnoses_as_the_original() {
     assert!(said.contains("wrote 14 tests"), "{said}");
     assert!(generic.join("tests.yaml").exists());
 
+    // README's rule: tests picked by file name, the rest validates.
     let common = [
         "diagnose-bench",
         "--model",
         "fd",
+        "--train",
+        "name=dataset-3__0.5Hz30lbtension1amplitude|dataset-3__1Hz30lbtension1amplitude",
+        "--validate",
+        "rest",
         "--effects",
         "seal_friction",
         "--max-effects",
@@ -346,7 +351,22 @@ fn a_data_set_converted_to_the_generic_format_diagnoses_as_the_original() {
     };
     let (a, b) = (nominal(&original), nominal(&converted));
     assert!(a.len() >= 10, "{a:?}");
-    assert!(a.iter().any(|t| t.1 == "validate"), "{a:?}");
+    let training: Vec<&str> = a
+        .iter()
+        .filter(|t| t.1 == "train")
+        .map(|t| t.0.as_str())
+        .collect();
+    assert_eq!(
+        training,
+        [
+            "dataset-3__0.5Hz30lbtension1amplitude",
+            "dataset-3__1Hz30lbtension1amplitude"
+        ]
+    );
+    assert!(
+        a.iter().filter(|t| t.1 == "validate").count() >= 10,
+        "{a:?}"
+    );
     assert_eq!(a, b, "the generic copy fits differently from the original");
     assert_eq!(original["verdict"], converted["verdict"]);
     let candidate = &converted["candidates"][0];
