@@ -1,4 +1,5 @@
-"""`damp-by-wire diagnose` on bags it did not write itself: a bag written by the rosbags
+"""`damp-by-wire diagnose` on bags it did not write itself: the lockstep graph's own bag
+shows no gap; a bag written by the rosbags
 library (no metadata of our recorder, the period taken from the stamps) diagnoses as ours
 does, and a bag the real-time graph recorded (real DDS latency) shows a delay in the loop
 of the size the plant measured."""
@@ -95,3 +96,17 @@ def test_a_real_time_bag_shows_the_loop_latency_as_a_delay(launch, tmp_path):
     # and the damper's hops; what the drive replay sees is the part after the command, so
     # it may lie below the whole loop but must be of its size.
     assert 0.3 * latency["median_s"] <= found <= 1.5 * latency["median_s"], (best, latency)
+
+
+def test_a_lockstep_graph_bag_has_no_gap(launch, tmp_path):
+    """The lockstep graph computes what the model computes: its bag, diagnosed against the
+    same parameters, shows no gap in any block (no false alarm on noiseless data)."""
+    bag = tmp_path / "lockstep"
+    run = launch(["--duration-s", "20", "--record", str(bag)])
+    assert run.wait(180.0) == 0, run.diagnostics()
+    d = diagnose_json(bag)
+    print("verdict:", d["verdict"], [(b["block"], b["nrmse"], b["significant"]) for b in d["blocks"]])
+    assert d["verdict"]["status"] == "none", d["verdict"]
+    assert d["located_block"] is None
+    assert {b["block"] for b in d["blocks"]} >= {"controller", "drive", "damper", "plant"}
+    assert not any(b["significant"] for b in d["blocks"]), d["blocks"]
