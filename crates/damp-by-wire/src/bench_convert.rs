@@ -7,7 +7,7 @@ use std::path::PathBuf;
 
 use anyhow::{Context, Result, bail};
 use clap::Args;
-use dbw_ident::data::{Family, Test};
+use dbw_ident::data::Test;
 use dbw_ident::generic;
 use dbw_ident::rules::Filter;
 
@@ -36,11 +36,7 @@ pub struct BenchConvertArgs {
 
 /// `bench-convert`: load, select, write, and say what was written and what was not.
 pub fn run(args: &BenchConvertArgs) -> Result<()> {
-    let family = match args.model.to_ascii_lowercase().as_str() {
-        "mrd" => Family::Mrd,
-        "fd" => Family::Fd,
-        other => bail!("--model `{other}`: expected mrd or fd"),
-    };
+    let family = crate::identify::family_of(&args.model)?;
     let data = args
         .data
         .clone()

@@ -601,12 +601,7 @@ pub struct DiagnoseBenchArgs {
 /// `diagnose-bench`.
 pub fn diagnose_bench_cmd(args: &DiagnoseBenchArgs) -> Result<()> {
     use dbw_diagnose::bench::{BenchOptions, diagnose_bench};
-    use dbw_ident::data::Family;
-    let family = match args.model.as_str() {
-        "mrd" => Family::Mrd,
-        "fd" => Family::Fd,
-        other => bail!("--model `{other}`: expected mrd or fd"),
-    };
+    let family = crate::identify::family_of(&args.model)?;
     let allowed = effects_of(&args.effects, true)?;
     let data = args
         .data
@@ -736,18 +731,6 @@ fn bench_text(d: &dbw_diagnose::bench::BenchDiagnosis) -> String {
         "effect", "round", "val worst", "val med", "val cost"
     );
     for c in &d.candidates {
-        let p: Vec<String> = c
-            .parameters
-            .iter()
-            .map(|(k, v)| {
-                let se = c
-                    .standard_errors
-                    .get(k)
-                    .and_then(serde_json::Value::as_f64)
-                    .map_or(String::new(), |e| format!(" ± {e:.2e}"));
-                format!("{k} = {:.4e}{se}", v.as_f64().unwrap_or(f64::NAN))
-            })
-            .collect();
         let _ = writeln!(
             s,
             "  {:<22} {:>5} {:>9.4} {:>9.4} {:>4.3}->{:<5.3}  {}{}",
@@ -757,7 +740,7 @@ fn bench_text(d: &dbw_diagnose::bench::BenchDiagnosis) -> String {
             c.validation_nrmse_median,
             c.validation_cost.0,
             c.validation_cost.1,
-            p.join(", "),
+            dbw_diagnose::report::parameter_list(&c.parameters, &c.standard_errors),
             if c.on_bound { " (on a bound)" } else { "" }
         );
     }

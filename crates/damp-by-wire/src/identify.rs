@@ -125,13 +125,18 @@ fn print_report(r: &Identification) {
     }
 }
 
+/// The damper family of a `--model` flag (identify, diagnose-bench, bench-convert).
+pub fn family_of(model: &str) -> Result<Family> {
+    match model.to_ascii_lowercase().as_str() {
+        "mrd" => Ok(Family::Mrd),
+        "fd" => Ok(Family::Fd),
+        other => bail!("--model `{other}`: expected mrd or fd"),
+    }
+}
+
 /// `identify`: run and print.
 pub fn run(args: &IdentifyArgs) -> Result<()> {
-    let family = match args.model.to_ascii_lowercase().as_str() {
-        "mrd" => Family::Mrd,
-        "fd" => Family::Fd,
-        other => bail!("--model `{other}`: expected mrd or fd"),
-    };
+    let family = family_of(&args.model)?;
     if args.list_rules {
         for p in rules::presets(family) {
             println!(

@@ -1,37 +1,17 @@
 //! End-to-end tests of the `damp-by-wire` binary: the simulate, characteristics and
 //! coupling commands, their output formats, and their refusal of bad input.
 
-use std::path::{Path, PathBuf};
+use std::path::Path;
 use std::process::{Command, Output};
 
 use serde_json::Value;
 
+mod common;
+use common::TempDir;
+
 // ---------------------------------------------------------------------------------------
 // Helpers
 // ---------------------------------------------------------------------------------------
-
-/// A temporary directory, unique per process and test, removed when dropped (also when
-/// the test panics).
-struct TempDir(PathBuf);
-
-impl TempDir {
-    fn new(test: &str) -> Self {
-        let dir = std::env::temp_dir().join(format!("dbw-cli-{}-{}", std::process::id(), test));
-        let _ = std::fs::remove_dir_all(&dir);
-        std::fs::create_dir_all(&dir).expect("create the temporary directory");
-        TempDir(dir)
-    }
-
-    fn path(&self) -> &Path {
-        &self.0
-    }
-}
-
-impl Drop for TempDir {
-    fn drop(&mut self) {
-        let _ = std::fs::remove_dir_all(&self.0);
-    }
-}
 
 /// The binary, reading the project's own parameter files (not whatever `DBW_PARAMS_DIR`
 /// the environment may point at).

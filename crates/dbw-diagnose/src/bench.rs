@@ -204,21 +204,6 @@ fn model_with(
     }
 }
 
-fn median(mut v: Vec<f64>) -> f64 {
-    // Infinities (diverged tests) count; NaNs carry no order.
-    v.retain(|x| !x.is_nan());
-    if v.is_empty() {
-        return f64::NAN;
-    }
-    v.sort_by(f64::total_cmp);
-    let n = v.len();
-    if n % 2 == 1 {
-        v[n / 2]
-    } else {
-        0.5 * (v[n / 2 - 1] + v[n / 2])
-    }
-}
-
 struct Judged {
     metrics: Vec<TestMetrics>,
     forces: Vec<Vec<f64>>,
@@ -265,19 +250,8 @@ fn validation_cost(m: &[TestMetrics]) -> f64 {
 }
 
 fn worst_median(m: &[TestMetrics]) -> (f64, f64) {
-    let v: Vec<f64> = m
-        .iter()
-        .filter(|t| t.set == Side::Validate)
-        // A test whose simulation diverged counts as infinitely bad, not as absent.
-        .map(|t| {
-            if t.nrmse.is_finite() {
-                t.nrmse
-            } else {
-                f64::INFINITY
-            }
-        })
-        .collect();
-    (v.iter().copied().fold(0.0, f64::max), median(v))
+    dbw_ident::metrics::summarise(m, Side::Validate)
+        .map_or((0.0, f64::NAN), |s| (s.worst_nrmse, s.median_nrmse))
 }
 
 /// The floor of each test's force as an NRMSE: the white noise of the residual and the
@@ -326,16 +300,7 @@ pub fn diagnose_bench(opts: &BenchOptions) -> Result<BenchDiagnosis, IdentError>
     let template = damper_template(&opts.param_files)?;
     let mut notes = Vec::new();
     let nominal_model = model_with(opts.family, &train, &template, &[]);
-    for t in &all {
-        if !nominal_model.as_dyn().accepts(t) {
-            return Err(IdentError::Fit(format!(
-                "the {} model cannot be driven from test {} ({})",
-                nominal_model.as_dyn().name(),
-                t.name,
-                t.conditions()
-            )));
-        }
-    }
+    dbw_ident::fit::check_accepted(nominal_model.as_dyn(), &all)?;
     let nominal = fit(nominal_model.as_dyn(), &train, &opts.fit)?;
     let before = judge(
         nominal_model.as_dyn(),

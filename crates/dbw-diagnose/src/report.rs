@@ -177,18 +177,6 @@ pub fn text(d: &Diagnosis, source: &str) -> String {
             "effect", "block", "before", "after", "removes"
         );
         for c in &d.candidates {
-            let params: Vec<String> = c
-                .parameters
-                .iter()
-                .map(|(k, v)| {
-                    let se = c
-                        .standard_errors
-                        .get(k)
-                        .and_then(Value::as_f64)
-                        .map_or(String::new(), |e| format!(" ± {e:.3e}"));
-                    format!("{k} = {:.4e}{se}", v.as_f64().unwrap_or(f64::NAN))
-                })
-                .collect();
             let _ = writeln!(
                 s,
                 "  {:<22} {:<8} {:>9.4} {:>9.4} {:>8.0}%  {}{}",
@@ -197,7 +185,7 @@ pub fn text(d: &Diagnosis, source: &str) -> String {
                 c.holdout_nrmse_before,
                 c.holdout_nrmse_after,
                 100.0 * c.explained_fraction,
-                params.join(", "),
+                parameter_list(&c.parameters, &c.standard_errors),
                 if c.on_bound { " (on a bound)" } else { "" }
             );
         }
@@ -207,19 +195,13 @@ pub fn text(d: &Diagnosis, source: &str) -> String {
         let _ = writeln!(s, "  the gap lies in the {b}");
     }
     for e in &d.verdict.effects {
-        let params: Vec<String> = e
-            .parameters
-            .iter()
-            .map(|(k, v)| {
-                let se = e
-                    .standard_errors
-                    .get(k)
-                    .and_then(Value::as_f64)
-                    .map_or(String::new(), |x| format!(" ± {x:.3e}"));
-                format!("{k} = {:.5e}{se}", v.as_f64().unwrap_or(f64::NAN))
-            })
-            .collect();
-        let _ = writeln!(s, "  {} ({}): {}", e.effect, e.block, params.join(", "));
+        let _ = writeln!(
+            s,
+            "  {} ({}): {}",
+            e.effect,
+            e.block,
+            parameter_list(&e.parameters, &e.standard_errors)
+        );
     }
     if d.corrected.is_some() {
         let _ = writeln!(
@@ -498,4 +480,23 @@ pub fn write_dir(
         std::fs::rename(&tmp, dir).map_err(io(dir))?;
     }
     Ok(names.into_iter().map(|n| dir.join(n)).collect())
+}
+
+/// `name = value ± standard error, ...` of an effect's parameters (the error left out where
+/// there is none), as the text reports print them.
+pub fn parameter_list(
+    values: &serde_json::Map<String, Value>,
+    standard_errors: &serde_json::Map<String, Value>,
+) -> String {
+    values
+        .iter()
+        .map(|(k, v)| {
+            let se = standard_errors
+                .get(k)
+                .and_then(Value::as_f64)
+                .map_or(String::new(), |e| format!(" ± {e:.3e}"));
+            format!("{k} = {:.5e}{se}", v.as_f64().unwrap_or(f64::NAN))
+        })
+        .collect::<Vec<_>>()
+        .join(", ")
 }

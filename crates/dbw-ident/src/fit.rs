@@ -101,19 +101,26 @@ pub struct Objective<'a> {
     windows: Vec<Window>,
 }
 
+/// Fails, naming the first test `model` cannot be driven from (a test it cannot run would
+/// otherwise be scored on a force of NaN).
+pub fn check_accepted(model: &dyn ForceModel, tests: &[&Test]) -> Result<()> {
+    match tests.iter().find(|t| !model.accepts(t)) {
+        None => Ok(()),
+        Some(t) => Err(IdentError::Fit(format!(
+            "the {} model cannot be driven from test {} ({})",
+            model.name(),
+            t.name,
+            t.conditions()
+        ))),
+    }
+}
+
 impl<'a> Objective<'a> {
     /// The objective over `tests` (each must be accepted by the model and long enough).
     pub fn new(model: &'a dyn ForceModel, tests: &[&'a Test], fit_cycles: f64) -> Result<Self> {
+        check_accepted(model, tests)?;
         let mut windows = Vec::new();
         for t in tests {
-            if !model.accepts(t) {
-                return Err(IdentError::Fit(format!(
-                    "the {} model cannot be driven from test {} ({})",
-                    model.name(),
-                    t.name,
-                    t.conditions()
-                )));
-            }
             windows.push(window(t, fit_cycles).ok_or_else(|| {
                 IdentError::Fit(format!("test {} has no samples after its warm-up", t.name))
             })?);

@@ -221,20 +221,10 @@ pub fn identify(opts: &Options) -> Result<Identification> {
     let validate: Vec<&Test> = split.validate.iter().map(|&i| &tests[i]).collect();
     let template = damper_template(&opts.base_param_files)?;
     let model = model_for(opts.family, &train, &template);
-    // Every test must drive the model, the validation tests too: a test the model cannot
-    // run would otherwise be scored on a force of NaN.
-    for t in train.iter().chain(&validate) {
-        if !model.accepts(t) {
-            return Err(IdentError::Fit(format!(
-                "the {} model cannot be driven from test {} ({})",
-                model.name(),
-                t.name,
-                t.conditions()
-            )));
-        }
-    }
-    let result = fit::fit(model.as_ref(), &train, &opts.fit)?;
+    // Every test must drive the model, the validation tests too.
     let all: Vec<&Test> = train.iter().chain(&validate).copied().collect();
+    fit::check_accepted(model.as_ref(), &all)?;
+    let result = fit::fit(model.as_ref(), &train, &opts.fit)?;
     let forces = fit::simulate_all(model.as_ref(), &result.params, &all, opts.fit.threads);
     let metrics: Vec<TestMetrics> = all
         .iter()

@@ -129,17 +129,25 @@ pub fn summarise(metrics: &[TestMetrics], side: Side) -> Option<Summary> {
     if on.is_empty() {
         return None;
     }
-    on.sort_by(|a, b| a.nrmse.total_cmp(&b.nrmse));
+    // A test whose simulation diverged (NaN) counts as infinitely bad, not as absent.
+    let score = |m: &TestMetrics| {
+        if m.nrmse.is_nan() {
+            f64::INFINITY
+        } else {
+            m.nrmse
+        }
+    };
+    on.sort_by(|a, b| score(a).total_cmp(&score(b)));
     let n = on.len();
     let median = if n % 2 == 1 {
-        on[n / 2].nrmse
+        score(on[n / 2])
     } else {
-        0.5 * (on[n / 2 - 1].nrmse + on[n / 2].nrmse)
+        0.5 * (score(on[n / 2 - 1]) + score(on[n / 2]))
     };
     let worst = on[n - 1];
     Some(Summary {
         tests: n,
-        worst_nrmse: worst.nrmse,
+        worst_nrmse: score(worst),
         worst_test: worst.name.clone(),
         median_nrmse: median,
     })
@@ -260,4 +268,56 @@ pub fn residual_pattern(tests: &[&Test], metrics: &[TestMetrics]) -> Vec<String>
         ));
     }
     lines
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn on(name: &str, set: Side, nrmse: f64) -> TestMetrics {
+        TestMetrics {
+            name: name.into(),
+            set,
+            conditions: String::new(),
+            nrmse,
+            peak_force_error: 0.0,
+            energy_measured_j: 0.0,
+            energy_model_j: 0.0,
+            energy_ratio: 1.0,
+            nrmse_low_velocity: 0.0,
+            nrmse_mid_velocity: 0.0,
+            nrmse_high_velocity: 0.0,
+            samples: 100,
+            warmup_s: 0.0,
+        }
+    }
+
+    #[test]
+    fn worst_and_median_of_one_side() {
+        let m = [
+            on("a", Side::Validate, 0.3),
+            on("b", Side::Train, 0.9),
+            on("c", Side::Validate, 0.1),
+            on("d", Side::Validate, 0.2),
+        ];
+        let s = summarise(&m, Side::Validate).expect("three validation tests");
+        assert_eq!((s.tests, s.worst_test.as_str()), (3, "a"));
+        assert_eq!((s.worst_nrmse, s.median_nrmse), (0.3, 0.2));
+        assert!(summarise(&m[1..2], Side::Validate).is_none());
+    }
+
+    /// Regression: a diverged validation test (NaN) read as a worst of 0.0000 and a NaN
+    /// median in the bench diagnosis; it is the worst, infinitely bad.
+    #[test]
+    fn a_diverged_test_is_the_worst() {
+        let m = [
+            on("a", Side::Validate, 0.3),
+            on("x", Side::Validate, f64::NAN),
+            on("c", Side::Validate, 0.1),
+        ];
+        let s = summarise(&m, Side::Validate).expect("tests");
+        assert_eq!(s.worst_test, "x");
+        assert_eq!(s.worst_nrmse, f64::INFINITY);
+        assert_eq!(s.median_nrmse, 0.3);
+    }
 }
