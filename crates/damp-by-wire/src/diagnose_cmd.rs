@@ -723,19 +723,21 @@ fn bench_text(d: &dbw_diagnose::bench::BenchDiagnosis) -> String {
     }
     let _ = writeln!(
         s,
-        "\ncandidates, fitted jointly with the nominal parameters on the training tests:"
+        "\ncandidates, fitted jointly with the nominal parameters on the training tests\n(fit \"screen\": cut short after {} iterations, as it did not lower the validation cost):",
+        dbw_diagnose::bench::SCREEN_LM_ITERATIONS
     );
     let _ = writeln!(
         s,
-        "  {:<22} {:>5} {:>9} {:>9} {:>10}  parameters",
-        "effect", "round", "val worst", "val med", "val cost"
+        "  {:<22} {:>5} {:>6} {:>9} {:>9} {:>12}  parameters",
+        "effect", "round", "fit", "val worst", "val med", "val cost"
     );
     for c in &d.candidates {
         let _ = writeln!(
             s,
-            "  {:<22} {:>5} {:>9.4} {:>9.4} {:>4.3}->{:<5.3}  {}{}",
+            "  {:<22} {:>5} {:>6} {:>9.4} {:>9.4} {:>5.3}->{:<6.3}  {}{}",
             c.effect,
             c.round,
+            if c.joint_fit { "full" } else { "screen" },
             c.validation_nrmse_worst,
             c.validation_nrmse_median,
             c.validation_cost.0,

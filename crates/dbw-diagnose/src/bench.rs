@@ -1,7 +1,9 @@
 //! The damper's own sim-to-real gap on bench tests: the paper's model fitted on training
 //! tests (as `identify` does), then every effect of the bench library fitted jointly with
 //! the nominal parameters and judged on the validation tests the fit never saw; the best
-//! kept only with a clear margin, then the rest diagnosed again.
+//! kept only with a clear margin, then the rest diagnosed again. Each candidate's joint fit
+//! is screened first (cut short after [`SCREEN_LM_ITERATIONS`]) and carried on only when
+//! the screen lowers the validation cost.
 //!
 //! The effects are the library's ([`dbw_physics::effects`]), run by the one damper model
 //! through [`dbw_ident::mrd::MrdIdent`] and [`dbw_ident::fd::FdIdent`]. Drive effects need
@@ -27,6 +29,9 @@ use crate::noise::noise_sigma;
 /// The least relative drop of the validation cost (Σ NRMSE² over the validation tests) an
 /// effect must bring, after its penalty, to be kept.
 pub const CLEAR_MARGIN: f64 = 0.1;
+
+/// Levenberg-Marquardt iterations of a candidate's screen (of the 20 of its whole fit).
+pub const SCREEN_LM_ITERATIONS: usize = 5;
 
 /// The model tolerance on a bench, as a fraction of each test's force spread (as
 /// [`crate::floor::MODEL_TOLERANCE`] on a car).
@@ -92,6 +97,9 @@ pub struct BenchCandidate {
     pub on_bound: bool,
     /// The round of the search.
     pub round: usize,
+    /// Whether its fit was carried on to convergence (false: its screen, the joint fit cut
+    /// short, did not lower the validation cost, and that screen is its fit).
+    pub joint_fit: bool,
     /// Wall time of its fit [s].
     pub wall_s: f64,
 }
@@ -349,16 +357,58 @@ pub fn diagnose_bench(opts: &BenchOptions) -> Result<BenchDiagnosis, IdentError>
                 start.push(s.from_unit(0.5));
             }
             let grid: Vec<usize> = (first_new..specs.len()).collect();
-            let Ok(result) = fit_from(model.as_dyn(), &train, &start, &grid, &fit_cfg) else {
+            // First a screen: the joint fit cut short (its grid and a few iterations).
+            // Only an effect that lowers the validation cost there, after its penalty, has
+            // the fit carried on to convergence; the screen of the others is their fit.
+            // (Holding the nominal parameters in the screen was tried and misses effects
+            // that the nominal fit had half absorbed: a series bush, seal friction.)
+            let screen_cfg = FitConfig {
+                lm_iterations: SCREEN_LM_ITERATIONS.min(fit_cfg.lm_iterations),
+                ..fit_cfg
+            };
+            let Ok(screen) = fit_from(model.as_dyn(), &train, &start, &grid, &screen_cfg) else {
                 continue;
             };
-            let judged = judge(
+            let screen_judged = judge(
                 model.as_dyn(),
-                &result.params,
+                &screen.params,
                 &all,
                 train.len(),
                 opts.fit.threads,
             );
+            let n_val: usize = validate.iter().map(|t| t.len()).sum();
+            let penalty_for = |r: &FitResult| {
+                let n_eff = (n_val as f64 / r.autocorrelation_samples.max(1.0)).max(1.0);
+                (2.0 * e.parameters.len() as f64 / n_eff).exp()
+            };
+            let screened_cost = validation_cost(&screen_judged.metrics);
+            let promising = screened_cost * penalty_for(&screen) < base_cost;
+            let joint = if promising {
+                // On from the screen's optimum, so no grid again.
+                let rest = FitConfig {
+                    lm_iterations: fit_cfg
+                        .lm_iterations
+                        .saturating_sub(screen_cfg.lm_iterations),
+                    ..fit_cfg
+                };
+                fit_from(model.as_dyn(), &train, &screen.params, &[], &rest).ok()
+            } else {
+                None
+            };
+            let joint_fitted = joint.is_some();
+            let (result, judged) = match joint {
+                Some(joint) => {
+                    let j = judge(
+                        model.as_dyn(),
+                        &joint.params,
+                        &all,
+                        train.len(),
+                        opts.fit.threads,
+                    );
+                    (joint, j)
+                }
+                None => (screen, screen_judged),
+            };
             let cost = validation_cost(&judged.metrics);
             let (worst, med) = worst_median(&judged.metrics);
             let new_specs = &specs[first_new..];
@@ -379,9 +429,7 @@ pub fn diagnose_bench(opts: &BenchOptions) -> Result<BenchDiagnosis, IdentError>
                 .iter()
                 .map(|est| est.standard_error)
                 .collect();
-            let n_val: usize = validate.iter().map(|t| t.len()).sum();
-            let n_eff = (n_val as f64 / result.autocorrelation_samples.max(1.0)).max(1.0);
-            let penalty = (2.0 * e.parameters.len() as f64 / n_eff).exp();
+            let penalty = penalty_for(&result);
             candidates.push(BenchCandidate {
                 effect: e.name,
                 block: e.block,
@@ -397,6 +445,7 @@ pub fn diagnose_bench(opts: &BenchOptions) -> Result<BenchDiagnosis, IdentError>
                 validation_cost: (base_cost, cost),
                 on_bound,
                 round,
+                joint_fit: joint_fitted,
                 wall_s: t0.elapsed().as_secs_f64(),
             });
             let penalised = cost * penalty;

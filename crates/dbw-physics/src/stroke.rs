@@ -18,9 +18,13 @@ use crate::signals::{CommandKind, DamperCommand};
 /// n·A on a loading branch and n·(γ − β) just after a reversal, which for β < 0 is several
 /// times more. Each sample interval is cut into sub-steps of stroke at most
 /// `MAX_STEP_STIFFNESS / bound`, taken with the signs at both ends of the interval (so that
-/// a reversal inside it counts): h·|λ| ≤ 0.2 and z moves by at most 0.2 per sub-step, far
-/// inside RK4's stability limit (2.78), with a local error of order (h·λ)^5/120 < 3e-6 of z.
-pub const MAX_STEP_STIFFNESS: f64 = 0.2;
+/// a reversal inside it counts): h·|λ| ≤ 0.4 and z moves by at most 0.4 per sub-step, well
+/// inside RK4's stability limit (2.78), with a local error of order (h·λ)^5/120 < 1e-4 of z
+/// that the contracting law does not accumulate: on the measured MR and friction damper
+/// strokes a four times finer sub-step changes the force trace by less than a thousandth
+/// of its r.m.s. (dbw-ident's model tests). It was 0.2, which doubled the cost of every
+/// fit for no change in any reported NRMSE at four decimals beyond 1e-4.
+pub const MAX_STEP_STIFFNESS: f64 = 0.4;
 
 /// At most this many sub-steps per sample interval (a guard against a degenerate shape).
 pub const MAX_SUBSTEPS: u32 = 4000;
