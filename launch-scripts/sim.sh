@@ -8,7 +8,7 @@
 #
 # Usage: launch-scripts/sim.sh [options]
 #   --damper passive|mrd|fd        --controller passive|vsc|fuzzy
-#   --road A|B|good|poor|sine      --speed-kmh V       --duration-s T      --seed S
+#   --road A|B|good|poor|sine|iso8608:A..H   --speed-kmh V   --duration-s T   --seed S
 #   --params FILE (repeatable; read after the project's files)
 #   --set NODE.KEY:=VALUE (repeatable; NODE is a node name, or simulation / graph for the
 #                          shared keys, which go to every node)
@@ -24,9 +24,12 @@
 #                                  node that made them (leave it out with --without);
 #                                  --set player.pace_topic:=damper_state when the player
 #                                  stands in for the plant
+#   --discovery-range LOCALHOST|SUBNET|OFF|SYSTEM_DEFAULT
+#                                  ROS_AUTOMATIC_DISCOVERY_RANGE for the nodes (default
+#                                  LOCALHOST: DDS stays on the loopback)
+#   -h, --help                     this text
 # The node pids are written to RUN_DIR/pids as they start (one "node pid" per line).
-# DDS stays on the loopback: ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST is set for the nodes
-# unless --discovery-range SUBNET is given explicitly.
+# A long run shows the plant's progress (sim time, steps/s) every 5 s on stderr.
 set -uo pipefail
 
 ROOT="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
@@ -202,7 +205,12 @@ reap_all() {
   for pid in "${!NAME_OF[@]}"; do wait "$pid" 2>/dev/null; done
 }
 
-on_exit() { [ ${#NAME_OF[@]} -gt 0 ] && reap_all; }
+# A one-second sleep the wait loop also waits on, so that it wakes to show the plant's
+# progress lines; killed by its pid on the way out like the nodes.
+ticker=""
+start_ticker() { sleep 1 & ticker=$!; }
+stop_ticker() { [ -n "$ticker" ] && kill "$ticker" 2>/dev/null && wait "$ticker" 2>/dev/null; ticker=""; }
+on_exit() { stop_ticker; [ ${#NAME_OF[@]} -gt 0 ] && reap_all; }
 on_signal() {
   [ "$stopping" = 1 ] && return
   stopping=1
@@ -231,10 +239,22 @@ echo "sim.sh: graph started on ROS_DOMAIN_ID=$domain ($range): $(for n in "${!PI
 failed=""
 plant_done=0
 remaining=${#NAME_OF[@]}
+shown_progress=""
+start_ticker
 while [ "$remaining" -gt 0 ]; do
-  wait -n -p done_pid "${!NAME_OF[@]}"
+  wait -n -p done_pid "${!NAME_OF[@]}" "$ticker"
   status=$?
   [ -z "${done_pid:-}" ] && continue
+  if [ "$done_pid" = "$ticker" ]; then
+    # The plant logs "progress: ..." every few seconds of a long run; show the newest.
+    line="$(grep -a 'progress: ' "$run_dir/quarter_car.log" 2>/dev/null | tail -n 1)"
+    if [ -n "$line" ] && [ "$line" != "$shown_progress" ]; then
+      shown_progress="$line"
+      echo "sim.sh: ${line#*progress: }" >&2
+    fi
+    start_ticker
+    continue
+  fi
   node="${NAME_OF[$done_pid]}"
   unset "NAME_OF[$done_pid]"
   remaining=$((remaining - 1))
@@ -271,6 +291,7 @@ while [ "$remaining" -gt 0 ]; do
     kill_all TERM
   fi
 done
+stop_ticker
 reap_all
 NAME_OF=()
 
@@ -287,10 +308,8 @@ if [ "$plant_done" != 1 ] || [ ! -s "$run_dir/indices.json" ]; then
 fi
 report=("$bin_dir/damp-by-wire" graph-report --indices "$run_dir/indices.json" "${scenario_flags[@]}")
 [ "$json" = 1 ] && report+=(--json)
+[ -s "$run_dir/latency.json" ] && report+=(--latency "$run_dir/latency.json")
 "${report[@]}" || exit 1
 if [ -n "$record" ] && [ "$json" = 0 ]; then
   echo "recorded: $record (damp-by-wire bag-info $record)"
-fi
-if [ -s "$run_dir/latency.json" ] && [ "$json" = 0 ]; then
-  echo "loop latency (real time): $(cat "$run_dir/latency.json")"
 fi

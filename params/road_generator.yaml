@@ -2,7 +2,7 @@
 # "good" one: see docs/model-choices.md for the evidence.
 road_generator:
   ros__parameters:
-    # A (good), B (poor) or sine.
+    # A (good), B (poor), sine, or an ISO 8608 class iso8608:A ... iso8608:H.
     profile: B
     # Vehicle speed [km/h] (the paper: 50 and 90).
     speed_kmh: 50.0
@@ -11,7 +11,8 @@ road_generator:
     # Road A, eq 13-14: G(f) = (C/v)(f0/f)^n_j, f0 = v n0.
     road_a:
       # C of eq 13 [m^3]: the paper's 2e-5, the spatial PSD at n0. With n0 at the ISO 8608
-      # reference wavenumber this is the boundary of ISO classes A and B.
+      # reference wavenumber this lies in ISO class A (below 32e-6); the waviness-2 line
+      # fitted over ISO 8608's band gives 2.7e-5, class A too (docs/model-choices.md).
       roughness_coefficient_m3: 2.0e-5
       # n0 [cycles/m]: the ISO 8608 reference wavenumber 0.1 cycles/m (wavelength 10 m).
       break_wavenumber_cycles_per_m: 0.1
@@ -40,3 +41,12 @@ road_generator:
     sine:
       amplitude_m: 0.005
       frequency_hz: 1.5
+    # ISO 8608 roads (profile iso8608:X): G_d(n) = G_d(n0) (n/n0)^-2, n0 = 0.1 cycles/m,
+    # G_d(n0) = 16e-6 m^3 for class A and four times more per class (B 64e-6, C 256e-6,
+    # ...), made as road A is. The band: from ISO 8608's lowest classifying wavenumber
+    # (wavelength 91 m) to road A's highest (0.2 m).
+    iso8608:
+      min_wavenumber_cycles_per_m: 0.011
+      max_wavenumber_cycles_per_m: 5.0
+      # Harmonic spacing [cycles/m] (3560 harmonics), as road A's.
+      wavenumber_step_cycles_per_m: 0.0014

@@ -22,7 +22,11 @@ def test_realtime(launch):
     for label in ("comfort", "road holding", "travel", "drive power"):
         assert re.search(rf"^{label}\s.*\d", out, re.M), f"no {label} line in:\n{out}"
     assert "realtime" in out
-    assert re.search(r"^loop latency.*median_s", out, re.M), f"no loop latency line in:\n{out}"
+    assert re.search(
+        r"^loop latency \(real time\) +median \d+\.\d{3} ms, p99 \d+\.\d{3} ms, max \d+\.\d{3} ms over \d+ samples",
+        out,
+        re.M,
+    ), f"no loop latency line in:\n{out}"
     lat = json.loads((run.run_dir / "latency.json").read_text())
     print("latency.json:", lat)
     assert 0.0 < lat["median_s"] <= lat["p99_s"] < 0.1, lat

@@ -46,6 +46,48 @@ pub fn graph_refusal(p: &VehicleParams) -> Option<String> {
     })
 }
 
+/// How often the plant logs its progress [s of wall time]: often enough to see a long run
+/// move, rarely enough to stay out of its cost (the launcher shows these lines).
+pub const PROGRESS_INTERVAL_S: f64 = 5.0;
+
+/// Logs "progress: ..." lines every [`PROGRESS_INTERVAL_S`] of wall time.
+struct ProgressLog {
+    started: std::time::Instant,
+    next_s: f64,
+}
+
+impl ProgressLog {
+    fn new(started: std::time::Instant) -> Self {
+        ProgressLog {
+            started,
+            next_s: PROGRESS_INTERVAL_S,
+        }
+    }
+
+    /// After step `k` of `n` (period `h` s).
+    fn step(&mut self, rt: &NodeRuntime, k: u64, n: u64, h: f64) {
+        let wall = self.started.elapsed().as_secs_f64();
+        if wall < self.next_s {
+            return;
+        }
+        self.next_s = wall + PROGRESS_INTERVAL_S;
+        let done = k + 1;
+        let rate = done as f64 / wall;
+        let eta = (n - done) as f64 / rate.max(1e-9);
+        rt.log(
+            LogLevel::Info,
+            &format!(
+                "progress: sim {:.1} s of {:.1} s ({:.0} %), {:.0} steps/s, about {:.0} s to go",
+                done as f64 * h,
+                n as f64 * h,
+                100.0 * done as f64 / n as f64,
+                rate,
+                eta
+            ),
+        );
+    }
+}
+
 /// What the plant writes to `indices.json` at the end of a run.
 #[derive(Debug, Clone, Serialize, Deserialize)]
 pub struct RunResult {
@@ -94,7 +136,8 @@ pub async fn run(args: Vec<String>) -> Result<()> {
     rt.log(LogLevel::Info, "graph matched; step 0");
     let started = std::time::Instant::now();
     let mut plant: Option<QuarterCar> = None;
-    let mut acc = IndexAccumulator::new(cfg.shared.settle_time_s);
+    let mut acc = IndexAccumulator::new(cfg.shared.settle_time_s, h);
+    let mut progress = ProgressLog::new(started);
     match cfg.graph.mode {
         Mode::Lockstep => {
             // Best effort promises no delivery; what the plant can vouch for is that it
@@ -133,6 +176,7 @@ pub async fn run(args: Vec<String>) -> Result<()> {
                 let damper = damper_from_wire(&damper_msg, h)?;
                 acc.add(&state, &damper);
                 car.advance(&road, &damper, h);
+                progress.step(&rt, k, n, h);
             }
             rt.log(
                 LogLevel::Info,
@@ -194,6 +238,7 @@ pub async fn run(args: Vec<String>) -> Result<()> {
                 } else {
                     car.advance(&here, &rest_force(&here), h);
                 }
+                progress.step(&rt, k, n, h);
                 k += 1;
             }
             report_latency(&rt, &cfg.graph, &mut latencies, skipped_ticks)?;

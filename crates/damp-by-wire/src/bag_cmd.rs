@@ -57,6 +57,10 @@ pub struct BagInfo {
     pub travel_mm: Option<f64>,
     /// Mean drive power [W].
     pub power_w: Option<f64>,
+    /// ISO 2631-1 Wk-weighted r.m.s. of ẍ1 [m/s²].
+    pub comfort_wk_ms2: Option<f64>,
+    /// ISO 2631-1 vibration dose value [m/s^1.75].
+    pub vdv_m_s175: Option<f64>,
 }
 
 /// The indices from a bag's `car_state` and `damper_state` topics (in its namespace),
@@ -83,7 +87,7 @@ pub fn bag_indices(bag: &Bag) -> Result<Option<Indices>> {
         .custom("settle_time_s")
         .context("the bag has no settle_time_s in its custom_data")?
         .parse()?;
-    let mut acc = IndexAccumulator::new(settle);
+    let mut acc = IndexAccumulator::new(settle, h);
     if bag.custom("mode") == Some("realtime") {
         // In real time a damper state answers whichever car state its command came from
         // (its stamp is that car state's), and the plant used the latest one it had. The
@@ -153,6 +157,8 @@ pub fn info(args: &BagInfoArgs) -> Result<()> {
         road_holding_mm: indices.map(|i| i.road_holding_mm),
         travel_mm: indices.map(|i| i.travel_mm),
         power_w: indices.map(|i| i.power_w),
+        comfort_wk_ms2: indices.map(|i| i.comfort_wk_ms2),
+        vdv_m_s175: indices.map(|i| i.vdv_m_s175),
         indices,
     };
     if args.json {
@@ -174,8 +180,14 @@ pub fn info(args: &BagInfoArgs) -> Result<()> {
     }
     match indices {
         Some(ix) => println!(
-            "indices over {} steps after the settling time:\n  comfort      sigma(x1'')   {:>10.4} m/s^2\n  road holding sigma(x2-z0)  {:>10.4} mm\n  travel       rms(x1-x2)    {:>10.4} mm\n  drive power  mean          {:>10.4} W",
-            ix.samples, ix.comfort_ms2, ix.road_holding_mm, ix.travel_mm, ix.power_w
+            "indices over {} steps after the settling time:\n  comfort      sigma(x1'')   {:>10.4} m/s^2\n  road holding sigma(x2-z0)  {:>10.4} mm\n  travel       rms(x1-x2)    {:>10.4} mm\n  drive power  mean          {:>10.4} W\n  ISO 2631-1   a_w (Wk)      {:>10.4} m/s^2\n  ISO 2631-1   VDV (Wk)      {:>10.4} m/s^1.75",
+            ix.samples,
+            ix.comfort_ms2,
+            ix.road_holding_mm,
+            ix.travel_mm,
+            ix.power_w,
+            ix.comfort_wk_ms2,
+            ix.vdv_m_s175
         ),
         None => println!("indices      (no car_state and damper_state in the bag)"),
     }

@@ -20,14 +20,15 @@ pub struct ScenarioArgs {
     /// passive damper].
     #[arg(long)]
     pub controller: Option<String>,
-    /// Road: A or good, B or poor, sine [default: from the parameter files].
+    /// Road: A or good, B or poor, sine, or an ISO 8608 class iso8608:A to iso8608:H
+    /// [default: from the parameter files].
     #[arg(long)]
     pub road: Option<String>,
     /// Vehicle speed [km/h] [default: from the parameter files].
-    #[arg(long = "speed-kmh")]
+    #[arg(long = "speed-kmh", allow_negative_numbers = true)]
     pub speed_kmh: Option<f64>,
     /// Simulated time [s] [default: from the parameter files].
-    #[arg(long = "duration-s")]
+    #[arg(long = "duration-s", allow_negative_numbers = true)]
     pub duration_s: Option<f64>,
     /// Road seed [default: from the parameter files].
     #[arg(long)]
@@ -90,8 +91,11 @@ impl ScenarioArgs {
             out.push((node::CONTROLLER, format!("law:={}", law.as_str())));
         }
         if let Some(text) = &self.road {
-            let kind = RoadKind::parse(text)
-                .with_context(|| format!("--road `{text}`: expected A, B, good, poor or sine"))?;
+            let kind = RoadKind::parse(text).with_context(|| {
+                format!(
+                    "--road `{text}`: expected A, B, good, poor, sine or iso8608:A to iso8608:H"
+                )
+            })?;
             out.push((node::ROAD, format!("profile:={}", kind.as_str())));
         }
         if let Some(v) = self.speed_kmh {

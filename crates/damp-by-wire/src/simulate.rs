@@ -33,6 +33,10 @@ pub struct SimulateArgs {
     /// Write every exchange step's values to this CSV file.
     #[arg(long)]
     pub csv: Option<PathBuf>,
+    /// Accept a run that ends before the settling time (its indices have no samples);
+    /// without it that is an error.
+    #[arg(long = "allow-no-samples")]
+    pub allow_no_samples: bool,
 }
 
 /// The result of one run, as printed.
@@ -46,6 +50,10 @@ pub struct SimulateReport {
     pub travel_mm: f64,
     /// Mean drive power [W].
     pub power_w: f64,
+    /// ISO 2631-1 comfort: r.m.s. of the Wk-weighted ẍ1 [m/s²].
+    pub comfort_wk_ms2: f64,
+    /// ISO 2631-1 vibration dose value over the counted time [m/s^1.75].
+    pub vdv_m_s175: f64,
     /// Exchange steps run.
     pub steps: u64,
     /// Steps that entered the indices.
@@ -78,6 +86,8 @@ impl SimulateReport {
             road_holding_mm: summary.indices.road_holding_mm,
             travel_mm: summary.indices.travel_mm,
             power_w: summary.indices.power_w,
+            comfort_wk_ms2: summary.indices.comfort_wk_ms2,
+            vdv_m_s175: summary.indices.vdv_m_s175,
             steps: summary.steps,
             samples: summary.indices.samples,
             seed: scenario.road.seed,
@@ -95,26 +105,62 @@ impl SimulateReport {
         }
     }
 
-    /// Says on stderr when no step came after the settling time: the indices then read 0
-    /// without measuring anything.
-    pub fn warn_if_empty(&self) {
-        if self.samples == 0 {
-            eprintln!(
-                "damp-by-wire: warning: the run ({} s) ends before the settling time ({} s): \
-                 the indices have no samples and read 0",
+    /// Why the indices are empty, when no step came after the settling time.
+    fn emptiness(&self) -> Option<String> {
+        (self.samples == 0).then(|| {
+            format!(
+                "the run ({} s) ends before the settling time ({} s): no samples enter the indices",
                 self.duration_s, self.settle_time_s
-            );
+            )
+        })
+    }
+
+    /// Says on stderr when no step came after the settling time (the JSON's indices then
+    /// read 0 with `samples` 0; the table says "no samples").
+    pub fn warn_if_empty(&self) {
+        if let Some(why) = self.emptiness() {
+            eprintln!("damp-by-wire: warning: {why}");
+        }
+    }
+
+    /// An error when no step came after the settling time, unless `allowed`.
+    pub fn check_samples(&self, allowed: bool) -> Result<()> {
+        match self.emptiness() {
+            Some(why) if !allowed => anyhow::bail!(
+                "{why}; lengthen --duration-s, lower simulation.settle_time_s, or pass --allow-no-samples"
+            ),
+            Some(_) => {
+                self.warn_if_empty();
+                Ok(())
+            }
+            None => Ok(()),
         }
     }
 
     /// The human-readable table.
     pub fn table(&self) -> String {
+        if let Some(why) = self.emptiness() {
+            return format!(
+                "damper {} | controller {} | road {} at {} km/h | seed {} | {} s ({} steps of {} ms) | {}\nno samples: {why}\n",
+                self.damper,
+                self.controller,
+                self.road,
+                self.speed_kmh,
+                self.seed,
+                self.duration_s,
+                self.steps,
+                self.control_period_s * 1e3,
+                self.integration,
+            );
+        }
         format!(
             "damper {} | controller {} | road {} at {} km/h | seed {} | {} s ({} steps of {} ms, {} after {} s settling) | {}\n\
              comfort        sigma(x1'')   {:>10.4} m/s^2\n\
              road holding   sigma(x2-z0)  {:>10.4} mm\n\
              travel         rms(x1-x2)    {:>10.4} mm\n\
-             drive power    mean          {:>10.4} W\n",
+             drive power    mean          {:>10.4} W\n\
+             ISO 2631-1     a_w (Wk)      {:>10.4} m/s^2\n\
+             ISO 2631-1     VDV (Wk)      {:>10.4} m/s^1.75\n",
             self.damper,
             self.controller,
             self.road,
@@ -130,6 +176,8 @@ impl SimulateReport {
             self.road_holding_mm,
             self.travel_mm,
             self.power_w,
+            self.comfort_wk_ms2,
+            self.vdv_m_s175,
         )
     }
 }
@@ -214,7 +262,7 @@ pub fn simulate(args: &SimulateArgs) -> Result<SimulateReport> {
         );
     }
     let report = SimulateReport::new(&scenario, &summary, args.integration);
-    report.warn_if_empty();
+    report.check_samples(args.allow_no_samples)?;
     Ok(report)
 }
 

@@ -133,6 +133,10 @@ pub struct Cell {
     pub travel_mm: f64,
     /// Mean drive power [W].
     pub power_w: f64,
+    /// Mean ISO 2631-1 Wk-weighted r.m.s. of ẍ1 [m/s²].
+    pub comfort_wk_ms2: f64,
+    /// Mean ISO 2631-1 vibration dose value over the counted time [m/s^1.75].
+    pub vdv_m_s175: f64,
     /// The paper's σ(ẍ1) [m/s²].
     pub paper_comfort_ms2: f64,
     /// The paper's σ(x2 − z0) [mm].
@@ -426,6 +430,8 @@ fn run_cell(args: &Table2Args, system: System, speed: u32, road: Road) -> Result
     let (holding, holding_sd) = stat(|i| i.road_holding_mm);
     let (travel, _) = stat(|i| i.travel_mm);
     let (power, _) = stat(|i| i.power_w);
+    let (comfort_wk, _) = stat(|i| i.comfort_wk_ms2);
+    let (vdv, _) = stat(|i| i.vdv_m_s175);
     let paper = PAPER
         .iter()
         .find(|p| p.0 == system && p.1 == speed && p.2 == road)
@@ -442,6 +448,8 @@ fn run_cell(args: &Table2Args, system: System, speed: u32, road: Road) -> Result
             road_holding_spread_mm: holding_sd,
             travel_mm: travel,
             power_w: power,
+            comfort_wk_ms2: comfort_wk,
+            vdv_m_s175: vdv,
             paper_comfort_ms2: paper.3,
             paper_road_holding_mm: paper.4,
             optimised: runner
@@ -686,7 +694,7 @@ pub fn render(t: &Table2) -> String {
     s.push_str(&format!("\nindex minimised: {}\noptimised:\n", t.minimised));
     for c in &t.cells {
         s.push_str(&format!(
-            "  {:<8} {} km/h {:<5} {}; training index {:.3} after {} runs; travel {:.1} mm; drive power {:.1} W\n",
+            "  {:<8} {} km/h {:<5} {}; training index {:.3} after {} runs; travel {:.1} mm; drive power {:.1} W; ISO 2631-1 a_w {:.3} m/s^2, VDV {:.2} m/s^1.75\n",
             format!("{:?}", c.system).to_lowercase(),
             c.speed_kmh,
             format!("{:?}", c.road).to_lowercase(),
@@ -698,7 +706,9 @@ pub fn render(t: &Table2) -> String {
             c.training_index,
             c.evaluations,
             c.travel_mm,
-            c.power_w
+            c.power_w,
+            c.comfort_wk_ms2,
+            c.vdv_m_s175
         ));
     }
     s.push_str("\nchecks:\n");

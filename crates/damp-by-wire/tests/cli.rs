@@ -320,6 +320,8 @@ fn csv_has_a_header_and_one_full_row_per_step() {
         "--json",
         "--csv",
         csv_arg,
+        // One second ends before the settling time: the CSV is what this run is for.
+        "--allow-no-samples",
     ];
     let obj = one_json_object(&run_ok(&args));
     let steps = obj.get("steps").and_then(Value::as_u64).unwrap();
@@ -543,18 +545,62 @@ fn simulate_warns_when_the_controllers_model_differs_from_the_plant() {
     }
 }
 
-/// Regression: a run shorter than the settling time printed indices of 0 without a word.
+/// Regression: a run shorter than the settling time printed indices of 0 without a word
+/// (and then, with a warning, exited 0): now an error unless asked for, and the table says
+/// "no samples" instead of zeros.
 #[test]
-fn a_run_shorter_than_the_settling_time_says_its_indices_are_empty() {
-    let short = run(&["simulate", "--duration-s", "2", "--json"]);
-    assert!(short.status.success());
-    let stderr = String::from_utf8_lossy(&short.stderr);
+fn a_run_shorter_than_the_settling_time_is_an_error_unless_asked_for() {
+    let stderr = run_fail(&["simulate", "--duration-s", "2", "--json"]);
     assert!(
-        stderr.contains("ends before the settling time") && stderr.contains("no samples"),
+        stderr.contains("ends before the settling time")
+            && stderr.contains("no samples")
+            && stderr.contains("--allow-no-samples"),
         "{stderr}"
     );
+    let allowed = run(&["simulate", "--duration-s", "2", "--allow-no-samples"]);
+    assert!(allowed.status.success());
+    let stdout = String::from_utf8_lossy(&allowed.stdout);
+    assert!(stdout.contains("no samples:"), "{stdout}");
+    assert!(!stdout.contains("0.0000"), "{stdout}");
     let long = run(&["simulate", "--duration-s", "4", "--json"]);
     assert!(long.status.success());
     let stderr = String::from_utf8_lossy(&long.stderr);
     assert!(!stderr.contains("settling time"), "{stderr}");
+}
+
+/// Regression: `--duration-s -5` got clap's "unexpected argument '-5' found"; a negative
+/// value is a value, refused by the range check that `--duration-s=-5` reached.
+#[test]
+fn a_negative_value_gets_the_range_error_not_a_parse_error() {
+    for (flag, key) in [("--duration-s", "duration_s"), ("--speed-kmh", "speed_kmh")] {
+        let stderr = run_fail(&["simulate", flag, "-5"]);
+        assert!(!stderr.contains("unexpected argument"), "{flag}: {stderr}");
+        assert!(stderr.contains(key), "{flag}: {stderr}");
+        assert_eq!(
+            stderr,
+            run_fail(&["simulate", &format!("{flag}=-5")]),
+            "{flag}"
+        );
+    }
+}
+
+/// `--road iso8608:C` runs the ISO 8608 class C road, and an unknown class is refused
+/// with the names that are known.
+#[test]
+fn an_iso8608_road_class_runs_and_a_bad_one_is_refused() {
+    let out = run_ok(&[
+        "simulate",
+        "--road",
+        "iso8608:C",
+        "--duration-s",
+        "5",
+        "--json",
+    ]);
+    let v: serde_json::Value = serde_json::from_str(&out).expect("json");
+    assert_eq!(v["road"], "iso8608:C");
+    for key in ["comfort_ms2", "comfort_wk_ms2", "vdv_m_s175"] {
+        assert!(v[key].as_f64().is_some_and(|x| x > 0.0), "{key}: {v}");
+    }
+    let stderr = run_fail(&["simulate", "--road", "iso8608:J", "--duration-s", "5"]);
+    assert!(stderr.contains("iso8608:A to iso8608:H"), "{stderr}");
 }

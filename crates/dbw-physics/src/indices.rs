@@ -1,5 +1,7 @@
-//! The paper's performance indices over a run, after a settling time.
+//! The paper's performance indices over a run, after a settling time, and ISO 2631-1's
+//! weighted comfort measures beside them.
 
+use crate::iso2631::WeightedComfort;
 use crate::signals::{CarState, DamperOutput};
 
 /// The indices of one run.
@@ -13,15 +15,21 @@ pub struct Indices {
     pub travel_mm: f64,
     /// Mean drive power [W] (MRD electrical, FD hydraulic).
     pub power_w: f64,
+    /// ISO 2631-1 comfort: r.m.s. of the Wk-weighted sprung-mass acceleration [m/s²].
+    pub comfort_wk_ms2: f64,
+    /// ISO 2631-1 vibration dose value of the Wk-weighted acceleration over the counted
+    /// time [m/s^1.75] (it grows with the run's length as T^¼).
+    pub vdv_m_s175: f64,
     /// Number of exchange steps that entered the indices.
     pub samples: u64,
 }
 
 /// Accumulates the indices over exchange steps; samples before the settling time are
 /// skipped. The r.m.s. are about zero (displacements are from static equilibrium).
-#[derive(Debug, Clone, Default)]
+#[derive(Debug, Clone)]
 pub struct IndexAccumulator {
     settle_time_s: f64,
+    weighted: WeightedComfort,
     samples: u64,
     sum_accel_sq: f64,
     sum_tyre_sq: f64,
@@ -30,11 +38,17 @@ pub struct IndexAccumulator {
 }
 
 impl IndexAccumulator {
-    /// An accumulator that starts counting at `settle_time_s`.
-    pub fn new(settle_time_s: f64) -> Self {
+    /// An accumulator for steps `period_s` [s] apart that starts counting at
+    /// `settle_time_s` (the Wk filter runs from the first step).
+    pub fn new(settle_time_s: f64, period_s: f64) -> Self {
         IndexAccumulator {
             settle_time_s,
-            ..Default::default()
+            weighted: WeightedComfort::new(period_s),
+            samples: 0,
+            sum_accel_sq: 0.0,
+            sum_tyre_sq: 0.0,
+            sum_travel_sq: 0.0,
+            sum_power: 0.0,
         }
     }
 
@@ -53,7 +67,9 @@ impl IndexAccumulator {
     pub fn add_values(&mut self, time_s: f64, accel: f64, tyre: f64, travel: f64, power: f64) {
         // A step counts when it starts at or after the settling time; the small tolerance
         // keeps k·h = settle from being lost to rounding.
-        if time_s + 1e-12 < self.settle_time_s {
+        let counted = time_s + 1e-12 >= self.settle_time_s;
+        self.weighted.add(accel, counted);
+        if !counted {
             return;
         }
         self.samples += 1;
@@ -74,6 +90,8 @@ impl IndexAccumulator {
             road_holding_mm: 1e3 * (self.sum_tyre_sq / n).sqrt(),
             travel_mm: 1e3 * (self.sum_travel_sq / n).sqrt(),
             power_w: self.sum_power / n,
+            comfort_wk_ms2: self.weighted.weighted_rms_m_s2(),
+            vdv_m_s175: self.weighted.vdv_m_s175(),
             samples: self.samples,
         }
     }
@@ -85,7 +103,7 @@ mod tests {
 
     #[test]
     fn rms_of_a_sampled_sine_is_amplitude_over_root_two() {
-        let mut acc = IndexAccumulator::new(1.0);
+        let mut acc = IndexAccumulator::new(1.0, 1e-3);
         let n = 10_000;
         for k in 0..n {
             let t = k as f64 * 1e-3;

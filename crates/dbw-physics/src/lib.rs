@@ -16,6 +16,7 @@ pub mod drives;
 pub mod effects;
 pub mod hydraulics;
 pub mod indices;
+pub mod iso2631;
 pub mod linear;
 pub mod measurement;
 pub mod numerics;

@@ -22,7 +22,9 @@ use rand::{RngExt, SeedableRng};
 use rand_chacha::ChaCha20Rng;
 use rand_distr::StandardNormal;
 
-use crate::params::{RoadAParams, RoadBParams, RoadKind, RoadParams, SineRoadParams};
+use crate::params::{
+    Iso8608Class, Iso8608Params, RoadAParams, RoadBParams, RoadKind, RoadParams, SineRoadParams,
+};
 use crate::signals::RoadSample;
 
 /// km/h to m/s.
@@ -39,6 +41,32 @@ pub fn road_a_psd(p: &RoadAParams, v_m_s: f64, f_hz: f64) -> f64 {
         p.exponent_above_break
     };
     p.roughness_coefficient_m3 / v_m_s * (f0 / f_hz).powf(exponent)
+}
+
+/// The one-sided temporal PSD of an ISO 8608 class at f [Hz] for speed v [m/s], [m²/Hz]:
+/// G_d(n0)·(f/(v·n0))^(−2)/v.
+pub fn iso8608_psd(class: Iso8608Class, v_m_s: f64, f_hz: f64) -> f64 {
+    let n0 = Iso8608Params::REFERENCE_WAVENUMBER_CYCLES_PER_M;
+    class.reference_psd_m3() / v_m_s * (f_hz / (v_m_s * n0)).powf(-Iso8608Params::WAVINESS)
+}
+
+/// The G_d(n0) [m³] of the waviness-2 line fitted (least squares in log-log, over ISO
+/// 8608's band 0.011-2.83 cycles/m, log-spaced) to a spatial displacement PSD `gd(n)`
+/// [m³]: how ISO 8608 would class a road whose spectrum is not its straight line.
+pub fn iso8608_equivalent_psd(gd: impl Fn(f64) -> f64) -> f64 {
+    let n0 = Iso8608Params::REFERENCE_WAVENUMBER_CYCLES_PER_M;
+    let (lo, hi) = (0.011f64, 2.83f64);
+    let points = 200;
+    // With the slope fixed at −w, the log-log intercept is the mean of
+    // log gd(n) + w·log(n/n0).
+    let mean = (0..points)
+        .map(|k| {
+            let n = lo * (hi / lo).powf(k as f64 / (points - 1) as f64);
+            gd(n).ln() + Iso8608Params::WAVINESS * (n / n0).ln()
+        })
+        .sum::<f64>()
+        / points as f64;
+    mean.exp()
 }
 
 /// The one-sided temporal PSD of road B at f [Hz] for speed v [m/s], [m²/Hz]: eq 15 with
@@ -290,6 +318,12 @@ impl RoadGenerator {
             RoadKind::A => Source::A(HarmonicSum::new(&p.road_a, v, p.seed, h_s)),
             RoadKind::B => Source::B(Box::new(ShapedNoise::new(&p.road_b, v, p.seed, h_s))),
             RoadKind::Sine => sine_source(&p.sine, h_s),
+            RoadKind::Iso8608(class) => Source::A(HarmonicSum::new(
+                &p.iso8608.as_road_a(class),
+                v,
+                p.seed,
+                h_s,
+            )),
         };
         Self::from_source(source, h_s)
     }

@@ -459,7 +459,10 @@ pub fn run_block_set(
     mut observer: impl FnMut(&StepRecord),
 ) -> Result<RunSummary, SimError> {
     scenario.check()?;
-    let mut acc = IndexAccumulator::new(scenario.simulation.settle_time_s);
+    let mut acc = IndexAccumulator::new(
+        scenario.simulation.settle_time_s,
+        scenario.simulation.control_period_s,
+    );
     let steps = scenario.steps();
     for _ in 0..steps {
         let Some(rec) = blocks.step() else {
@@ -529,7 +532,10 @@ pub fn run_monolithic(
     let mut damper_state = model.rest_state();
     let n = scenario.vehicle.integration_substeps.max(1);
     let dt = h / f64::from(n);
-    let mut acc = IndexAccumulator::new(scenario.simulation.settle_time_s);
+    let mut acc = IndexAccumulator::new(
+        scenario.simulation.settle_time_s,
+        scenario.simulation.control_period_s,
+    );
     let steps = scenario.steps();
     let mut mismatched = 0;
     // The accelerations are reported as the plant block reports them: the mean over the

@@ -8,8 +8,12 @@
 mod common;
 
 use common::scenario;
+use dbw_physics::params::Iso8608Class;
 use dbw_physics::params::RoadParams;
-use dbw_physics::road::{RoadGenerator, road_a_design_variance, road_a_psd, road_b_psd, speed_m_s};
+use dbw_physics::road::{
+    RoadGenerator, iso8608_equivalent_psd, iso8608_psd, road_a_design_variance, road_a_psd,
+    road_b_psd, speed_m_s,
+};
 use dbw_physics::spectral::welch;
 
 fn profile(road: &RoadParams, h: f64, seconds: f64) -> Vec<f64> {
@@ -129,6 +133,78 @@ fn road_a_welch_psd_matches_eq_13() {
             );
         }
     }
+}
+
+#[test]
+fn iso8608_class_c_welch_psd_matches_the_standards_line() {
+    for kmh in [50.0, 90.0] {
+        let r = road("iso8608:C", kmh, 5);
+        let h = 0.002;
+        let x = profile(&r, h, 1200.0);
+        let v = speed_m_s(kmh);
+        let class = Iso8608Class::parse("C").expect("a class");
+        // The profile is a sum of harmonics, one per grid cell of v·Δn in frequency, whose
+        // jittered lines fall into a band in whole numbers: a band's estimate is its share
+        // of lines, not an average that a longer record refines. From the band that holds
+        // at least ten cells (a third-octave is 0.23 f wide) that count is within 10 %.
+        let lowest = 10.0 * v * r.iso8608.wavenumber_step_cycles_per_m / 0.2316;
+        let lo = 2f64.powf((3.0 * lowest.log2()).ceil() / 3.0);
+        let bands = band_ratios(&x, h, 1 << 13, |f| iso8608_psd(class, v, f), lo, 30.0);
+        for (f, ratio) in bands {
+            assert!(
+                (ratio - 1.0).abs() < 0.10,
+                "ISO 8608 C at {kmh} km/h, band {f:.2} Hz: Welch / theory = {ratio:.3}"
+            );
+        }
+    }
+}
+
+#[test]
+fn iso8608_classes_have_the_standards_reference_psd_and_bounds() {
+    // ISO 8608 Table: G_d(n0) geometric means 16, 64, 256, ... 262144 x 1e-6 m^3.
+    let means: Vec<f64> = Iso8608Class::ALL
+        .iter()
+        .map(|c| c.reference_psd_m3() * 1e6)
+        .collect();
+    assert_eq!(
+        means,
+        [
+            16.0, 64.0, 256.0, 1024.0, 4096.0, 16384.0, 65536.0, 262144.0
+        ]
+    );
+    for c in Iso8608Class::ALL {
+        // The class of its own mean, and of just inside either bound.
+        let g = c.reference_psd_m3();
+        assert_eq!(Iso8608Class::of_reference_psd(g), Some(c));
+        assert_eq!(Iso8608Class::of_reference_psd(1.99 * g), Some(c));
+        if c.letter() != 'A' {
+            assert_eq!(Iso8608Class::of_reference_psd(0.51 * g), Some(c));
+        }
+    }
+    assert_eq!(Iso8608Class::of_reference_psd(2.0 * 262144e-6), None);
+    assert!(Iso8608Class::parse("i").is_none() && Iso8608Class::parse("CC").is_none());
+}
+
+#[test]
+fn the_papers_roads_rank_as_iso8608_a_and_c() {
+    // A spatial PSD is the temporal one at 1 m/s. Road A (n2 = 1.7 above the break) fits
+    // the waviness-2 line at 2.7e-5 m^3, class A; road B at 2.1e-4 m^3, class C.
+    let r = road("A", 50.0, 1);
+    let a = iso8608_equivalent_psd(|n| road_a_psd(&r.road_a, 1.0, n));
+    let b = iso8608_equivalent_psd(|n| road_b_psd(&r.road_b, 1.0, n));
+    println!("ISO 8608 G_d(n0): road A {a:.3e} m^3, road B {b:.3e} m^3");
+    assert_eq!(
+        Iso8608Class::of_reference_psd(a).map(|c| c.letter()),
+        Some('A')
+    );
+    assert_eq!(
+        Iso8608Class::of_reference_psd(b).map(|c| c.letter()),
+        Some('C')
+    );
+    // And a class's own line comes back as itself.
+    let c = Iso8608Class::parse("E").expect("a class");
+    let e = iso8608_equivalent_psd(|n| iso8608_psd(c, 1.0, n));
+    assert!((e / c.reference_psd_m3() - 1.0).abs() < 1e-9);
 }
 
 #[test]

@@ -140,22 +140,74 @@ impl Validate for VehicleParams {
 
 /// Which road profile the road generator produces.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(try_from = "String", into = "String")]
 pub enum RoadKind {
-    /// Road A of eq 13-14 (harmonic superposition), the "good" road.
-    #[serde(rename = "A", alias = "a", alias = "good")]
+    /// Road A of eq 13-14 (harmonic superposition), the "good" road (`A`, `good`).
     A,
-    /// Road B of eq 15 (shaping filter), the "poor" road.
-    #[serde(rename = "B", alias = "b", alias = "poor")]
+    /// Road B of eq 15 (shaping filter), the "poor" road (`B`, `poor`).
     B,
-    /// A single sinusoid (bench and frequency-response tests).
-    #[serde(rename = "sine")]
+    /// A single sinusoid (bench and frequency-response tests) (`sine`).
     Sine,
+    /// An ISO 8608 road class, A (0) to H (7) (`iso8608:C`).
+    Iso8608(Iso8608Class),
+}
+
+/// An ISO 8608 road class: A (smoothest) to H.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord)]
+pub struct Iso8608Class(u8);
+
+impl Iso8608Class {
+    /// Every class, A to H.
+    pub const ALL: [Iso8608Class; 8] = [
+        Iso8608Class(0),
+        Iso8608Class(1),
+        Iso8608Class(2),
+        Iso8608Class(3),
+        Iso8608Class(4),
+        Iso8608Class(5),
+        Iso8608Class(6),
+        Iso8608Class(7),
+    ];
+
+    /// The class of a letter A-H (case-insensitive).
+    pub fn parse(letter: &str) -> Option<Self> {
+        let mut chars = letter.chars();
+        let c = chars.next()?.to_ascii_uppercase();
+        if chars.next().is_some() || !('A'..='H').contains(&c) {
+            return None;
+        }
+        Some(Iso8608Class(c as u8 - b'A'))
+    }
+
+    /// Its letter.
+    pub fn letter(self) -> char {
+        (b'A' + self.0) as char
+    }
+
+    /// G_d(n0): the geometric mean of the class's displacement PSD at the reference
+    /// wavenumber n0 = 0.1 cycles/m [m³]: 16·10⁻⁶ for A, four times more per class.
+    pub fn reference_psd_m3(self) -> f64 {
+        16e-6 * 4f64.powi(i32::from(self.0))
+    }
+
+    /// The class whose band (a factor 2 either side of its geometric mean) holds G_d(n0);
+    /// None above H's upper bound.
+    pub fn of_reference_psd(gd_n0_m3: f64) -> Option<Self> {
+        Self::ALL
+            .into_iter()
+            .find(|c| gd_n0_m3 < 2.0 * c.reference_psd_m3())
+    }
 }
 
 impl RoadKind {
-    /// Parses `A`, `B`, `good`, `poor` or `sine` (case-insensitive).
+    /// Parses `A`, `B`, `good`, `poor`, `sine` or `iso8608:X` for a class X in A-H
+    /// (case-insensitive).
     pub fn parse(text: &str) -> Option<RoadKind> {
-        match text.to_ascii_lowercase().as_str() {
+        let lower = text.to_ascii_lowercase();
+        if let Some(class) = lower.strip_prefix("iso8608:") {
+            return Iso8608Class::parse(class).map(RoadKind::Iso8608);
+        }
+        match lower.as_str() {
             "a" | "good" => Some(RoadKind::A),
             "b" | "poor" => Some(RoadKind::B),
             "sine" => Some(RoadKind::Sine),
@@ -165,11 +217,39 @@ impl RoadKind {
 
     /// The name used in parameter files.
     pub fn as_str(self) -> &'static str {
+        const ISO: [&str; 8] = [
+            "iso8608:A",
+            "iso8608:B",
+            "iso8608:C",
+            "iso8608:D",
+            "iso8608:E",
+            "iso8608:F",
+            "iso8608:G",
+            "iso8608:H",
+        ];
         match self {
             RoadKind::A => "A",
             RoadKind::B => "B",
             RoadKind::Sine => "sine",
+            RoadKind::Iso8608(c) => ISO[usize::from(c.0)],
         }
+    }
+}
+
+impl TryFrom<String> for RoadKind {
+    type Error = String;
+    fn try_from(text: String) -> Result<Self, String> {
+        RoadKind::parse(&text).ok_or_else(|| {
+            format!(
+                "unknown road `{text}`: expected A, B, good, poor, sine or iso8608:A to iso8608:H"
+            )
+        })
+    }
+}
+
+impl From<RoadKind> for String {
+    fn from(k: RoadKind) -> String {
+        k.as_str().to_string()
     }
 }
 
@@ -210,6 +290,75 @@ impl Validate for RoadAParams {
             self.exponent_above_break,
             "a number in (1, exponent_below_break) (the paper: 2 >= n1 > n2 > 1)",
         );
+        c.positive(
+            "min_wavenumber_cycles_per_m",
+            self.min_wavenumber_cycles_per_m,
+        );
+        c.that(
+            "max_wavenumber_cycles_per_m",
+            self.max_wavenumber_cycles_per_m > self.min_wavenumber_cycles_per_m,
+            self.max_wavenumber_cycles_per_m,
+            "a wavenumber above min_wavenumber_cycles_per_m",
+        );
+        let cells = (self.max_wavenumber_cycles_per_m - self.min_wavenumber_cycles_per_m)
+            / self.wavenumber_step_cycles_per_m;
+        c.that(
+            "wavenumber_step_cycles_per_m",
+            self.wavenumber_step_cycles_per_m > 0.0 && (1.0..=200_000.0).contains(&cells),
+            self.wavenumber_step_cycles_per_m,
+            "a step > 0 giving 1 to 200000 harmonics over the band",
+        );
+    }
+}
+
+/// An ISO 8608 road: displacement PSD G_d(n) = G_d(n0)·(n/n0)^(−w) with n0 = 0.1
+/// cycles/m and waviness w = 2, G_d(n0) from the class (`profile: iso8608:C`), made as road
+/// A is (harmonic superposition with random phases) over this band of wavenumbers.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Iso8608Params {
+    /// Lowest wavenumber of the harmonic grid [cycles/m] (ISO 8608 classifies over
+    /// 0.011-2.83 cycles/m).
+    pub min_wavenumber_cycles_per_m: f64,
+    /// Highest wavenumber of the harmonic grid [cycles/m].
+    pub max_wavenumber_cycles_per_m: f64,
+    /// Spacing of the harmonic grid [cycles/m] (each harmonic jittered inside its cell).
+    pub wavenumber_step_cycles_per_m: f64,
+}
+
+impl Default for Iso8608Params {
+    fn default() -> Self {
+        Iso8608Params {
+            min_wavenumber_cycles_per_m: 0.011,
+            max_wavenumber_cycles_per_m: 5.0,
+            wavenumber_step_cycles_per_m: 0.0014,
+        }
+    }
+}
+
+impl Iso8608Params {
+    /// ISO 8608 reference wavenumber n0 [cycles/m].
+    pub const REFERENCE_WAVENUMBER_CYCLES_PER_M: f64 = 0.1;
+    /// ISO 8608 waviness w of the classes [-].
+    pub const WAVINESS: f64 = 2.0;
+
+    /// The class's road as a road A spectrum: C = G_d(n0), the break at n0 and both
+    /// exponents w (one straight line in log-log), on this grid.
+    pub fn as_road_a(&self, class: Iso8608Class) -> RoadAParams {
+        RoadAParams {
+            roughness_coefficient_m3: class.reference_psd_m3(),
+            break_wavenumber_cycles_per_m: Self::REFERENCE_WAVENUMBER_CYCLES_PER_M,
+            exponent_below_break: Self::WAVINESS,
+            exponent_above_break: Self::WAVINESS,
+            min_wavenumber_cycles_per_m: self.min_wavenumber_cycles_per_m,
+            max_wavenumber_cycles_per_m: self.max_wavenumber_cycles_per_m,
+            wavenumber_step_cycles_per_m: self.wavenumber_step_cycles_per_m,
+        }
+    }
+}
+
+impl Validate for Iso8608Params {
+    fn validate(&self, c: &mut Check) {
         c.positive(
             "min_wavenumber_cycles_per_m",
             self.min_wavenumber_cycles_per_m,
@@ -284,6 +433,9 @@ pub struct RoadParams {
     pub road_b: RoadBParams,
     /// The sinusoid.
     pub sine: SineRoadParams,
+    /// The ISO 8608 roads' grid (defaults when the file has no `iso8608` section).
+    #[serde(default)]
+    pub iso8608: Iso8608Params,
 }
 
 impl Validate for RoadParams {
@@ -292,6 +444,7 @@ impl Validate for RoadParams {
         c.nested("road_a", |c| self.road_a.validate(c));
         c.nested("road_b", |c| self.road_b.validate(c));
         c.nested("sine", |c| self.sine.validate(c));
+        c.nested("iso8608", |c| self.iso8608.validate(c));
     }
 }
 
