@@ -324,7 +324,8 @@ def test_bag_info_agrees_with_the_launcher_and_metadata(launch, tmp_path):
     info = json.loads(r.stdout)
     print("launcher:", {k: out[k] for k in INDICES})
     print("bag-info:", {k: info[k] for k in INDICES})
-    for k in INDICES:
+    # The ISO 2631-1 measures too: bag-info runs the plant's Wk filter on the same samples.
+    for k in (*INDICES, "comfort_wk_ms2", "vdv_m_s175"):
         assert info[k] == out[k], f"{k}: bag-info {info[k]!r} != launcher {out[k]!r}"
         assert info["indices"][k] == out[k], f"indices.{k}: {info['indices'][k]!r} != {out[k]!r}"
     assert info["indices"]["samples"] == out["samples"]

@@ -19,6 +19,8 @@ SEED = 5
 H = 0.001
 N = 6000  # DURATION_S / H
 INDICES = ("comfort_ms2", "road_holding_mm", "travel_mm", "power_w")
+# ISO 2631-1 Wk comfort and VDV: the same samples through the same filter in both.
+ISO_INDICES = ("comfort_wk_ms2", "vdv_m_s175")
 
 
 def test_lockstep_run(ros, launch):
@@ -99,7 +101,7 @@ def test_lockstep_run(ros, launch):
     )
     assert ref.returncode == 0, ref.stderr
     ref = json.loads(ref.stdout)
-    for key in INDICES:
+    for key in (*INDICES, *ISO_INDICES):
         assert out[key] == ref[key], f"{key}: graph {out[key]!r} != in-process {ref[key]!r}"
 
     # The probe's own indices from the car and damper states it received.

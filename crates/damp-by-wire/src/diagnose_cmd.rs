@@ -7,7 +7,7 @@ use std::path::PathBuf;
 use anyhow::{Context, Result, bail};
 use clap::Args;
 use dbw_bag::run::{RunBagOptions, read_trace, write_run};
-use dbw_diagnose::diagnose::{Options, Parts, diagnose};
+use dbw_diagnose::diagnose::{Options, Parts, diagnose_with};
 use dbw_diagnose::measured::{MeasuredOptions, make_measured};
 use dbw_diagnose::report;
 use dbw_diagnose::series::Series;
@@ -335,7 +335,9 @@ pub fn diagnose_cmd(args: &DiagnoseArgs) -> Result<()> {
         Some(h) => Parts::two_runs(series, Series::of(&h.trace), opts.warmup_s),
         None => Parts::split(series, opts.holdout_fraction, opts.warmup_s),
     };
-    let mut d = diagnose(&scenario, &parts, &opts);
+    let bar = crate::progress::Bar::stages("diagnose", args.json);
+    let mut d = diagnose_with(&scenario, &parts, &opts, &bar);
+    bar.finish();
     d.notes
         .extend(run.notes.iter().map(|n| format!("bag: {n}")));
     let source = args.bag.display().to_string();
@@ -456,15 +458,24 @@ pub fn benchmark_cmd(args: &BenchmarkArgs) -> Result<()> {
     }
     let started = std::time::Instant::now();
     let indices: Vec<usize> = (0..args.runs).collect();
+    let bar = crate::progress::Bar::new(
+        "diagnosing benchmark runs",
+        args.runs as u64,
+        "runs",
+        args.json,
+    );
     let results = dbw_ident::optim::par_map(&indices, args.threads.max(1), |&i| {
-        run_one(
+        let r = run_one(
             i,
             args.seed.wrapping_add(i as u64),
             args.duration_s,
             &noise,
             1,
-        )
+        );
+        bar.inc(1);
+        r
     });
+    bar.finish();
     let failed = results.iter().filter(|r| r.is_none()).count();
     let runs: Vec<_> = results.into_iter().flatten().collect();
     if failed > 0 {
@@ -600,7 +611,7 @@ pub struct DiagnoseBenchArgs {
 
 /// `diagnose-bench`.
 pub fn diagnose_bench_cmd(args: &DiagnoseBenchArgs) -> Result<()> {
-    use dbw_diagnose::bench::{BenchOptions, diagnose_bench};
+    use dbw_diagnose::bench::{BenchOptions, diagnose_bench_with};
     let family = crate::identify::family_of(&args.model)?;
     let allowed = effects_of(&args.effects, true)?;
     let data = args
@@ -626,7 +637,9 @@ pub fn diagnose_bench_cmd(args: &DiagnoseBenchArgs) -> Result<()> {
         },
         param_files: param_files.clone(),
     };
-    let d = diagnose_bench(&opts)?;
+    let bar = crate::progress::Bar::stages("diagnose-bench", args.json);
+    let d = diagnose_bench_with(&opts, &bar)?;
+    bar.finish();
     let value = bench_json(&d);
     if let Some(path) = &args.params_out {
         let model_keys = bench_file_keys(&d, &opts)?;
@@ -747,15 +760,16 @@ fn bench_text(d: &dbw_diagnose::bench::BenchDiagnosis) -> String {
         );
     }
     let _ = writeln!(s, "\nverdict: {} — {}", d.status, d.reason);
+    let w = d.tests.iter().map(|t| t.name.len()).max().unwrap_or(4).max(4);
     let _ = writeln!(
         s,
-        "\n{:<24} {:<9} {:>10} {:>10} {:>8}",
+        "\n{:<w$} {:<9} {:>10} {:>10} {:>8}",
         "test", "set", "NRMSE was", "now", "floor"
     );
     for t in &d.tests {
         let _ = writeln!(
             s,
-            "{:<24} {:<9} {:>10.4} {:>10.4} {:>8.4}",
+            "{:<w$} {:<9} {:>10.4} {:>10.4} {:>8.4}",
             t.name,
             format!("{:?}", t.set).to_lowercase(),
             t.nrmse_before,

@@ -55,13 +55,16 @@ fn print_report(r: &Identification) {
     for note in &r.notes {
         println!("  note: {note}");
     }
+    // The name column as wide as the longest name: the published data sets' names run
+    // to 40 characters.
+    let w = r.tests.iter().map(|m| m.name.len()).max().unwrap_or(4).max(4);
     println!(
-        "\n{:<28} {:<8} {:>7} {:>9} {:>10} {:>10} {:>7} {:>7} {:>7}",
+        "\n{:<w$} {:<8} {:>7} {:>9} {:>10} {:>10} {:>7} {:>7} {:>7}",
         "test", "set", "NRMSE", "peak err", "E meas J", "E model J", "ratio", "lo-v", "hi-v"
     );
     for m in &r.tests {
         println!(
-            "{:<28} {:<8} {:>7.4} {:>+8.1}% {:>10.3} {:>10.3} {:>7.3} {:>7.3} {:>7.3}",
+            "{:<w$} {:<8} {:>7.4} {:>+8.1}% {:>10.3} {:>10.3} {:>7.3} {:>7.3} {:>7.3}",
             m.name,
             match m.set {
                 Side::Train => "train",
@@ -183,7 +186,9 @@ pub fn run(args: &IdentifyArgs) -> Result<()> {
             .collect::<Vec<_>>()
             .join(" "),
     };
-    let report = dbw_ident::identify(&opts).context("identification failed")?;
+    let bar = crate::progress::Bar::stages("identify", args.json);
+    let report = dbw_ident::identify_with(&opts, &bar).context("identification failed")?;
+    bar.finish();
     if args.json {
         println!("{}", serde_json::to_string(&report.json())?);
     } else {

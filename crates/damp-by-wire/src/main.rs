@@ -9,6 +9,7 @@ mod diagnose_cmd;
 mod graph_report;
 mod identify;
 mod plot;
+mod progress;
 mod report;
 mod scenario_args;
 mod simulate;

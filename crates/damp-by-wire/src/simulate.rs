@@ -237,7 +237,12 @@ pub fn simulate(args: &SimulateArgs) -> Result<SimulateReport> {
         None => None,
     };
     let mut io_error = None;
+    let bar = crate::progress::Bar::new("simulating", scenario.steps(), "steps", args.json);
     let observer = |rec: &StepRecord| {
+        // Every thousand steps: the bar's own cost stays out of a fast run.
+        if rec.road.step % 1000 == 999 {
+            bar.inc(1000);
+        }
         if let Some(w) = writer.as_mut()
             && io_error.is_none()
             && let Err(e) = writeln!(w, "{}", csv_row(rec))
@@ -249,6 +254,7 @@ pub fn simulate(args: &SimulateArgs) -> Result<SimulateReport> {
         Integration::Blocks => run_blocks(&scenario, observer)?,
         Integration::Monolithic => run_monolithic(&scenario, observer)?,
     };
+    bar.finish();
     if let Some(e) = io_error {
         return Err(e).context("cannot write the CSV file");
     }

@@ -604,3 +604,28 @@ fn an_iso8608_road_class_runs_and_a_bad_one_is_refused() {
     let stderr = run_fail(&["simulate", "--road", "iso8608:J", "--duration-s", "5"]);
     assert!(stderr.contains("iso8608:A to iso8608:H"), "{stderr}");
 }
+
+/// `command` run under `script`, which gives it a terminal; returns what it drew there.
+fn on_a_terminal(command: &str) -> String {
+    let out = std::process::Command::new("script")
+        .args(["-qec", command, "/dev/null"])
+        .output()
+        .expect("script(1) runs (util-linux)");
+    assert!(out.status.success(), "{command}: {out:?}");
+    String::from_utf8_lossy(&out.stdout).into_owned()
+}
+
+/// A long run shows a progress bar on a terminal, and none when stderr is not one or with
+/// --json (a piped or logged run keeps its output clean).
+#[test]
+fn progress_shows_on_a_terminal_only_and_not_with_json() {
+    let bin = env!("CARGO_BIN_EXE_damp-by-wire");
+    let drawn = on_a_terminal(&format!("{bin} simulate --duration-s 60"));
+    assert!(drawn.contains("simulating ["), "{drawn}");
+    assert!(drawn.contains("steps"), "{drawn}");
+    let json = on_a_terminal(&format!("{bin} simulate --duration-s 60 --json"));
+    assert!(!json.contains("simulating"), "{json}");
+    let piped = run(&["simulate", "--duration-s", "60"]);
+    assert!(piped.status.success());
+    assert!(piped.stderr.is_empty(), "{}", String::from_utf8_lossy(&piped.stderr));
+}

@@ -22,6 +22,7 @@ use dbw_ident::mrd::MrdIdent;
 use dbw_ident::{IdentError, damper_template, reference_drive, rules};
 use dbw_physics::effects::{Block, CATALOGUE, EffectInfo, EffectSetting, Library};
 use dbw_physics::params::{DamperKind, DamperParams};
+use dbw_physics::progress::{Progress, Quiet};
 use serde::Serialize;
 
 use crate::noise::noise_sigma;
@@ -292,6 +293,15 @@ fn map_of(info: &EffectInfo, values: &[f64]) -> serde_json::Map<String, serde_js
 
 /// Diagnoses the bench tests of `opts`.
 pub fn diagnose_bench(opts: &BenchOptions) -> Result<BenchDiagnosis, IdentError> {
+    diagnose_bench_with(opts, &Quiet)
+}
+
+/// [`diagnose_bench`], telling `progress` of its stages (the nominal fit, then each round's
+/// candidates).
+pub fn diagnose_bench_with(
+    opts: &BenchOptions,
+    progress: &dyn Progress,
+) -> Result<BenchDiagnosis, IdentError> {
     let started = Instant::now();
     let tests = &opts.tests;
     let split = rules::split(
@@ -309,6 +319,10 @@ pub fn diagnose_bench(opts: &BenchOptions) -> Result<BenchDiagnosis, IdentError>
     let mut notes = Vec::new();
     let nominal_model = model_with(opts.family, &train, &template, &[]);
     dbw_ident::fit::check_accepted(nominal_model.as_dyn(), &all)?;
+    progress.stage(
+        &format!("fitting the nominal model on {} tests", train.len()),
+        0,
+    );
     let nominal = fit(nominal_model.as_dyn(), &train, &opts.fit)?;
     let before = judge(
         nominal_model.as_dyn(),
@@ -340,12 +354,20 @@ pub fn diagnose_bench(opts: &BenchOptions) -> Result<BenchDiagnosis, IdentError>
     };
     for round in 1..=opts.max_effects {
         let base_cost = validation_cost(&current_judged.metrics);
+        progress.stage(
+            &format!("round {round}: fitting candidate effects"),
+            library
+                .iter()
+                .filter(|e| !chosen.iter().any(|c| c.name == e.name))
+                .count() as u64,
+        );
         let mut best: Option<(f64, &'static EffectInfo, FitResult, Judged)> = None;
         for &e in library
             .iter()
             .filter(|e| !chosen.iter().any(|c| c.name == e.name))
         {
             let t0 = Instant::now();
+            progress.advance(1);
             let mut effects = chosen.clone();
             effects.push(e);
             let model = model_with(opts.family, &train, &template, &effects);

@@ -884,7 +884,18 @@ fn identify_controller(
 
 /// Diagnoses `parts` against the model `scenario` (its damper set to the run's).
 pub fn diagnose(scenario: &Scenario, parts: &Parts, opts: &Options) -> Diagnosis {
+    diagnose_with(scenario, parts, opts, &dbw_physics::progress::Quiet)
+}
+
+/// [`diagnose`], telling `progress` of its stages (the replays, each round's candidates).
+pub fn diagnose_with(
+    scenario: &Scenario,
+    parts: &Parts,
+    opts: &Options,
+    progress: &dyn dbw_physics::progress::Progress,
+) -> Diagnosis {
     let started = Instant::now();
+    progress.stage("replaying the blocks on the recorded inputs", 0);
     let mut notes = Vec::new();
     let kind = parts.train.kind.unwrap_or(scenario.damper.damper_type);
     let (controller, found) =
@@ -1068,15 +1079,23 @@ pub fn diagnose(scenario: &Scenario, parts: &Parts, opts: &Options) -> Diagnosis
             break;
         }
         let (before_chi, _) = holdout_score(&current, parts, &floors, &REPLAYED, from);
+        progress.stage(
+            &format!("round {round}: fitting candidate effects"),
+            tried.len() as u64,
+        );
         // Each candidate is fitted and judged on its own thread.
         let judged: Vec<Option<Judged>> = par_map(&tried, opts.threads, |info| {
             let t0 = Instant::now();
-            let mut fit = fit_candidate(info, &current, parts, &floors, from)?;
-            let fp = footprint(info);
-            let h = current.with(fit.setting.clone());
-            let (after_chi, after_nrmse) = holdout_score(&h, parts, &floors, &fp, from);
-            fit.wall_s = t0.elapsed().as_secs_f64();
-            Some((fit, after_chi, after_nrmse))
+            let judged = (|| {
+                let mut fit = fit_candidate(info, &current, parts, &floors, from)?;
+                let fp = footprint(info);
+                let h = current.with(fit.setting.clone());
+                let (after_chi, after_nrmse) = holdout_score(&h, parts, &floors, &fp, from);
+                fit.wall_s = t0.elapsed().as_secs_f64();
+                Some((fit, after_chi, after_nrmse))
+            })();
+            progress.advance(1);
+            judged
         });
         let mut before_nrmse_of: Vec<(Vec<Block>, f64)> = Vec::new();
         let mut best: Option<(f64, usize, Fitted)> = None;

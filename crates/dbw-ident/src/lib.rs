@@ -209,6 +209,15 @@ fn file_stem(name: &str) -> String {
 
 /// Loads the data, splits them, fits, measures every test and writes the results.
 pub fn identify(opts: &Options) -> Result<Identification> {
+    identify_with(opts, &dbw_physics::progress::Quiet)
+}
+
+/// [`identify`], telling `progress` of its stages.
+pub fn identify_with(
+    opts: &Options,
+    progress: &dyn dbw_physics::progress::Progress,
+) -> Result<Identification> {
+    progress.stage("loading the tests", 0);
     let tests = generic::load_any(opts.family, &opts.data_dir)?;
     let split = rules::split(
         &tests,
@@ -224,7 +233,16 @@ pub fn identify(opts: &Options) -> Result<Identification> {
     // Every test must drive the model, the validation tests too.
     let all: Vec<&Test> = train.iter().chain(&validate).copied().collect();
     fit::check_accepted(model.as_ref(), &all)?;
+    progress.stage(
+        &format!(
+            "fitting {} parameters on {} training tests (differential evolution, then Levenberg-Marquardt)",
+            model.params().iter().filter(|p| !p.is_fixed()).count(),
+            train.len()
+        ),
+        0,
+    );
     let result = fit::fit(model.as_ref(), &train, &opts.fit)?;
+    progress.stage(&format!("measuring {} tests", all.len()), 0);
     let forces = fit::simulate_all(model.as_ref(), &result.params, &all, opts.fit.threads);
     let metrics: Vec<TestMetrics> = all
         .iter()

@@ -21,6 +21,7 @@ pub mod linear;
 pub mod measurement;
 pub mod numerics;
 pub mod params;
+pub mod progress;
 pub mod quarter_car;
 pub mod road;
 pub mod runner;
