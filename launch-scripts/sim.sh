@@ -162,6 +162,11 @@ for s in "${sets[@]}"; do
   [ "$target" = graph ] || scenario_flags+=(--set "$s")
 done
 
+# Every parameter file and override, validated before any node starts by the loader that
+# simulate uses: the same errors, naming the file, the section and the key.
+"$bin_dir/damp-by-wire" check-params --params-dir "$ROOT/params" "${scenario_flags[@]}" \
+  || die "the parameters are not valid (above); no node was started"
+
 # The nodes of this graph that pace on /clock: the plant waits for them before step 0.
 clock_readers=0
 [[ " ${without[*]} " == *" road_generator "* ]] || clock_readers=$((clock_readers + 1))

@@ -139,3 +139,22 @@ def test_a_sensor_effect_the_graph_can_run_runs(launch, tmp_path):
                  "quarter_car:\n  ros__parameters:\n    effects:\n      accel_bias:\n        bias_m_s2: 0.1\n")
     run = launch(["--duration-s", "1", "--params", str(path)])
     assert run.wait(60.0) == 0, run.diagnostics()
+
+
+def test_a_misspelled_section_is_refused_before_any_node_starts(launch, tmp_path):
+    """Regression: a parameter file with `quater_car:` passed through the whole graph run
+    and failed only at the end; simulate refuses it at once. The launcher now validates
+    every file with simulate's loader before it starts a node."""
+    path = write(tmp_path, "typo.yaml",
+                 "quater_car:\n  ros__parameters:\n    sprung_mass_kg: 300.0\n")
+    run = launch(["--duration-s", "5", "--params", str(path)])
+    t0 = time.monotonic()
+    rc = run.wait(20.0)
+    took = time.monotonic() - t0
+    err = run.stderr()
+    print(f"launcher exit {rc} after {took:.2f} s; stderr:\n{err}")
+    assert rc == 2, run.diagnostics()
+    for needle in (str(path), "quater_car", "no node was started"):
+        assert needle in err, f"{needle!r} not in:\n{err}"
+    assert run.pids() == {}, run.pids()
+    assert not any((run.run_dir / f"{n}.log").exists() for n in NODES)

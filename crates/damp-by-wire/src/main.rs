@@ -58,6 +58,9 @@ enum Command {
     DiagnoseBench(diagnose_cmd::DiagnoseBenchArgs),
     /// Converts a bench data set into the generic format (one CSV per test, tests.yaml).
     BenchConvert(bench_convert::BenchConvertArgs),
+    /// Validates the parameter files and overrides as simulate loads them (the launcher
+    /// runs it before any node starts); silent when they are valid.
+    CheckParams(scenario_args::ScenarioArgs),
 }
 
 fn run(cli: Cli) -> anyhow::Result<()> {
@@ -77,6 +80,7 @@ fn run(cli: Cli) -> anyhow::Result<()> {
         Command::DiagnoseBenchmark(args) => diagnose_cmd::benchmark_cmd(&args),
         Command::DiagnoseBench(args) => diagnose_cmd::diagnose_bench_cmd(&args),
         Command::BenchConvert(args) => bench_convert::run(&args),
+        Command::CheckParams(args) => args.scenario().map(|_| ()),
     }
 }
 
