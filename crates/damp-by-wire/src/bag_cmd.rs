@@ -203,7 +203,17 @@ pub struct BagRecoverArgs {
 
 /// `bag-recover`.
 pub fn recover(args: &BagRecoverArgs) -> Result<()> {
-    let report = dbw_bag::recover(&args.bag)?;
+    let report = match dbw_bag::recover(&args.bag)? {
+        dbw_bag::Recovery::Intact { file, messages } => {
+            println!(
+                "{}: intact, nothing to do ({} holds {messages} messages, its summary and footer, and metadata.yaml is there)",
+                args.bag.display(),
+                file.display()
+            );
+            return Ok(());
+        }
+        dbw_bag::Recovery::Rebuilt(report) => report,
+    };
     println!(
         "recovered {} messages up to log time {:.3} s into {} ({}); the damaged file is kept as {}{}",
         report.counts.values().sum::<u64>(),

@@ -627,5 +627,23 @@ fn progress_shows_on_a_terminal_only_and_not_with_json() {
     assert!(!json.contains("simulating"), "{json}");
     let piped = run(&["simulate", "--duration-s", "60"]);
     assert!(piped.status.success());
-    assert!(piped.stderr.is_empty(), "{}", String::from_utf8_lossy(&piped.stderr));
+    assert!(
+        piped.stderr.is_empty(),
+        "{}",
+        String::from_utf8_lossy(&piped.stderr)
+    );
+}
+
+/// Regression: `bag-info` on a missing folder said "the recording did not finish", and on a
+/// file printed the OS error twice; `bag-recover` on a missing folder likewise.
+#[test]
+fn bag_tools_say_what_a_wrong_path_is() {
+    for cmd in ["bag-info", "bag-recover"] {
+        let stderr = run_fail(&[cmd, "/no/such/bag-folder"]);
+        assert!(stderr.contains("no such folder"), "{cmd}: {stderr}");
+        assert!(!stderr.contains("did not finish"), "{cmd}: {stderr}");
+        assert_eq!(stderr.lines().count(), 1, "{cmd}: one message: {stderr}");
+    }
+    let stderr = run_fail(&["bag-info", "Cargo.toml"]);
+    assert!(stderr.contains("a file, not a bag folder"), "{stderr}");
 }

@@ -15,7 +15,7 @@ pub mod run;
 pub mod writer;
 
 pub use reader::{Bag, BagMessage};
-pub use recover::{RecoverReport, recover};
+pub use recover::{RecoverReport, Recovery, recover, storage_file};
 pub use writer::{BagOptions, BagSummary, BagWriter, Compression};
 
 /// Why a bag could not be written or read.
@@ -64,4 +64,47 @@ pub enum BagError {
     /// An unknown topic id was given to the writer.
     #[error("unknown topic id {0}")]
     UnknownTopic(u16),
+    /// The path given is not a bag folder (missing, a file, or no MCAP file in it).
+    #[error("{path}: {why}")]
+    NotABag {
+        /// The path given.
+        path: std::path::PathBuf,
+        /// What was found there, and what to pass instead.
+        why: String,
+    },
+    /// A damaged bag held no complete message: nothing to rebuild it from.
+    #[error(
+        "{path}: no complete message in its {bytes} bytes ({why}): nothing to recover; the file is left as it was"
+    )]
+    NothingToRecover {
+        /// The MCAP file.
+        path: std::path::PathBuf,
+        /// Its size.
+        bytes: usize,
+        /// Where reading stopped.
+        why: String,
+    },
+}
+
+/// Checks that `path` is a folder, with a message that says what it is otherwise and what
+/// to pass instead.
+pub fn check_bag_folder(path: &std::path::Path) -> Result<(), BagError> {
+    if path.is_dir() {
+        return Ok(());
+    }
+    let why = if path.is_file() {
+        let parent = path
+            .parent()
+            .filter(|p| !p.as_os_str().is_empty())
+            .map_or_else(|| ".".to_string(), |p| p.display().to_string());
+        format!(
+            "a file, not a bag folder: pass the folder that holds it and its metadata.yaml ({parent})"
+        )
+    } else {
+        "no such folder: pass the folder the recorder wrote (it holds metadata.yaml and the .mcap file)".to_string()
+    };
+    Err(BagError::NotABag {
+        path: path.to_path_buf(),
+        why,
+    })
 }

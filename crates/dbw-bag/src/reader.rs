@@ -41,6 +41,7 @@ impl Bag {
         } else {
             dir.to_path_buf()
         };
+        crate::check_bag_folder(&dir)?;
         let meta_path = dir.join("metadata.yaml");
         let text = std::fs::read_to_string(&meta_path).map_err(|e| {
             if e.kind() == std::io::ErrorKind::NotFound {

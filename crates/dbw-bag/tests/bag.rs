@@ -3,7 +3,7 @@
 use std::collections::BTreeMap;
 
 use dbw_bag::metadata::QosProfile;
-use dbw_bag::{Bag, BagOptions, BagWriter, Compression, cdr, recover};
+use dbw_bag::{Bag, BagOptions, BagWriter, Compression, Recovery, cdr, recover};
 use dbw_msgs::{CarState, Clock, Header, RosMessage, Time};
 
 fn state(k: u64) -> CarState {
@@ -144,7 +144,7 @@ fn a_killed_recording_is_recovered_up_to_its_last_flushed_chunk() {
             .to_string()
             .contains("bag-recover")
     );
-    let report = recover(&dir).expect("recovers");
+    let report = rebuilt(recover(&dir).expect("recovers"));
     assert_eq!(report.counts["/car_state"], 1000);
     assert_eq!(report.last_log_time_ns, Some(999_000_000));
     let bag = Bag::open(&dir).expect("opens after recovery");
@@ -152,9 +152,23 @@ fn a_killed_recording_is_recovered_up_to_its_last_flushed_chunk() {
     assert_eq!(states.len(), 1000);
     assert_eq!(states[999], state(999));
     assert!(report.damaged_file.exists());
-    // Regression: a second recovery overwrote the first one's damaged file.
+    // Regression: recovering an intact bag rewrote it and labelled the original damaged.
+    let file = dir.join("killed_0.mcap");
+    let before = std::fs::read(&file).expect("reads");
+    match recover(&dir).expect("an intact bag") {
+        Recovery::Intact { file: f, messages } => {
+            assert_eq!(f, file);
+            assert_eq!(messages, report.counts.values().sum::<u64>());
+        }
+        other => panic!("an intact bag was rebuilt: {other:?}"),
+    }
+    assert_eq!(std::fs::read(&file).expect("reads"), before, "untouched");
+    assert!(!dir.join("killed_0.mcap.damaged.1").exists());
+    // Regression: a second recovery overwrote the first one's damaged file. Damaged again
+    // (its footer cut off), the bag is rebuilt and the first damaged file kept.
     let first_damaged = std::fs::read(&report.damaged_file).expect("reads");
-    let again = recover(&dir).expect("recovers a recovered bag");
+    std::fs::write(&file, &before[..before.len() - 40]).expect("cuts");
+    let again = rebuilt(recover(&dir).expect("recovers a bag damaged again"));
     assert_ne!(again.damaged_file, report.damaged_file);
     assert_eq!(
         std::fs::read(&report.damaged_file).expect("still there"),
@@ -170,7 +184,7 @@ fn a_killed_recording_is_recovered_up_to_its_last_flushed_chunk() {
     let file = dir.join("cut_0.mcap");
     let bytes = std::fs::read(&file).expect("reads");
     std::fs::write(&file, &bytes[..bytes.len() * 2 / 3]).expect("writes");
-    let report = recover(&dir).expect("recovers");
+    let report = rebuilt(recover(&dir).expect("recovers"));
     let n = report.counts["/car_state"];
     assert!(n > 0 && n < 1000 && n % 100 == 0, "recovered {n} states");
     let bag = Bag::open(&dir).expect("opens");
@@ -178,4 +192,93 @@ fn a_killed_recording_is_recovered_up_to_its_last_flushed_chunk() {
     for (k, s) in states.iter().enumerate() {
         assert_eq!(*s, state(k as u64));
     }
+}
+
+fn rebuilt(r: Recovery) -> dbw_bag::RecoverReport {
+    match r {
+        Recovery::Rebuilt(report) => report,
+        Recovery::Intact { file, .. } => panic!("{} was taken as intact", file.display()),
+    }
+}
+
+/// Regression: bag-recover guessed the MCAP file's name from the folder's name; a renamed
+/// folder (or a file named otherwise) was not found.
+#[test]
+fn the_mcap_file_is_found_from_the_folders_content_not_its_name() {
+    let tmp = tempfile::tempdir().expect("tmp");
+    let dir = tmp.path().join("original");
+    let w = write_bag(&dir, 300, 100, Compression::Zstd);
+    std::mem::forget(w);
+    let renamed = tmp.path().join("renamed");
+    std::fs::rename(&dir, &renamed).expect("renames");
+    assert_eq!(
+        dbw_bag::storage_file(&renamed).expect("found"),
+        renamed.join("original_0.mcap")
+    );
+    let report = rebuilt(recover(&renamed).expect("recovers a renamed bag"));
+    assert_eq!(report.counts["/car_state"], 300);
+    let bag = Bag::open(&renamed).expect("opens");
+    assert_eq!(
+        bag.decode::<CarState>("/car_state").expect("decodes").len(),
+        300
+    );
+    // Two candidate files without metadata.yaml: refused, naming both.
+    let two = tmp.path().join("two");
+    std::fs::create_dir(&two).expect("mkdir");
+    std::fs::write(two.join("a.mcap"), b"x").expect("writes");
+    std::fs::write(two.join("b.mcap"), b"x").expect("writes");
+    let err = recover(&two).expect_err("ambiguous").to_string();
+    assert!(err.contains("a.mcap") && err.contains("b.mcap"), "{err}");
+}
+
+/// Regression: an empty bag "recovered 0 messages" and exited 0.
+#[test]
+fn a_bag_with_no_complete_message_is_an_error_and_left_as_it_was() {
+    let tmp = tempfile::tempdir().expect("tmp");
+    let dir = tmp.path().join("empty");
+    let w = write_bag(&dir, 0, 100, Compression::Zstd);
+    std::mem::forget(w);
+    let file = dir.join("empty_0.mcap");
+    let before = std::fs::read(&file).expect("reads");
+    let err = recover(&dir).expect_err("nothing to recover").to_string();
+    assert!(
+        err.contains("nothing to recover") && err.contains("empty_0.mcap"),
+        "{err}"
+    );
+    assert_eq!(std::fs::read(&file).expect("reads"), before);
+    assert!(!dir.join("empty_0.mcap.damaged").exists());
+    assert!(!dir.join("metadata.yaml").exists());
+    let none = tmp.path().join("nothing");
+    std::fs::create_dir(&none).expect("mkdir");
+    std::fs::write(none.join("notes.txt"), b"x").expect("writes");
+    let err = recover(&none).expect_err("no bag").to_string();
+    assert!(
+        err.contains("no .mcap file") && err.contains("notes.txt"),
+        "{err}"
+    );
+}
+
+/// Regression: bag-info on a missing folder said "the recording did not finish", and on a
+/// file printed a doubled OS error.
+#[test]
+fn a_missing_folder_or_a_file_is_named_as_such_with_what_to_pass() {
+    let tmp = tempfile::tempdir().expect("tmp");
+    let missing = tmp.path().join("no-such-bag");
+    let err = Bag::open(&missing).expect_err("missing").to_string();
+    assert!(
+        err.contains("no such folder") && !err.contains("did not finish"),
+        "{err}"
+    );
+    let dir = tmp.path().join("run");
+    write_bag(&dir, 10, 100, Compression::Zstd)
+        .finish(BTreeMap::new())
+        .expect("finishes");
+    let file = dir.join("run_0.mcap");
+    let err = Bag::open(&file).expect_err("a file").to_string();
+    assert!(
+        err.contains("a file, not a bag folder") && err.contains(&dir.display().to_string()),
+        "{err}"
+    );
+    let err = recover(&missing).expect_err("missing").to_string();
+    assert!(err.contains("no such folder"), "{err}");
 }
