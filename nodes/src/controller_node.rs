@@ -2,7 +2,9 @@
 //! k it publishes command k. Real time: one command per wall-clock tick from the latest
 //! state, stamped with that state's stamp.
 
-use anyhow::Result;
+use anyhow::{Context, Result};
+
+use crate::topics::ON_CAR_STATE;
 use dbw_msgs as msg;
 use dbw_physics::controller::Controller;
 use dbw_physics::params::ControllerParams;
@@ -60,7 +62,7 @@ pub async fn run(args: Vec<String>) -> Result<()> {
                     controller = Controller::new(&new.own);
                     rt.log(LogLevel::Info, &format!("parameters changed at step {k}"));
                 }
-                let cmd = controller.command(&state_from_wire(&state, h));
+                let cmd = controller.command(&state_from_wire(&state, h).context(ON_CAR_STATE)?);
                 out.publish(command_to_wire(&cmd, state.header.stamp))?;
             }
         }
@@ -81,7 +83,7 @@ pub async fn run(args: Vec<String>) -> Result<()> {
                 if let Some(new) = rt.take_changed::<ControllerParams>() {
                     controller = Controller::new(&new.own);
                 }
-                let cmd = controller.command(&state_from_wire(state, h));
+                let cmd = controller.command(&state_from_wire(state, h).context(ON_CAR_STATE)?);
                 out.publish(command_to_wire(&cmd, state.header.stamp))?;
                 k += 1;
             }

@@ -3,7 +3,9 @@
 //! step and publishes damper state k (its mean force over the step). Real time: one step
 //! per wall-clock tick on the latest state and command.
 
-use anyhow::Result;
+use anyhow::{Context, Result};
+
+use crate::topics::{ON_CAR_STATE, ON_COMMAND};
 use dbw_msgs as msg;
 use dbw_physics::damper::Damper;
 use dbw_physics::params::DamperParams;
@@ -67,8 +69,9 @@ pub async fn run(args: Vec<String>) -> Result<()> {
                     damper.retune(&new.own);
                     rt.log(LogLevel::Info, &format!("parameters changed at step {k}"));
                 }
-                let cmd = command_from_wire(&command, h)?;
-                let record = damper.step(&state_from_wire(&state, h), &cmd, h);
+                let cmd = command_from_wire(&command, h).context(ON_COMMAND)?;
+                let record =
+                    damper.step(&state_from_wire(&state, h).context(ON_CAR_STATE)?, &cmd, h);
                 warn_mismatch(&rt, &damper, &mut warned);
                 out.publish(damper_to_wire(&record, state.header.stamp))?;
             }
@@ -95,10 +98,10 @@ pub async fn run(args: Vec<String>) -> Result<()> {
                     damper.retune(&new.own);
                 }
                 let (cmd, stamp) = match &command {
-                    Some(c) => (command_from_wire(c, h)?, c.header.stamp),
+                    Some(c) => (command_from_wire(c, h).context(ON_COMMAND)?, c.header.stamp),
                     None => (DamperCommand::idle_for(cfg.own.damper_type), s.header.stamp),
                 };
-                let record = damper.step(&state_from_wire(s, h), &cmd, h);
+                let record = damper.step(&state_from_wire(s, h).context(ON_CAR_STATE)?, &cmd, h);
                 warn_mismatch(&rt, &damper, &mut warned);
                 // The stamp of the car state the command came from: the plant measures the
                 // loop latency with it.

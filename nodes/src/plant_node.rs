@@ -8,7 +8,9 @@
 //! damper states it receives, and writes them to `<graph.result_dir>/indices.json` at the
 //! end of the run: the same samples, in the same order, as the in-process runner.
 
-use anyhow::Result;
+use anyhow::{Context, Result};
+
+use crate::topics::{ON_DAMPER_STATE, ON_ROAD};
 use dbw_msgs as msg;
 use dbw_physics::indices::{IndexAccumulator, Indices};
 use dbw_physics::params::VehicleParams;
@@ -154,7 +156,7 @@ pub async fn run(args: Vec<String>) -> Result<()> {
                         }
                         Err(Stop::Error(e)) => return Err(e.into()),
                     };
-                let road = road_from_wire(&road_msg, h);
+                let road = road_from_wire(&road_msg, h).context(ON_ROAD)?;
                 let car = plant.get_or_insert_with(|| QuarterCar::at_rest_on(&cfg.own, &road));
                 if let Some(new) = rt.take_changed::<VehicleParams>() {
                     car.retune(&new.own);
@@ -173,7 +175,7 @@ pub async fn run(args: Vec<String>) -> Result<()> {
                         }
                         Err(Stop::Error(e)) => return Err(e.into()),
                     };
-                let damper = damper_from_wire(&damper_msg, h)?;
+                let damper = damper_from_wire(&damper_msg, h).context(ON_DAMPER_STATE)?;
                 acc.add(&state, &damper);
                 car.advance(&road, &damper, h);
                 progress.step(&rt, k, n, h);
@@ -206,12 +208,12 @@ pub async fn run(args: Vec<String>) -> Result<()> {
                     _ = shutdown.recv() => return interrupted(&rt, k),
                 }
                 while let Some(m) = roads.try_next()? {
-                    road = Some(road_from_wire(&m, h));
+                    road = Some(road_from_wire(&m, h).context(ON_ROAD)?);
                 }
                 let now = wall_stamp();
                 while let Some(m) = dampers.try_next()? {
                     latencies.push(seconds_between(&m.header.stamp, &now));
-                    damper = Some(damper_from_wire(&m, h)?);
+                    damper = Some(damper_from_wire(&m, h).context(ON_DAMPER_STATE)?);
                 }
                 let Some(r) = road else { continue };
                 // The plant's clock is its own step count; the road's sample is the latest.

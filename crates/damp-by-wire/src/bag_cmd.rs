@@ -123,7 +123,7 @@ pub fn bag_indices(bag: &Bag) -> Result<Option<Indices>> {
                 s.step
             );
         };
-        acc.add(&state_from_wire(s, h), &damper_from_wire(d, h)?);
+        acc.add(&state_from_wire(s, h)?, &damper_from_wire(d, h)?);
     }
     Ok(Some(acc.indices()))
 }

@@ -423,12 +423,12 @@ pub fn read_trace(path: &Path, namespace: Option<&str>) -> Result<TraceRead, Tra
     for m in &roads {
         let s = entry(&mut by_step, m.step, period_s);
         repeats[0] += usize::from(s.road.is_some());
-        s.road = Some(road_from_wire(m, period_s));
+        s.road = Some(road_from_wire(m, period_s).map_err(field)?);
     }
     for m in &states {
         let s = entry(&mut by_step, m.step, period_s);
         repeats[1] += usize::from(s.state.is_some());
-        s.state = Some(state_from_wire(m, period_s));
+        s.state = Some(state_from_wire(m, period_s).map_err(field)?);
     }
     for m in &commands {
         let s = entry(&mut by_step, m.step, period_s);
@@ -475,7 +475,7 @@ pub fn read_trace(path: &Path, namespace: Option<&str>) -> Result<TraceRead, Tra
         }
         for (k, i) in latest_before(&road_arrivals) {
             if let Some(i) = i {
-                let mut r = road_from_wire(&roads[i], period_s);
+                let mut r = road_from_wire(&roads[i], period_s).map_err(field)?;
                 r.step = k;
                 r.time_s = k as f64 * period_s;
                 entry(&mut by_step, k, period_s).road = Some(r);

@@ -19,6 +19,65 @@ pub enum WireError {
         /// Value found.
         value: u8,
     },
+    /// A number that is NaN, infinite, or beyond its field's physical bound
+    /// ([`WIRE_BOUNDS`]).
+    #[error(
+        "{message} of step {step}: field `{field}` is {value}; expected a finite number of magnitude at most {bound} {unit}"
+    )]
+    BadValue {
+        /// Message type.
+        message: &'static str,
+        /// Its step.
+        step: u64,
+        /// Field.
+        field: &'static str,
+        /// Value found.
+        value: f64,
+        /// The bound on its magnitude.
+        bound: f64,
+        /// The field's unit.
+        unit: &'static str,
+    },
+}
+
+/// The largest magnitude a received field may have, by the unit of its name: far beyond
+/// anything a car or a bench reaches (a quarter car's damper force is a few kN, its
+/// accelerations tens of m/s²), so that only a broken or hostile sender trips them.
+pub const WIRE_BOUNDS: [(&str, f64); 8] = [
+    ("m", 10.0),
+    ("m/s", 100.0),
+    ("m/s^2", 1e4),
+    ("N", 1e6),
+    ("A", 1e3),
+    ("Pa", 1e10),
+    ("W", 1e7),
+    ("-", 1e3),
+];
+
+/// `value` if finite and within the bound of `unit`.
+fn checked(
+    message: &'static str,
+    step: u64,
+    field: &'static str,
+    unit: &'static str,
+    value: f64,
+) -> Result<f64, WireError> {
+    let bound = WIRE_BOUNDS
+        .iter()
+        .find(|(u, _)| *u == unit)
+        .map_or(f64::INFINITY, |(_, b)| *b);
+    if value.is_finite() && value.abs() <= bound {
+        Ok(value)
+    } else {
+        Err(WireError::BadValue {
+            message,
+            step,
+            field,
+            value,
+            bound,
+            unit,
+        })
+    }
 }
 
 fn header(stamp: msg::Time) -> msg::Header {
@@ -38,14 +97,15 @@ pub fn road_to_wire(r: &model::RoadSample, stamp: msg::Time) -> msg::RoadProfile
     }
 }
 
-/// Wire → model, with model time `step × h`.
-pub fn road_from_wire(m: &msg::RoadProfile, h_s: f64) -> model::RoadSample {
-    model::RoadSample {
+/// Wire → model, with model time `step × h`; every number checked ([`WireError::BadValue`]).
+pub fn road_from_wire(m: &msg::RoadProfile, h_s: f64) -> Result<model::RoadSample, WireError> {
+    let c = |field, unit, v| checked("RoadProfile", m.step, field, unit, v);
+    Ok(model::RoadSample {
         step: m.step,
         time_s: m.step as f64 * h_s,
-        z0_m: m.z0_m,
-        z0_rate_m_s: m.z0_rate_m_s,
-    }
+        z0_m: c("z0_m", "m", m.z0_m)?,
+        z0_rate_m_s: c("z0_rate_m_s", "m/s", m.z0_rate_m_s)?,
+    })
 }
 
 /// Model → wire.
@@ -65,21 +125,30 @@ pub fn state_to_wire(s: &model::CarState, stamp: msg::Time) -> msg::CarState {
     }
 }
 
-/// Wire → model, with model time `step × h`.
-pub fn state_from_wire(m: &msg::CarState, h_s: f64) -> model::CarState {
-    model::CarState {
+/// Wire → model, with model time `step × h`; every number checked ([`WireError::BadValue`]).
+pub fn state_from_wire(m: &msg::CarState, h_s: f64) -> Result<model::CarState, WireError> {
+    let c = |field, unit, v| checked("CarState", m.step, field, unit, v);
+    Ok(model::CarState {
         step: m.step,
         time_s: m.step as f64 * h_s,
-        sprung_displacement_m: m.sprung_displacement_m,
-        sprung_velocity_m_s: m.sprung_velocity_m_s,
-        unsprung_displacement_m: m.unsprung_displacement_m,
-        unsprung_velocity_m_s: m.unsprung_velocity_m_s,
-        sprung_acceleration_m_s2: m.sprung_acceleration_m_s2,
-        unsprung_acceleration_m_s2: m.unsprung_acceleration_m_s2,
-        suspension_deflection_m: m.suspension_deflection_m,
-        suspension_velocity_m_s: m.suspension_velocity_m_s,
-        tyre_deflection_m: m.tyre_deflection_m,
-    }
+        sprung_displacement_m: c("sprung_displacement_m", "m", m.sprung_displacement_m)?,
+        sprung_velocity_m_s: c("sprung_velocity_m_s", "m/s", m.sprung_velocity_m_s)?,
+        unsprung_displacement_m: c("unsprung_displacement_m", "m", m.unsprung_displacement_m)?,
+        unsprung_velocity_m_s: c("unsprung_velocity_m_s", "m/s", m.unsprung_velocity_m_s)?,
+        sprung_acceleration_m_s2: c(
+            "sprung_acceleration_m_s2",
+            "m/s^2",
+            m.sprung_acceleration_m_s2,
+        )?,
+        unsprung_acceleration_m_s2: c(
+            "unsprung_acceleration_m_s2",
+            "m/s^2",
+            m.unsprung_acceleration_m_s2,
+        )?,
+        suspension_deflection_m: c("suspension_deflection_m", "m", m.suspension_deflection_m)?,
+        suspension_velocity_m_s: c("suspension_velocity_m_s", "m/s", m.suspension_velocity_m_s)?,
+        tyre_deflection_m: c("tyre_deflection_m", "m", m.tyre_deflection_m)?,
+    })
 }
 
 /// Model → wire.
@@ -115,13 +184,29 @@ pub fn command_from_wire(
             });
         }
     };
+    let c = |field, unit, v| checked("DamperCommand", m.step, field, unit, v);
+    // As the .msg has it: only the demand that `kind` names is used (the other is passed
+    // on as it came), and desired_force_n is NaN when the law has none.
+    let current_demand_a = match kind {
+        model::CommandKind::Current => c("current_demand_a", "A", m.current_demand_a)?,
+        _ => m.current_demand_a,
+    };
+    let pressure_demand_pa = match kind {
+        model::CommandKind::Pressure => c("pressure_demand_pa", "Pa", m.pressure_demand_pa)?,
+        _ => m.pressure_demand_pa,
+    };
+    let desired_force_n = if m.desired_force_n.is_nan() {
+        m.desired_force_n
+    } else {
+        c("desired_force_n", "N", m.desired_force_n)?
+    };
     Ok(model::DamperCommand {
         step: m.step,
         time_s: m.step as f64 * h_s,
         kind,
-        current_demand_a: m.current_demand_a,
-        pressure_demand_pa: m.pressure_demand_pa,
-        desired_force_n: m.desired_force_n,
+        current_demand_a,
+        pressure_demand_pa,
+        desired_force_n,
     })
 }
 
@@ -160,18 +245,19 @@ pub fn damper_from_wire(m: &msg::DamperState, h_s: f64) -> Result<model::DamperO
             });
         }
     };
+    let c = |field, unit, v| checked("DamperState", m.step, field, unit, v);
     Ok(model::DamperOutput {
         step: m.step,
         time_s: m.step as f64 * h_s,
         kind,
-        force_n: m.force_n,
-        static_force_n: m.static_force_n,
-        hysteresis_z: m.hysteresis_z,
-        current_a: m.current_a,
-        spool_position_m: m.spool_position_m,
-        actuator_pressure_pa: m.actuator_pressure_pa,
-        supply_pressure_pa: m.supply_pressure_pa,
-        drive_power_w: m.drive_power_w,
+        force_n: c("force_n", "N", m.force_n)?,
+        static_force_n: c("static_force_n", "N", m.static_force_n)?,
+        hysteresis_z: c("hysteresis_z", "-", m.hysteresis_z)?,
+        current_a: c("current_a", "A", m.current_a)?,
+        spool_position_m: c("spool_position_m", "m", m.spool_position_m)?,
+        actuator_pressure_pa: c("actuator_pressure_pa", "Pa", m.actuator_pressure_pa)?,
+        supply_pressure_pa: c("supply_pressure_pa", "Pa", m.supply_pressure_pa)?,
+        drive_power_w: c("drive_power_w", "W", m.drive_power_w)?,
     })
 }
 
@@ -181,14 +267,16 @@ mod tests {
     use proptest::prelude::*;
 
     proptest! {
+        // Over the values the wire accepts (every field's bound is at least 10 in its unit);
+        // the next property covers the ones beyond.
         #[test]
-        fn model_values_survive_the_wire(step in 0u64..1_000_000, a in -1e3f64..1e3, b in -1e3f64..1e3, kind in 0u8..3) {
+        fn model_values_survive_the_wire(step in 0u64..1_000_000, a in -3.0f64..3.0, b in -3.0f64..3.0, kind in 0u8..3) {
             let h = 0.001;
             let stamp = msg::Time::from_seconds(step as f64 * h);
             let road = model::RoadSample { step, time_s: step as f64 * h, z0_m: a, z0_rate_m_s: b };
-            prop_assert_eq!(road_from_wire(&road_to_wire(&road, stamp), h), road);
+            prop_assert_eq!(road_from_wire(&road_to_wire(&road, stamp), h).expect("valid"), road);
             let state = model::CarState { step, time_s: step as f64 * h, sprung_displacement_m: a, tyre_deflection_m: b, sprung_acceleration_m_s2: a * b, ..Default::default() };
-            prop_assert_eq!(state_from_wire(&state_to_wire(&state, stamp), h), state);
+            prop_assert_eq!(state_from_wire(&state_to_wire(&state, stamp), h).expect("valid"), state);
             let kinds = [model::CommandKind::None, model::CommandKind::Current, model::CommandKind::Pressure];
             let cmd = model::DamperCommand { step, time_s: step as f64 * h, kind: kinds[kind as usize], current_demand_a: a, pressure_demand_pa: b, desired_force_n: a - b };
             prop_assert_eq!(command_from_wire(&command_to_wire(&cmd, stamp), h).expect("valid"), cmd);
@@ -196,6 +284,83 @@ mod tests {
             let d = model::DamperOutput { step, time_s: step as f64 * h, kind: dk[kind as usize], force_n: a, static_force_n: b, hysteresis_z: 0.5, current_a: 1.0, spool_position_m: 1e-5, actuator_pressure_pa: 1e6, supply_pressure_pa: 3e6, drive_power_w: 24.0 };
             prop_assert_eq!(damper_from_wire(&damper_to_wire(&d, stamp), h).expect("valid"), d);
         }
+    }
+
+    proptest! {
+        #[test]
+        fn a_force_beyond_the_bound_is_refused_and_within_it_accepted(f in -2e6f64..2e6) {
+            let m = msg::DamperState { kind: msg::DamperState::KIND_MRD, force_n: f, ..Default::default() };
+            prop_assert_eq!(damper_from_wire(&m, 0.001).is_ok(), f.abs() <= 1e6);
+        }
+    }
+
+    /// Regression: a DamperState with force NaN made the plant integrate NaN for 2000 steps,
+    /// and one of 1e12 N gave exit 0 with a comfort index of 5.8e7 m/s².
+    #[test]
+    fn nan_infinite_and_unphysical_values_are_refused_naming_step_field_and_value() {
+        for bad in [f64::NAN, f64::INFINITY, 1e12] {
+            let m = msg::DamperState {
+                step: 4000,
+                kind: msg::DamperState::KIND_MRD,
+                force_n: bad,
+                ..Default::default()
+            };
+            let err = damper_from_wire(&m, 0.001).expect_err("refused");
+            let text = err.to_string();
+            assert!(
+                text.contains("step 4000")
+                    && text.contains("`force_n`")
+                    && text.contains(&format!("{bad}")),
+                "{text}"
+            );
+        }
+        let m = msg::CarState {
+            step: 7,
+            tyre_deflection_m: f64::NAN,
+            ..Default::default()
+        };
+        assert!(matches!(
+            state_from_wire(&m, 0.001),
+            Err(WireError::BadValue {
+                field: "tyre_deflection_m",
+                step: 7,
+                ..
+            })
+        ));
+        let m = msg::RoadProfile {
+            step: 3,
+            z0_rate_m_s: -1e9,
+            ..Default::default()
+        };
+        assert!(road_from_wire(&m, 0.001).is_err());
+        let m = msg::DamperCommand {
+            kind: msg::DamperCommand::KIND_CURRENT,
+            current_demand_a: f64::NEG_INFINITY,
+            ..Default::default()
+        };
+        assert!(command_from_wire(&m, 0.001).is_err());
+        // The demand `kind` does not name is not used, and a NaN desired force means "none"
+        // (DamperCommand.msg); an infinite one is refused.
+        let m = msg::DamperCommand {
+            kind: msg::DamperCommand::KIND_CURRENT,
+            current_demand_a: 1.0,
+            pressure_demand_pa: f64::NAN,
+            desired_force_n: f64::NAN,
+            ..Default::default()
+        };
+        assert!(command_from_wire(&m, 0.001).is_ok());
+        let m = msg::DamperCommand {
+            desired_force_n: f64::INFINITY,
+            ..m
+        };
+        assert!(command_from_wire(&m, 0.001).is_err());
+        // At the bound itself a value passes.
+        let m = msg::DamperState {
+            kind: msg::DamperState::KIND_FD,
+            force_n: -1e6,
+            ..Default::default()
+        };
+        assert!(damper_from_wire(&m, 0.001).is_ok());
     }
 
     #[test]

@@ -1,0 +1,51 @@
+"""Values from the wire are checked by their receiver: an outside damper that sends a
+force of NaN (or 1e12 N) at step 50 stops the plant at that step, with an error that names
+the topic, the step, the field and the value, and the launcher shows it as the cause."""
+
+from __future__ import annotations
+
+import math
+
+import pytest
+
+from helpers.procs import wait_until
+from helpers.rosprobe import deep_qos
+
+BAD_STEP = 50
+
+
+@pytest.mark.parametrize("bad,shown", [(math.nan, "NaN"), (1e12, "1000000000000")], ids=["nan", "1e12"])
+def test_a_bad_force_on_the_wire_stops_the_plant_naming_it(ros, launch, bad, shown):
+    from suspension_msgs.msg import CarState, DamperState
+
+    node = ros.node("outside_damper")
+    pub = node.create_publisher(DamperState, "/damper_state", deep_qos())
+    errors = []
+
+    def on_state(state):
+        try:
+            d = DamperState()
+            d.header.stamp = state.header.stamp
+            d.step = state.step
+            d.kind = DamperState.KIND_PASSIVE
+            d.force_n = bad if state.step == BAD_STEP else -1500.0 * state.suspension_velocity_m_s
+            pub.publish(d)
+        except Exception as e:  # noqa: BLE001 - reported below
+            errors.append(repr(e))
+
+    ros.start_spinning()
+    run = launch(["--without", "damper", "--damper", "passive", "--duration-s", "4"])
+    assert wait_until(lambda: pub.get_subscription_count() >= 1, 20.0), \
+        "the plant never subscribed to /damper_state:\n" + run.diagnostics()
+    node.create_subscription(CarState, "/car_state", on_state, deep_qos())
+    rc = run.wait(60.0)
+    err = run.stderr()
+    print(f"launcher exit {rc}; stderr:\n{err}")
+    assert not errors, errors[:5]
+    assert rc is not None and rc != 0, run.diagnostics()
+    # The launcher names the plant and shows its error: topic, step, field, value.
+    assert "node quarter_car" in err, err
+    for needle in ("damper_state", f"step {BAD_STEP}", "`force_n`", f"is {shown};"):
+        assert needle in err, f"{needle!r} not in:\n{err}"
+    # No indices were written for a run that did not finish.
+    assert not (run.run_dir / "indices.json").exists()
