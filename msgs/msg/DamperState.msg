@@ -19,7 +19,8 @@ float64 force_n
 float64 static_force_n
 
 # Bouc-Wen evolutionary variable z at t_k, the start of the step (dimensionless, |z| <= 1
-# for the project's parameters; 0 for the passive damper).
+# for the project's parameters; 0 for the passive damper; NaN where nothing measures it,
+# as in a rig's or make-measured's bag).
 float64 hysteresis_z
 
 # MRD solenoid current at t_k [A] (0 for other dampers).

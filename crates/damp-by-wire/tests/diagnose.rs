@@ -378,8 +378,9 @@ fn a_data_set_converted_to_the_generic_format_diagnoses_as_the_original() {
         "simulate",
         "--damper",
         "fd",
+        // One second past the settling time: a run without samples is an error.
         "--duration-s",
-        "3",
+        "4",
         "--params",
         utf8(&file),
         "--json",

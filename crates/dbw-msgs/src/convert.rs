@@ -252,7 +252,12 @@ pub fn damper_from_wire(m: &msg::DamperState, h_s: f64) -> Result<model::DamperO
         kind,
         force_n: c("force_n", "N", m.force_n)?,
         static_force_n: c("static_force_n", "N", m.static_force_n)?,
-        hysteresis_z: c("hysteresis_z", "-", m.hysteresis_z)?,
+        // NaN where nothing measures it (a rig's bag, make-measured's): DamperState.msg.
+        hysteresis_z: if m.hysteresis_z.is_nan() {
+            m.hysteresis_z
+        } else {
+            c("hysteresis_z", "-", m.hysteresis_z)?
+        },
         current_a: c("current_a", "A", m.current_a)?,
         spool_position_m: c("spool_position_m", "m", m.spool_position_m)?,
         actuator_pressure_pa: c("actuator_pressure_pa", "Pa", m.actuator_pressure_pa)?,
@@ -354,6 +359,19 @@ mod tests {
             ..m
         };
         assert!(command_from_wire(&m, 0.001).is_err());
+        // Regression: a measured bag blanks the unmeasurable Bouc-Wen z with NaN
+        // (DamperState.msg); an infinite one is still refused.
+        let m = msg::DamperState {
+            kind: msg::DamperState::KIND_MRD,
+            hysteresis_z: f64::NAN,
+            ..Default::default()
+        };
+        assert!(damper_from_wire(&m, 0.001).is_ok());
+        let m = msg::DamperState {
+            hysteresis_z: f64::INFINITY,
+            ..m
+        };
+        assert!(damper_from_wire(&m, 0.001).is_err());
         // At the bound itself a value passes.
         let m = msg::DamperState {
             kind: msg::DamperState::KIND_FD,
