@@ -760,7 +760,13 @@ fn bench_text(d: &dbw_diagnose::bench::BenchDiagnosis) -> String {
         );
     }
     let _ = writeln!(s, "\nverdict: {} — {}", d.status, d.reason);
-    let w = d.tests.iter().map(|t| t.name.len()).max().unwrap_or(4).max(4);
+    let w = d
+        .tests
+        .iter()
+        .map(|t| t.name.len())
+        .max()
+        .unwrap_or(4)
+        .max(4);
     let _ = writeln!(
         s,
         "\n{:<w$} {:<9} {:>10} {:>10} {:>8}",

@@ -57,7 +57,13 @@ fn print_report(r: &Identification) {
     }
     // The name column as wide as the longest name: the published data sets' names run
     // to 40 characters.
-    let w = r.tests.iter().map(|m| m.name.len()).max().unwrap_or(4).max(4);
+    let w = r
+        .tests
+        .iter()
+        .map(|m| m.name.len())
+        .max()
+        .unwrap_or(4)
+        .max(4);
     println!(
         "\n{:<w$} {:<8} {:>7} {:>9} {:>10} {:>10} {:>7} {:>7} {:>7}",
         "test", "set", "NRMSE", "peak err", "E meas J", "E model J", "ratio", "lo-v", "hi-v"

@@ -1,9 +1,13 @@
-//! Small SVG line plots.
+//! Small SVG plots: lines on linear or logarithmic axes, and grouped bars.
+//!
+//! They are drawn in the workspace's shared plot style ([`dbw_ident::plot`]): each line its
+//! own colour and dash pattern (so that one drawn over another leaves it visible), the
+//! legend in a strip below the chart, ticks that never print "-0.0".
 
 use std::path::Path;
 
 use anyhow::{Result, anyhow};
-use plotters::prelude::*;
+use dbw_ident::plot::{Axis, Bars, Drawn, Mark, bars_svg, curves_svg};
 
 /// One named series of (x, y) points.
 pub struct Series<'a> {
@@ -13,7 +17,10 @@ pub struct Series<'a> {
     pub points: Vec<(f64, f64)>,
 }
 
-/// Draws `series` as lines into an SVG file.
+/// The size of a line plot's chart [px]; the legend strip is added below it.
+const LINE_PLOT_SIZE: (u32, u32) = (800, 560);
+
+/// Draws `series` as lines on linear axes into an SVG file.
 pub fn line_plot(
     path: &Path,
     title: &str,
@@ -21,58 +28,73 @@ pub fn line_plot(
     y_label: &str,
     series: &[Series<'_>],
 ) -> Result<()> {
-    let (mut x0, mut x1, mut y0, mut y1) = (f64::MAX, f64::MIN, f64::MAX, f64::MIN);
-    for s in series {
-        for &(x, y) in &s.points {
-            x0 = x0.min(x);
-            x1 = x1.max(x);
-            y0 = y0.min(y);
-            y1 = y1.max(y);
-        }
-    }
-    if x0 > x1 {
-        return Err(anyhow!("nothing to plot in {}", path.display()));
-    }
-    let pad = |lo: f64, hi: f64| {
-        let span = (hi - lo).abs().max(1e-12);
-        (lo - 0.05 * span, hi + 0.05 * span)
-    };
-    let (x0, x1) = pad(x0, x1);
-    let (y0, y1) = pad(y0, y1);
-    let root = SVGBackend::new(path, (800, 560)).into_drawing_area();
-    let err = |e: DrawingAreaErrorKind<_>| anyhow!("cannot draw {}: {e:?}", path.display());
-    root.fill(&WHITE).map_err(err)?;
-    let mut chart = ChartBuilder::on(&root)
-        .caption(title, ("sans-serif", 20))
-        .margin(12)
-        .x_label_area_size(40)
-        .y_label_area_size(60)
-        .build_cartesian_2d(x0..x1, y0..y1)
-        .map_err(err)?;
-    chart
-        .configure_mesh()
-        .x_desc(x_label)
-        .y_desc(y_label)
-        .draw()
-        .map_err(err)?;
-    let colours = [BLUE, RED, GREEN, MAGENTA, CYAN, BLACK];
-    for (i, s) in series.iter().enumerate() {
-        let colour = colours[i % colours.len()];
-        chart
-            .draw_series(LineSeries::new(
-                s.points.iter().copied(),
-                colour.stroke_width(2),
-            ))
-            .map_err(err)?
-            .label(s.label)
-            .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], colour));
-    }
-    chart
-        .configure_series_labels()
-        .background_style(WHITE.mix(0.8))
-        .border_style(BLACK)
-        .draw()
-        .map_err(err)?;
-    root.present().map_err(err)?;
-    Ok(())
+    lines(path, title, x_label, false, y_label, series)
+}
+
+/// Draws `series` as lines into an SVG file with a logarithmic x axis, labelled in the
+/// x values' own unit (1, 10, 100 Hz): frequency responses. Every x must be positive.
+pub fn line_plot_log_x(
+    path: &Path,
+    title: &str,
+    x_label: &str,
+    y_label: &str,
+    series: &[Series<'_>],
+) -> Result<()> {
+    lines(path, title, x_label, true, y_label, series)
+}
+
+fn lines(
+    path: &Path,
+    title: &str,
+    x_label: &str,
+    x_log: bool,
+    y_label: &str,
+    series: &[Series<'_>],
+) -> Result<()> {
+    let drawn: Vec<Drawn<'_>> = series
+        .iter()
+        .enumerate()
+        .map(|(i, s)| Drawn {
+            label: s.label,
+            points: &s.points,
+            mark: Mark::line(i),
+        })
+        .collect();
+    curves_svg(
+        path,
+        LINE_PLOT_SIZE,
+        title,
+        Axis {
+            label: x_label,
+            log: x_log,
+        },
+        Axis {
+            label: y_label,
+            log: false,
+        },
+        &drawn,
+    )
+    .map_err(|e| anyhow!("cannot draw {}: {e}", path.display()))
+}
+
+/// Draws grouped bars into an SVG file: one group per `(label, values)` of `groups` on a
+/// categorical x axis, one bar per name of `series` (the legend) in each, side by side.
+pub fn bar_plot(
+    path: &Path,
+    title: &str,
+    y_label: &str,
+    series: &[&str],
+    groups: &[(String, Vec<f64>)],
+) -> Result<()> {
+    bars_svg(
+        path,
+        &Bars {
+            title,
+            y_label,
+            series,
+            groups,
+            reference: None,
+        },
+    )
+    .map_err(|e| anyhow!("cannot draw {}: {e}", path.display()))
 }

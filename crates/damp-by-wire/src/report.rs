@@ -15,15 +15,15 @@ use dbw_physics::drives::{frequency_response, step_response};
 use dbw_physics::params::{DamperKind, DamperParams};
 use dbw_physics::signals::{CommandKind, DamperCommand};
 
-use crate::plot::{Series, line_plot};
+use crate::plot::{Series, line_plot, line_plot_log_x};
 use crate::scenario_args::ScenarioArgs;
 use crate::table2::{self, Road, System, Table2Args, Table2Settings};
 
 /// Flags of `report`.
 #[derive(Debug, Clone, Args)]
 pub struct ReportArgs {
-    /// Output directory.
-    #[arg(long, default_value = "report")]
+    /// Output directory (`--out report` writes the committed report/ of the source tree).
+    #[arg(long, default_value = "build/report")]
     pub out: PathBuf,
     /// Table 2's settings.
     #[command(flatten)]
@@ -47,6 +47,57 @@ fn damper_params(kind: DamperKind, extra: &[&str]) -> Result<DamperParams> {
     }
     .scenario()?;
     Ok(sc.damper)
+}
+
+/// The paper's roads in ISO 8608 classes, and every cell's ISO 2631-1 comfort beside σ(ẍ1).
+fn iso_measures(
+    table: &table2::Table2,
+    scenarios: &[dbw_physics::runner::Scenario],
+    text: &mut String,
+) -> Result<()> {
+    use dbw_physics::params::Iso8608Class;
+    use dbw_physics::road::{iso8608_equivalent_psd, road_a_psd, road_b_psd};
+    let road = &scenarios.first().context("no cell was computed")?.road;
+    // A spatial PSD is the temporal one at 1 m/s.
+    let a = iso8608_equivalent_psd(|n| road_a_psd(&road.road_a, 1.0, n));
+    let b = iso8608_equivalent_psd(|n| road_b_psd(&road.road_b, 1.0, n));
+    let class = |g: f64| Iso8608Class::of_reference_psd(g).map_or('?', |c| c.letter());
+    writeln!(
+        text,
+        "## ISO measures\n\n**The roads in ISO 8608 terms** (the waviness-2 line fitted to \
+         each road's spatial PSD over ISO 8608's band 0.011-2.83 cycles/m; classes A-H at \
+         G_d(0.1 cycles/m) = 16e-6 m^3 times 4 per class): road A (\"good\") {a:.2e} m^3, \
+         class {}; road B (\"poor\") {b:.2e} m^3, class {}. `--road iso8608:X` runs a \
+         class's own road.\n",
+        class(a),
+        class(b)
+    )?;
+    writeln!(
+        text,
+        "**Comfort weighted by ISO 2631-1** (Wk, vertical, seated: the r.m.s. a_w of the \
+         weighted sprung-mass acceleration, and its vibration dose value over the held-out \
+         runs' counted {:.0} s), ours beside σ(ẍ1):\n\n\
+         | cell | σ(ẍ1) [m/s²] | a_w [m/s²] | VDV [m/s^1.75] |\n|---|---|---|---|",
+        table.duration_s - scenarios[0].simulation.settle_time_s
+    )?;
+    for c in &table.cells {
+        writeln!(
+            text,
+            "| {:?}, {} km/h, {} road | {:.3} | {:.3} | {:.2} |",
+            c.system,
+            c.speed_kmh,
+            if c.road == Road::Poor { "poor" } else { "good" },
+            c.comfort_ms2,
+            c.comfort_wk_ms2,
+            c.vdv_m_s175
+        )?;
+    }
+    writeln!(
+        text,
+        "\nWk weighs the body mode near 1 Hz by about 0.48 and 4-8 Hz by about 1: a control \
+         law that trades body motion for harshness above 4 Hz scores better in σ(ẍ1) than in a_w.\n"
+    )?;
+    Ok(())
 }
 
 /// The bench loops of one damper with the simple model beside it, written as SVG.
@@ -188,65 +239,50 @@ fn drives(out: &std::path::Path, text: &mut String) -> Result<()> {
     let coil_f = frequency_response(&mrd, 1.0, 0.2, &freqs);
     let lin_f = frequency_response(&fd_lin, 0.5 * ps, 0.05 * ps, &freqs);
     let nl_f = frequency_response(&fd_nl, 0.5 * ps, 0.05 * ps, &freqs);
-    let db = |g: f64| 20.0 * g.max(1e-9).log10();
-    line_plot(
-        &out.join("drive-frequency-gain.svg"),
-        "Drives: gain of the output against a sinusoidal demand",
-        "log10 frequency [Hz]",
-        "gain [dB]",
-        &[
-            Series {
-                label: "MRD coil",
-                points: coil_f
-                    .iter()
-                    .map(|p| (p.frequency_hz.log10(), db(p.gain)))
-                    .collect(),
-            },
-            Series {
-                label: "FD linearised",
-                points: lin_f
-                    .iter()
-                    .map(|p| (p.frequency_hz.log10(), db(p.gain)))
-                    .collect(),
-            },
-            Series {
-                label: "FD nonlinear",
-                points: nl_f
-                    .iter()
-                    .map(|p| (p.frequency_hz.log10(), db(p.gain)))
-                    .collect(),
-            },
-        ],
-    )?;
-    line_plot(
-        &out.join("drive-frequency-phase.svg"),
-        "Drives: phase of the output against a sinusoidal demand",
-        "log10 frequency [Hz]",
-        "phase [deg]",
-        &[
-            Series {
-                label: "MRD coil",
-                points: coil_f
-                    .iter()
-                    .map(|p| (p.frequency_hz.log10(), p.phase_deg))
-                    .collect(),
-            },
-            Series {
-                label: "FD linearised",
-                points: lin_f
-                    .iter()
-                    .map(|p| (p.frequency_hz.log10(), p.phase_deg))
-                    .collect(),
-            },
-            Series {
-                label: "FD nonlinear",
-                points: nl_f
-                    .iter()
-                    .map(|p| (p.frequency_hz.log10(), p.phase_deg))
-                    .collect(),
-            },
-        ],
-    )?;
+    // On a logarithmic axis in Hz: the responses are read per decade, and the ticks
+    // must name frequencies, not their logarithms.
+    let curve = |pts: &[dbw_physics::drives::FrequencyPoint], y: fn(f64, f64) -> f64| {
+        pts.iter()
+            .map(|p| (p.frequency_hz, y(p.gain, p.phase_deg)))
+            .collect::<Vec<_>>()
+    };
+    let gain_db: fn(f64, f64) -> f64 = |g, _| 20.0 * g.max(1e-9).log10();
+    let phase: fn(f64, f64) -> f64 = |_, p| p;
+    for (file, title, y_label, y) in [
+        (
+            "drive-frequency-gain.svg",
+            "Drives: gain of the output against a sinusoidal demand",
+            "gain [dB]",
+            gain_db,
+        ),
+        (
+            "drive-frequency-phase.svg",
+            "Drives: phase of the output against a sinusoidal demand",
+            "phase [deg]",
+            phase,
+        ),
+    ] {
+        line_plot_log_x(
+            &out.join(file),
+            title,
+            "frequency [Hz]",
+            y_label,
+            &[
+                Series {
+                    label: "MRD coil",
+                    points: curve(&coil_f, y),
+                },
+                Series {
+                    label: "FD linearised",
+                    points: curve(&lin_f, y),
+                },
+                Series {
+                    label: "FD nonlinear",
+                    points: curve(&nl_f, y),
+                },
+            ],
+        )?;
+    }
     let bandwidth = |pts: &[dbw_physics::drives::FrequencyPoint]| {
         pts.iter()
             .find(|p| p.gain < std::f64::consts::FRAC_1_SQRT_2)
@@ -327,6 +363,7 @@ pub fn run(args: &ReportArgs) -> Result<()> {
         "\nThe MRD's power is the current driver's draw from its 12 V supply (12 V x the coil current); \
          the FD's is the fixed-displacement pump's output at the supply pressure, whatever the valve does.\n"
     )?;
+    iso_measures(&table, &scenarios, &mut text)?;
     characteristics(out, &mut text)?;
     drives(out, &mut text)?;
     writeln!(text, "{}", FINDINGS)?;

@@ -22,7 +22,7 @@ use dbw_physics::runner::{Scenario, road_samples, run_blocks_on_road};
 use dbw_physics::signals::RoadSample;
 use serde::Serialize;
 
-use crate::plot::{Series, line_plot};
+use crate::plot::bar_plot;
 use crate::scenario_args::ScenarioArgs;
 
 /// The seeds and durations of Table 2, shared by `table2` and `report`.
@@ -512,6 +512,12 @@ pub fn compute(args: &Table2Args) -> Result<(Table2, Vec<Scenario>)> {
         .max(1);
     let next = AtomicUsize::new(0);
     let results: Vec<CellSlot> = PAPER.iter().map(|_| std::sync::Mutex::new(None)).collect();
+    let bar = crate::progress::Bar::new(
+        "Table 2: optimising each cell, then its held-out seeds",
+        PAPER.len() as u64,
+        "cells",
+        args.json,
+    );
     std::thread::scope(|scope| {
         for _ in 0..threads {
             scope.spawn(|| {
@@ -521,6 +527,7 @@ pub fn compute(args: &Table2Args) -> Result<(Table2, Vec<Scenario>)> {
                         break;
                     };
                     let r = run_cell(args, system, speed, road);
+                    bar.inc(1);
                     if let Ok(mut slot) = results[i].lock() {
                         *slot = Some(r);
                     }
@@ -528,6 +535,7 @@ pub fn compute(args: &Table2Args) -> Result<(Table2, Vec<Scenario>)> {
             });
         }
     });
+    bar.finish();
     let mut cells = Vec::new();
     let mut scenarios = Vec::new();
     for slot in results {
@@ -645,7 +653,7 @@ pub fn render(t: &Table2) -> String {
     let mut s = String::new();
     s.push_str("Table 2: ours (held-out seeds: mean ± s.d.) [paper]; semi-active/passive ratio ours [paper]\n");
     s.push_str(&format!(
-        "{:<8} {:>26} {:>22} {:>26} {:>22}\n",
+        "{:<8} {:>26} {:>23} {:>26} {:>23}\n",
         "speed",
         "poor: sigma(x1'') m/s^2",
         "sigma(x2-z0) mm",
@@ -664,7 +672,9 @@ pub fn render(t: &Table2) -> String {
             for road in [Road::Poor, Road::Good] {
                 if let Some(c) = find(&t.cells, system, speed, road) {
                     line.push_str(&format!(
-                        " {:>13.2}±{:<5.2}[{:>4.2}] {:>10.2}±{:<4.2}[{:>3.1}]",
+                        // Every group as wide as its header, the paper's value in brackets
+                        // at the same place in every row (the ratio rows too).
+                        " {:>13.2}±{:<4.2} [{:>4.2}] {:>10.2}±{:<4.2} [{:>4.1}]",
                         c.comfort_ms2,
                         c.comfort_spread_ms2,
                         c.paper_comfort_ms2,
@@ -677,8 +687,8 @@ pub fn render(t: &Table2) -> String {
                     {
                         let (a, b, ch, dh) = c.ratios(p);
                         ratios.push_str(&format!(
-                            " {:>19.2} [{:>4.2}] {:>15.2} [{:>4.2}]",
-                            a, b, ch, dh
+                            " {:>13.2}{:5} [{:>4.2}] {:>10.2}{:5} [{:>4.2}]",
+                            a, "", b, ch, "", dh
                         ));
                     }
                 }
@@ -789,66 +799,48 @@ pub fn write(dir: &Path, t: &Table2, scenarios: &[Scenario]) -> Result<()> {
             )?,
         }
     }
-    let comfort: Vec<(f64, f64)> = t
-        .cells
-        .iter()
-        .map(|c| (c.paper_comfort_ms2, c.comfort_ms2))
-        .collect();
-    let diagonal = vec![(0.0, 0.0), (2.0, 2.0)];
-    line_plot(
-        &dir.join("table2-comfort.svg"),
-        "Table 2, comfort: ours against the paper (each cross a cell)",
-        "paper sigma(x1'') [m/s^2]",
-        "ours sigma(x1'') [m/s^2]",
-        &[
-            Series {
-                label: "ours = paper",
-                points: diagonal,
-            },
-            Series {
-                label: "cells",
-                points: markers(&comfort, 0.02),
-            },
-        ],
-    )?;
-    let holding: Vec<(f64, f64)> = t
-        .cells
-        .iter()
-        .map(|c| (c.paper_road_holding_mm, c.road_holding_mm))
-        .collect();
-    line_plot(
-        &dir.join("table2-road-holding.svg"),
-        "Table 2, road holding: ours against the paper",
-        "paper sigma(x2-z0) [mm]",
-        "ours sigma(x2-z0) [mm]",
-        &[
-            Series {
-                label: "ours = paper",
-                points: vec![(0.0, 0.0), (5.0, 5.0)],
-            },
-            Series {
-                label: "cells",
-                points: markers(&holding, 0.06),
-            },
-        ],
-    )?;
-    Ok(())
+    plots(dir, &t.cells)
 }
 
-/// Small crosses at the points, drawn as one polyline that returns to each centre.
-fn markers(points: &[(f64, f64)], size: f64) -> Vec<(f64, f64)> {
-    let mut out = Vec::new();
-    for &(x, y) in points {
-        out.extend([
-            (x - size, y - size),
-            (x + size, y + size),
-            (x, y),
-            (x - size, y + size),
-            (x + size, y - size),
-            (x, y),
-        ]);
-    }
-    out
+/// A cell's label on the plots: system, then speed [km/h] and road below it ("MRD",
+/// "50 poor"), so that twelve groups fit a page's width.
+fn cell_label(c: &Cell) -> String {
+    let system = match c.system {
+        System::Passive => "passive",
+        System::Mrd => "MRD",
+        System::Fd => "FD",
+    };
+    let road = match c.road {
+        Road::Poor => "poor",
+        Road::Good => "good",
+    };
+    format!("{system}\n{} {road}", c.speed_kmh)
+}
+
+/// `table2-comfort.svg` and `table2-road-holding.svg`: per cell, our value beside the
+/// paper's as two bars, the group labelled with the cell.
+fn plots(dir: &Path, cells: &[Cell]) -> Result<()> {
+    let groups = |ours: fn(&Cell) -> f64, paper: fn(&Cell) -> f64| -> Vec<(String, Vec<f64>)> {
+        cells
+            .iter()
+            .map(|c| (cell_label(c), vec![ours(c), paper(c)]))
+            .collect()
+    };
+    bar_plot(
+        &dir.join("table2-comfort.svg"),
+        "Table 2, comfort: ours beside the paper's (system, km/h, road)",
+        "sigma(x1'') [m/s^2]",
+        &["ours", "paper"],
+        &groups(|c| c.comfort_ms2, |c| c.paper_comfort_ms2),
+    )?;
+    bar_plot(
+        &dir.join("table2-road-holding.svg"),
+        "Table 2, road holding: ours beside the paper's (system, km/h, road)",
+        "sigma(x2-z0) [mm]",
+        &["ours", "paper"],
+        &groups(|c| c.road_holding_mm, |c| c.paper_road_holding_mm),
+    )?;
+    Ok(())
 }
 
 /// `table2`.

@@ -647,3 +647,36 @@ fn bag_tools_say_what_a_wrong_path_is() {
     let stderr = run_fail(&["bag-info", "Cargo.toml"]);
     assert!(stderr.contains("a file, not a bag folder"), "{stderr}");
 }
+
+/// Regression: the table2 text put `3.35±0.06[2.8]` beside `1.44±0.02 [1.40]`: every
+/// bracket of the paper's values now sits in the same column in every row, ratios too.
+#[test]
+fn the_table2_text_is_aligned() {
+    let out = run_ok(&[
+        "table2",
+        "--seeds",
+        "1",
+        "--train-seeds",
+        "1",
+        "--train-duration-s",
+        "4",
+        "--duration-s",
+        "4",
+    ]);
+    let rows: Vec<&str> = out
+        .lines()
+        .filter(|l| l.starts_with("50 ") || l.starts_with("90 ") || l.starts_with("  ratio"))
+        .collect();
+    assert_eq!(rows.len(), 6 + 4, "{out}");
+    let brackets = |l: &str| -> Vec<usize> {
+        l.char_indices()
+            .filter(|(_, c)| *c == '[')
+            .map(|(i, _)| l[..i].chars().count())
+            .collect()
+    };
+    let first = brackets(rows[0]);
+    assert_eq!(first.len(), 4, "{}", rows[0]);
+    for r in &rows {
+        assert_eq!(brackets(r), first, "misaligned:\n{}\n{r}", rows[0]);
+    }
+}
