@@ -158,8 +158,12 @@ for s in "${sets[@]}"; do
   target="${s%%.*}"
   [[ "$s" == *.*:=* ]] || die "--set $s: expected NODE.KEY:=VALUE"
   [[ " ${NODES[*]} simulation graph " == *" $target "* ]] || die "--set $s: unknown node $target"
-  # graph-report loads the scenario: it takes the physics nodes' keys and the shared ones.
-  [ "$target" = graph ] || scenario_flags+=(--set "$s")
+  # check-params and graph-report load the scenario: it takes the physics nodes' keys and
+  # the shared ones; graph, recorder and player keys are checked by their nodes at start.
+  case "$target" in
+    graph|recorder|player) ;;
+    *) scenario_flags+=(--set "$s") ;;
+  esac
 done
 
 # Every parameter file and override, validated before any node starts by the loader that
