@@ -24,7 +24,7 @@
 #                                  node that made them (leave it out with --without);
 #                                  --set player.pace_topic:=damper_state when the player
 #                                  stands in for the plant
-#   --discovery-range LOCALHOST|SUBNET|OFF|SYSTEM_DEFAULT
+#   --discovery-range LOCALHOST|SUBNET
 #                                  ROS_AUTOMATIC_DISCOVERY_RANGE for the nodes (default
 #                                  LOCALHOST: DDS stays on the loopback)
 #   -h, --help                     this text
@@ -33,6 +33,11 @@
 set -uo pipefail
 
 ROOT="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
+# `wait -n -p` (the process watch below) needs bash 5.1: older ones would spin on it.
+if (( BASH_VERSINFO[0] * 100 + BASH_VERSINFO[1] < 501 )); then
+  echo "sim.sh: needs bash 5.1 or newer (this is $BASH_VERSION)" >&2
+  exit 2
+fi
 NODES=(road_generator quarter_car damper controller)
 PARAM_FILES=(simulation.yaml graph.yaml quarter_car.yaml road_generator.yaml damper.yaml controller.yaml recorder.yaml player.yaml)
 

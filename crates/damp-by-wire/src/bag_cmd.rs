@@ -105,12 +105,18 @@ pub fn bag_indices(bag: &Bag) -> Result<Option<Indices>> {
                 latest = Some(by_stamp[next]);
                 next += 1;
             }
+            // Through the wire checks, as the plant read them.
+            let st = state_from_wire(s, h)?;
+            let power = match latest {
+                Some(d) => damper_from_wire(d, h)?.drive_power_w,
+                None => 0.0,
+            };
             acc.add_values(
-                s.step as f64 * h,
-                s.sprung_acceleration_m_s2,
-                s.tyre_deflection_m,
-                s.suspension_deflection_m,
-                latest.map_or(0.0, |d| d.drive_power_w),
+                st.time_s,
+                st.sprung_acceleration_m_s2,
+                st.tyre_deflection_m,
+                st.suspension_deflection_m,
+                power,
             );
         }
         return Ok(Some(acc.indices()));

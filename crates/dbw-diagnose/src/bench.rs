@@ -98,8 +98,9 @@ pub struct BenchCandidate {
     pub on_bound: bool,
     /// The round of the search.
     pub round: usize,
-    /// Whether its fit was carried on to convergence (false: its screen, the joint fit cut
-    /// short, did not lower the validation cost, and that screen is its fit).
+    /// Whether its fit was carried on to convergence (false: its fit is the screen, the
+    /// joint fit cut short, because the screen did not lower the validation cost or the
+    /// fit could not be carried on).
     pub joint_fit: bool,
     /// Wall time of its fit [s].
     pub wall_s: f64,

@@ -45,7 +45,8 @@ pub enum WireError {
 /// accelerations tens of m/s²), so that only a broken or hostile sender trips them.
 pub const WIRE_BOUNDS: [(&str, f64); 8] = [
     ("m", 10.0),
-    ("m/s", 100.0),
+    // A rough ISO 8608 H road at 120 km/h has a profile rate of about 24 m/s r.m.s.
+    ("m/s", 1e3),
     ("m/s^2", 1e4),
     ("N", 1e6),
     ("A", 1e3),

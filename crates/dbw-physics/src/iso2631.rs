@@ -112,6 +112,9 @@ pub fn wk_gain(f_hz: f64) -> f64 {
         .product()
 }
 
+/// The largest w·T/2 at which a section is kept (its corner at 0.38 of the sampling rate).
+const MAX_PREWARP: f64 = 1.2;
+
 /// One discrete biquad, direct form II transposed.
 #[derive(Debug, Clone, Copy)]
 struct Biquad {
@@ -173,10 +176,12 @@ impl Biquad {
 
 /// The Wk weighting run on samples of acceleration [m/s²] at a fixed period, from rest.
 ///
-/// Below 3 samples per f2 period (a period over 1/300 s) the band-limiting low-pass at
-/// 100 Hz cannot be placed under the Nyquist frequency and is left out: the sampling then
-/// limits the band, and the weighting differs from the standard's only above 100 Hz,
-/// where Wk is under 0.09 and falling.
+/// A section whose corner lies above 0.38 of the sampling rate (w·T/2 ≥ 1.2, where the
+/// prewarped bilinear transform bends and, past the Nyquist frequency, turns unstable) is
+/// left out: the sampling itself then limits the band. At 1 kHz every section is kept;
+/// below 263 Hz the 100 Hz band limit goes (Wk is under 0.09 there), below 33 Hz the
+/// 12.5 Hz acceleration-velocity transition too (its gain is within 2.3 % of 1 below the
+/// 5 Hz that such a rate still resolves).
 #[derive(Debug, Clone)]
 pub struct WkFilter {
     sections: Vec<Biquad>,
@@ -186,10 +191,10 @@ pub struct WkFilter {
 impl WkFilter {
     /// The filter for samples `period_s` [s] apart.
     pub fn new(period_s: f64) -> Self {
-        let with_low_pass = period_s * F2_HZ < 1.0 / 3.0;
         WkFilter {
-            sections: sections(with_low_pass)
+            sections: sections(true)
                 .iter()
+                .filter(|s| s.prewarp_rad_s * period_s / 2.0 < MAX_PREWARP)
                 .map(|s| Biquad::from_analogue(s, period_s))
                 .collect(),
             period_s,
@@ -346,6 +351,23 @@ mod tests {
         let a = 2.0 * WkFilter::new(h).gain(4.0);
         let vdv = (40.0 * 3.0 * a.powi(4) / 8.0).powf(0.25);
         assert!((c.vdv_m_s175() / vdv - 1.0).abs() < 1e-3);
+    }
+
+    /// Regression (review): the 12.5 Hz transition's prewarp passed π/2 at a 40 ms period
+    /// and its poles left the unit circle; control periods up to 0.1 s are allowed.
+    #[test]
+    fn coarse_periods_stay_stable_and_weight_what_they_resolve() {
+        for period in [0.02, 0.04, 0.05, 0.08, 0.1] {
+            let mut f = WkFilter::new(period);
+            let mut peak: f64 = 0.0;
+            for k in 0..20_000 {
+                let t = k as f64 * period;
+                peak = peak.max(f.step((2.0 * PI * 1.0 * t).sin()).abs());
+            }
+            assert!(peak.is_finite() && peak < 1.0, "{period} s: peak {peak}");
+            let g = 1000.0 * f.gain(1.0);
+            assert!((g / 482.0 - 1.0).abs() < 0.03, "{period} s: {g} at 1 Hz");
+        }
     }
 
     #[test]
