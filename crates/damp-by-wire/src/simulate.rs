@@ -137,30 +137,11 @@ impl SimulateReport {
         }
     }
 
-    /// The human-readable table.
+    /// The human-readable table: the scenario line, then the indices (or why there are
+    /// none).
     pub fn table(&self) -> String {
-        if let Some(why) = self.emptiness() {
-            return format!(
-                "damper {} | controller {} | road {} at {} km/h | seed {} | {} s ({} steps of {} ms) | {}\nno samples: {why}\n",
-                self.damper,
-                self.controller,
-                self.road,
-                self.speed_kmh,
-                self.seed,
-                self.duration_s,
-                self.steps,
-                self.control_period_s * 1e3,
-                self.integration,
-            );
-        }
-        format!(
-            "damper {} | controller {} | road {} at {} km/h | seed {} | {} s ({} steps of {} ms, {} after {} s settling) | {}\n\
-             comfort        sigma(x1'')   {:>10.4} m/s^2\n\
-             road holding   sigma(x2-z0)  {:>10.4} mm\n\
-             travel         rms(x1-x2)    {:>10.4} mm\n\
-             drive power    mean          {:>10.4} W\n\
-             ISO 2631-1     a_w (Wk)      {:>10.4} m/s^2\n\
-             ISO 2631-1     VDV (Wk)      {:>10.4} m/s^1.75\n",
+        let scenario = format!(
+            "damper {} | controller {} | road {} at {} km/h | seed {} | {} s ({} steps of {} ms, {} after {} s settling) | {}\n",
             self.damper,
             self.controller,
             self.road,
@@ -172,6 +153,18 @@ impl SimulateReport {
             self.samples,
             self.settle_time_s,
             self.integration,
+        );
+        if let Some(why) = self.emptiness() {
+            return format!("{scenario}no samples: {why}\n");
+        }
+        format!(
+            "{scenario}\
+             comfort        sigma(x1'')   {:>10.4} m/s^2\n\
+             road holding   sigma(x2-z0)  {:>10.4} mm\n\
+             travel         rms(x1-x2)    {:>10.4} mm\n\
+             drive power    mean          {:>10.4} W\n\
+             ISO 2631-1     a_w (Wk)      {:>10.4} m/s^2\n\
+             ISO 2631-1     VDV (Wk)      {:>10.4} m/s^1.75\n",
             self.comfort_ms2,
             self.road_holding_mm,
             self.travel_mm,

@@ -44,10 +44,10 @@ pub fn road_a_psd(p: &RoadAParams, v_m_s: f64, f_hz: f64) -> f64 {
 }
 
 /// The one-sided temporal PSD of an ISO 8608 class at f [Hz] for speed v [m/s], [m²/Hz]:
-/// G_d(n0)·(f/(v·n0))^(−2)/v.
+/// G_d(n0)·(f/(v·n0))^(−2)/v, road A's spectrum with the class's line
+/// ([`Iso8608Params::as_road_a`]; the grid plays no part in the density).
 pub fn iso8608_psd(class: Iso8608Class, v_m_s: f64, f_hz: f64) -> f64 {
-    let n0 = Iso8608Params::REFERENCE_WAVENUMBER_CYCLES_PER_M;
-    class.reference_psd_m3() / v_m_s * (f_hz / (v_m_s * n0)).powf(-Iso8608Params::WAVINESS)
+    road_a_psd(&Iso8608Params::default().as_road_a(class), v_m_s, f_hz)
 }
 
 /// The G_d(n0) [m³] of the waviness-2 line fitted (least squares in log-log, over ISO

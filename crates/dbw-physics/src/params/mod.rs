@@ -253,6 +253,25 @@ impl From<RoadKind> for String {
     }
 }
 
+/// The checks of a harmonic superposition's wavenumber grid (road A's, the ISO 8608
+/// roads'), under the keys both sections use.
+fn validate_harmonic_grid(c: &mut Check, min: f64, max: f64, step: f64) {
+    c.positive("min_wavenumber_cycles_per_m", min);
+    c.that(
+        "max_wavenumber_cycles_per_m",
+        max > min,
+        max,
+        "a wavenumber above min_wavenumber_cycles_per_m",
+    );
+    let cells = (max - min) / step;
+    c.that(
+        "wavenumber_step_cycles_per_m",
+        step > 0.0 && (1.0..=200_000.0).contains(&cells),
+        step,
+        "a step > 0 giving 1 to 200000 harmonics over the band",
+    );
+}
+
 /// Road A, eq 13-14: G(f) = (C/v)·(f0/f)^n_j with f0 = v·n0.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
@@ -290,23 +309,11 @@ impl Validate for RoadAParams {
             self.exponent_above_break,
             "a number in (1, exponent_below_break) (the paper: 2 >= n1 > n2 > 1)",
         );
-        c.positive(
-            "min_wavenumber_cycles_per_m",
+        validate_harmonic_grid(
+            c,
             self.min_wavenumber_cycles_per_m,
-        );
-        c.that(
-            "max_wavenumber_cycles_per_m",
-            self.max_wavenumber_cycles_per_m > self.min_wavenumber_cycles_per_m,
             self.max_wavenumber_cycles_per_m,
-            "a wavenumber above min_wavenumber_cycles_per_m",
-        );
-        let cells = (self.max_wavenumber_cycles_per_m - self.min_wavenumber_cycles_per_m)
-            / self.wavenumber_step_cycles_per_m;
-        c.that(
-            "wavenumber_step_cycles_per_m",
-            self.wavenumber_step_cycles_per_m > 0.0 && (1.0..=200_000.0).contains(&cells),
             self.wavenumber_step_cycles_per_m,
-            "a step > 0 giving 1 to 200000 harmonics over the band",
         );
     }
 }
@@ -359,23 +366,11 @@ impl Iso8608Params {
 
 impl Validate for Iso8608Params {
     fn validate(&self, c: &mut Check) {
-        c.positive(
-            "min_wavenumber_cycles_per_m",
+        validate_harmonic_grid(
+            c,
             self.min_wavenumber_cycles_per_m,
-        );
-        c.that(
-            "max_wavenumber_cycles_per_m",
-            self.max_wavenumber_cycles_per_m > self.min_wavenumber_cycles_per_m,
             self.max_wavenumber_cycles_per_m,
-            "a wavenumber above min_wavenumber_cycles_per_m",
-        );
-        let cells = (self.max_wavenumber_cycles_per_m - self.min_wavenumber_cycles_per_m)
-            / self.wavenumber_step_cycles_per_m;
-        c.that(
-            "wavenumber_step_cycles_per_m",
-            self.wavenumber_step_cycles_per_m > 0.0 && (1.0..=200_000.0).contains(&cells),
             self.wavenumber_step_cycles_per_m,
-            "a step > 0 giving 1 to 200000 harmonics over the band",
         );
     }
 }
