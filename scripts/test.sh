@@ -4,7 +4,8 @@
 #   1. formatting and lints (cargo fmt --check, cargo clippy -D warnings);
 #   2. the Rust tests of the workspace (unit, property, golden, CLI, bags);
 #   3. the Python side (scripts/setup-python.sh: rclpy from wheels, msgs/ built by colcon;
-#      quick when already done);
+#      quick when already done), started in the background at the beginning so that its
+#      downloads overlap the Rust stages (its log: build/setup-python.log);
 #   4. the integration tests under tests/: the ROS 2 graph probed by real rclpy nodes,
 #      and its bags read by third-party readers (rosbags, mcap-ros2-support).
 # It prints each runner's summary lines (full logs in build/) and exits non-zero on any
@@ -15,6 +16,17 @@ ROOT="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
 cd "$ROOT"
 exec </dev/null
 mkdir -p build
+# On a clean clone (CI) incremental compilation only costs: nothing is rebuilt.
+if [ "${CI:-}" = true ]; then
+  export CARGO_INCREMENTAL=0
+fi
+
+# The Python side needs nothing of the Rust build: it runs beside the Rust stages and is
+# waited for before the integration tests. It runs in its own session, so that if a stage
+# fails its whole process group (pip, colcon) is killed by the group's id, its own pid.
+setsid scripts/setup-python.sh >build/setup-python.log 2>&1 &
+setup_python_pid=$!
+trap 'kill -- -"$setup_python_pid" 2>/dev/null || true' EXIT
 
 echo "== format and lints"
 cargo fmt --all -- --check
@@ -37,8 +49,16 @@ if [ "$status" -ne 0 ]; then
   exit "$status"
 fi
 
-echo "== Python / ROS 2 environment"
-scripts/setup-python.sh
+echo "== Python / ROS 2 environment (started with the Rust stages; log: build/setup-python.log)"
+set +e
+wait "$setup_python_pid"
+status=$?
+set -e
+cat build/setup-python.log
+if [ "$status" -ne 0 ]; then
+  echo "Python setup FAILED (exit $status); see build/setup-python.log" >&2
+  exit "$status"
+fi
 
 echo "== integration tests with rclpy probes (full log: build/integration-tests.log)"
 # shellcheck disable=SC1091

@@ -87,15 +87,26 @@ def test_a_real_time_bag_shows_the_loop_latency_as_a_delay(launch, tmp_path):
         print("candidate", c["effect"], c["parameters"], c["holdout_nrmse_before"], c["holdout_nrmse_after"])
         first.setdefault(c["effect"], c)
     assert d["verdict"]["status"] != "none", "the real-time loop's latency went unseen"
-    timing = [c for name, c in first.items() if name in TIMING_EFFECTS]
-    assert timing, f"no timing effect was tried: {sorted(first)}"
-    best = min(first.values(), key=lambda c: c["holdout_nrmse_after"] / c["holdout_nrmse_before"])
-    assert best["effect"] in TIMING_EFFECTS, f"the best candidate is {best['effect']}, not a timing effect"
+    # The command crosses DDS on its way to the damper: the latency enters the drive block
+    # (demand -> current), and there a timing effect must fit best, at the latency's size.
+    drive = {name: c for name, c in first.items() if c["block"] == "drive"}
+    assert drive, f"the drive block was not searched: {sorted(first)}"
+    best = min(drive.values(), key=lambda c: c["holdout_nrmse_after"] / c["holdout_nrmse_before"])
+    assert best["effect"] in TIMING_EFFECTS, f"the drive block's best candidate is {best['effect']}, not a timing effect"
+    assert best["holdout_nrmse_after"] < 0.95 * best["holdout_nrmse_before"], best
     found = best["parameters"][TIMING_EFFECTS[best["effect"]]]
     # The loop latency (car state -> command -> force at the plant) spans the controller's
     # and the damper's hops; what the drive replay sees is the part after the command, so
     # it may lie below the whole loop but must be of its size.
     assert 0.3 * latency["median_s"] <= found <= 1.5 * latency["median_s"], (best, latency)
+    # The real-time damper stamps its record with the command's source state but computes
+    # the force from the newest state it holds (one hop old), so force and stroke velocity
+    # in the bag are misaligned by a jittering few milliseconds. No library effect is that,
+    # and a damper effect fitted to it (mount_compliance's lag c/k fits it best when the
+    # jitter is large) would be a false attribution: the verdict may name timing effects
+    # only, or say unexplained.
+    named = [e["effect"] for e in d["verdict"]["effects"]]
+    assert all(n in TIMING_EFFECTS for n in named), f"a real-time bag explained by {named}"
 
 
 def test_a_lockstep_graph_bag_has_no_gap(launch, tmp_path):

@@ -75,3 +75,27 @@ def test_report_cell_through_the_graph_in_lockstep(launch):
     assert graph["steps"] == ref["steps"] == steps
     for key in INDICES:
         assert graph[key] == ref[key], f"{key}: graph {graph[key]!r} != in-process {ref[key]!r}"
+
+
+def test_readme_shows_the_committed_table():
+    """README's copy of Table 2 is report/table2.txt's table (a regenerated report whose
+    README copy was not updated fails here)."""
+    table = (ROOT / "report" / "table2.txt").read_text().split("\n\nindex minimised")[0].rstrip("\n")
+    readme = (ROOT / "README.md").read_text()
+    start = readme.index("```\nTable 2: ours (held-out seeds") + len("```\n")
+    copy = readme[start:readme.index("\n```", start)]
+    assert copy == table, "README.md's Table 2 differs from report/table2.txt: copy the table across"
+
+
+def test_report_json_says_which_law_and_the_best_constant_input():
+    """Every semi-active cell of the committed report carries the best constant input of its
+    damper and, on the held-out seeds, is no worse than it (issue 11's third target)."""
+    table = json.loads((ROOT / "report" / "table2.json").read_text())
+    semi = [c for c in table["cells"] if c["system"] != "passive"]
+    assert len(semi) == 8
+    for c in semi:
+        k = c["best_constant_input"]
+        assert set(k) >= {"input", "input_key", "comfort_ms2", "road_holding_mm", "index"}, k
+        assert c["law"] in ("fuzzy", "constant_input"), c["law"]
+        assert c["worse_than_constant_input"] is (c["held_out_index"] > k["index"]), c
+        assert c["worse_than_constant_input"] is False, (c["system"], c["speed_kmh"], c["road"], c["held_out_index"], k)

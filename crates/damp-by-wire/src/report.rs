@@ -402,6 +402,18 @@ dampers add what an ideal actuator lacks: the MR damper's Bouc-Wen pre-yield del
 after every reversal, and the fuzzified VSC of Table 1 commands half its maximum wherever \
 x·ẋ = 0 (the output of two complementary rule pairs there), so it acts as a modulated \
 passive damper; on the good road that costs comfort against passive.\n\
+- **A constant input.** A semi-active damper can always hold a constant current or \
+pressure, so each semi-active cell is also optimised over that option (the best constant \
+input, searched on the training seeds as the law's scales are) and reports the better of \
+the two on the training seeds: the cells marked `*` hold the constant, and the `optimised:` \
+lines under the table give both. Where the MRD's best constant current is itself worse than \
+the passive damper (compare its training index with the passive cell's of the same road \
+and speed), the cause is the MR damper's force law, not a controller: its yield \
+force alpha(i) (`params/damper.yaml`) holds the piston, through the Bouc-Wen pre-yield \
+stiffness alpha(i) A, until the stroke has yielded, so on small strokes it acts as a stiff \
+spring and a friction, and a current low enough to shrink that also lowers the post-yield \
+damping c0(i) the body mode needs; the linear passive damper has no such compromise. Which part of the chain costs the fuzzy VSC its gain over a constant input \
+(the FD's cells, the MRD's on the good road) is not measured here.\n\
 - **Drive power.** The MRD's figure is the coil driver's draw at the currents the \
 controller commanded. The FD's is the pump's output at the supply pressure, with the pump \
 flow chosen (`params/damper.yaml`) so that it is the paper's 500 W: that row checks the \

@@ -18,6 +18,7 @@ use std::sync::atomic::{AtomicUsize, Ordering};
 use anyhow::{Context, Result};
 use clap::Args;
 use dbw_physics::indices::Indices;
+use dbw_physics::params::ControlLaw;
 use dbw_physics::runner::{Scenario, road_samples, run_blocks_on_road};
 use dbw_physics::signals::RoadSample;
 use serde::Serialize;
@@ -86,6 +87,17 @@ pub enum System {
     Fd,
 }
 
+impl System {
+    /// The name the CLI, the JSON and the file names use.
+    pub fn name(self) -> &'static str {
+        match self {
+            System::Passive => "passive",
+            System::Mrd => "mrd",
+            System::Fd => "fd",
+        }
+    }
+}
+
 /// The roads of Table 2.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
 #[serde(rename_all = "lowercase")]
@@ -94,6 +106,16 @@ pub enum Road {
     Poor,
     /// Road A.
     Good,
+}
+
+impl Road {
+    /// The name the JSON and the file names use.
+    pub fn name(self) -> &'static str {
+        match self {
+            Road::Poor => "poor",
+            Road::Good => "good",
+        }
+    }
 }
 
 /// The paper's Table 2: (system, speed, road) → (σ(ẍ1) m/s², σ(x2−z0) mm).
@@ -112,6 +134,61 @@ pub const PAPER: [(System, u32, Road, f64, f64); 12] = [
     (System::Fd, 90, Road::Good, 0.48, 1.1),
 ];
 
+/// Which law a cell's numbers are of.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
+#[serde(rename_all = "snake_case")]
+pub enum CellLaw {
+    /// The passive damper (no command).
+    Passive,
+    /// The fuzzy VSC of Table 1 at its optimised scales.
+    Fuzzy,
+    /// A constant input (current or pressure): it beat the fuzzy VSC on the training seeds.
+    ConstantInput,
+}
+
+impl CellLaw {
+    /// The name the JSON and the CSV use.
+    pub fn name(self) -> &'static str {
+        match self {
+            CellLaw::Passive => "passive",
+            CellLaw::Fuzzy => "fuzzy",
+            CellLaw::ConstantInput => "constant_input",
+        }
+    }
+}
+
+/// A law's optimum in a cell: its parameters, training index and held-out means.
+#[derive(Debug, Clone, Serialize)]
+pub struct LawSummary {
+    /// The optimised parameters, `node.key` → value.
+    pub parameters: Vec<(String, f64)>,
+    /// The minimised index, mean over the training seeds.
+    pub training_index: f64,
+    /// Mean σ(ẍ1) over the held-out seeds [m/s²].
+    pub comfort_ms2: f64,
+    /// Mean σ(x2 − z0) over the held-out seeds [mm].
+    pub road_holding_mm: f64,
+    /// The minimised index, mean over the held-out seeds.
+    pub index: f64,
+}
+
+/// The best constant input of a semi-active cell's damper (optimised as the law is).
+#[derive(Debug, Clone, Serialize)]
+pub struct ConstantInput {
+    /// What is held: `controller.passive_current_a` [A] or `controller.passive_pressure_pa` [Pa].
+    pub input_key: String,
+    /// Its value, in the unit its key names.
+    pub input: f64,
+    /// The minimised index, mean over the training seeds.
+    pub training_index: f64,
+    /// Mean σ(ẍ1) over the held-out seeds [m/s²].
+    pub comfort_ms2: f64,
+    /// Mean σ(x2 − z0) over the held-out seeds [mm].
+    pub road_holding_mm: f64,
+    /// The minimised index, mean over the held-out seeds.
+    pub index: f64,
+}
+
 /// One row of the output.
 #[derive(Debug, Clone, Serialize)]
 pub struct Cell {
@@ -121,6 +198,8 @@ pub struct Cell {
     pub speed_kmh: u32,
     /// poor or good.
     pub road: Road,
+    /// The law the numbers are of.
+    pub law: CellLaw,
     /// Mean σ(ẍ1) over the held-out seeds [m/s²].
     pub comfort_ms2: f64,
     /// Mean σ(x2 − z0) [mm].
@@ -145,8 +224,19 @@ pub struct Cell {
     pub optimised: Vec<(String, f64)>,
     /// The minimised index at the optimum, mean over the training seeds.
     pub training_index: f64,
+    /// The minimised index at the optimum, mean over the held-out seeds.
+    pub held_out_index: f64,
     /// Runs the optimiser made.
     pub evaluations: u32,
+    /// Of them, runs that failed (diverged) and so counted as no candidate.
+    pub failed_runs: u32,
+    /// Semi-active cells: the fuzzy VSC's own optimum (also when a constant input won).
+    pub fuzzy_vsc: Option<LawSummary>,
+    /// Semi-active cells: the damper's best constant input.
+    pub best_constant_input: Option<ConstantInput>,
+    /// Semi-active cells: whether the reported law's held-out index exceeds the best
+    /// constant input's.
+    pub worse_than_constant_input: Option<bool>,
 }
 
 impl Cell {
@@ -186,52 +276,124 @@ fn cell_sets(system: System, speed: u32, road: Road) -> ScenarioArgs {
     }
 }
 
-/// The optimised variables of a system: (key under its node, lower, upper bound).
-fn variables(system: System) -> Vec<(&'static str, f64, f64)> {
-    match system {
-        System::Passive => vec![("damper.passive.damping_n_s_per_m", 300.0, 8000.0)],
-        System::Mrd | System::Fd => vec![
-            ("controller.fuzzy.deflection_scale_m", 5e-4, 0.2),
-            ("controller.fuzzy.velocity_scale_m_per_s", 5e-3, 3.0),
-        ],
-    }
+/// A parameter the optimiser varies, with its typed setter.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+enum Variable {
+    /// The passive damper's coefficient [N s/m], searched on its logarithm.
+    PassiveDamping,
+    /// The fuzzy controller's deflection scale [m], on its logarithm.
+    FuzzyDeflectionScale,
+    /// The fuzzy controller's velocity scale [m/s], on its logarithm.
+    FuzzyVelocityScale,
+    /// The MRD's constant current [A] (the passive law), linear on [0, BIG].
+    ConstantCurrent,
+    /// The FD's constant pressure [Pa] (the passive law), linear on [0, BIG].
+    ConstantPressure,
 }
 
-/// Sets the variables of a scenario (the keys are `node.key`).
-fn apply(scenario: &mut Scenario, keys: &[(&str, f64, f64)], x: &[f64]) {
-    for ((key, _, _), v) in keys.iter().zip(x) {
-        match *key {
-            "damper.passive.damping_n_s_per_m" => scenario.damper.passive.damping_n_s_per_m = *v,
-            "controller.fuzzy.deflection_scale_m" => {
-                scenario.controller.fuzzy.deflection_scale_m = *v
+impl Variable {
+    /// The parameter's key, `node.key` as a parameter file spells it.
+    fn key(self) -> &'static str {
+        match self {
+            Variable::PassiveDamping => "damper.passive.damping_n_s_per_m",
+            Variable::FuzzyDeflectionScale => "controller.fuzzy.deflection_scale_m",
+            Variable::FuzzyVelocityScale => "controller.fuzzy.velocity_scale_m_per_s",
+            Variable::ConstantCurrent => "controller.passive_current_a",
+            Variable::ConstantPressure => "controller.passive_pressure_pa",
+        }
+    }
+
+    /// Whether the search runs on the logarithm (scales spanning decades) or on the
+    /// value itself (an input whose range starts at zero).
+    fn logarithmic(self) -> bool {
+        !matches!(self, Variable::ConstantCurrent | Variable::ConstantPressure)
+    }
+
+    /// The searched range, in the parameter's own unit.
+    fn range(self, scenario: &Scenario) -> (f64, f64) {
+        match self {
+            Variable::PassiveDamping => (300.0, 8000.0),
+            Variable::FuzzyDeflectionScale => (5e-4, 0.2),
+            Variable::FuzzyVelocityScale => (5e-3, 3.0),
+            Variable::ConstantCurrent => (0.0, scenario.controller.max_current_a),
+            Variable::ConstantPressure => (0.0, scenario.controller.max_pressure_pa),
+        }
+    }
+
+    /// The searched range in search coordinates.
+    fn bounds(self, scenario: &Scenario) -> (f64, f64) {
+        let (lo, hi) = self.range(scenario);
+        if self.logarithmic() {
+            (lo.ln(), hi.ln())
+        } else {
+            (lo, hi)
+        }
+    }
+
+    /// The parameter's value at search coordinate `u`.
+    fn value(self, u: f64) -> f64 {
+        if self.logarithmic() { u.exp() } else { u }
+    }
+
+    /// Sets the parameter (and, for a constant input, the law that holds it).
+    fn set(self, scenario: &mut Scenario, value: f64) {
+        match self {
+            Variable::PassiveDamping => scenario.damper.passive.damping_n_s_per_m = value,
+            Variable::FuzzyDeflectionScale => scenario.controller.fuzzy.deflection_scale_m = value,
+            Variable::FuzzyVelocityScale => {
+                scenario.controller.fuzzy.velocity_scale_m_per_s = value
             }
-            "controller.fuzzy.velocity_scale_m_per_s" => {
-                scenario.controller.fuzzy.velocity_scale_m_per_s = *v
+            Variable::ConstantCurrent => {
+                scenario.controller.law = ControlLaw::Passive;
+                scenario.controller.passive_current_a = value;
             }
-            other => unreachable!("no such optimised variable {other}"),
+            Variable::ConstantPressure => {
+                scenario.controller.law = ControlLaw::Passive;
+                scenario.controller.passive_pressure_pa = value;
+            }
         }
     }
 }
 
-/// A cell's runs on fixed roads.
-struct Runner {
-    base: Scenario,
-    train: Vec<(Scenario, Arc<[RoadSample]>)>,
-    keys: Vec<(&'static str, f64, f64)>,
-    evaluations: u32,
-    index: Index,
+/// The variables of a system's own law.
+fn variables(system: System) -> Vec<Variable> {
+    match system {
+        System::Passive => vec![Variable::PassiveDamping],
+        System::Mrd | System::Fd => {
+            vec![Variable::FuzzyDeflectionScale, Variable::FuzzyVelocityScale]
+        }
+    }
+}
+
+/// The constant input a semi-active system can always hold instead of its law.
+fn constant_input(system: System) -> Option<Variable> {
+    match system {
+        System::Passive => None,
+        System::Mrd => Some(Variable::ConstantCurrent),
+        System::Fd => Some(Variable::ConstantPressure),
+    }
+}
+
+/// A cell's training roads and the reference passive damper's indices on them.
+struct Training {
+    roads: Vec<(Scenario, Arc<[RoadSample]>)>,
     /// Comfort and road holding of the reference passive damper on each training road.
     reference: Vec<(f64, f64)>,
 }
 
-impl Runner {
-    fn new(args: &Table2Args, system: System, speed: u32, road: Road) -> Result<Runner> {
-        let base = cell_sets(system, speed, road).scenario()?;
-        let train: Vec<(Scenario, Arc<[RoadSample]>)> = (0..args.settings.train_seeds)
-            .map(|i| {
+impl Training {
+    fn new(
+        base: &Scenario,
+        speed: u32,
+        road: Road,
+        seeds: impl Iterator<Item = u64>,
+        duration_s: f64,
+    ) -> Result<Training> {
+        let roads: Vec<(Scenario, Arc<[RoadSample]>)> = seeds
+            .map(|seed| {
                 let mut sc = base.clone();
-                sc.road.seed = 1 + u64::from(i);
-                sc.simulation.duration_s = args.settings.train_duration_s;
+                sc.road.seed = seed;
+                sc.simulation.duration_s = duration_s;
                 let road = road_samples(&sc);
                 (sc, road)
             })
@@ -239,48 +401,199 @@ impl Runner {
         // The reference passive damper (params/damper.yaml) on the same roads.
         let reference_base = cell_sets(System::Passive, speed, road).scenario()?;
         let mut reference = Vec::new();
-        for (sc, road) in &train {
+        for (sc, road) in &roads {
             let mut r = reference_base.clone();
             r.road = sc.road.clone();
             r.simulation = sc.simulation.clone();
-            let ix = run_blocks_on_road(&r, road.clone(), |_| {})?.indices;
+            let ix = run_blocks_on_road(&r, road.clone(), |_| {})
+                .with_context(|| {
+                    format!(
+                        "the reference passive damper failed on road seed {}",
+                        sc.road.seed
+                    )
+                })?
+                .indices;
             reference.push((ix.comfort_ms2, ix.road_holding_mm));
         }
-        Ok(Runner {
+        Ok(Training { roads, reference })
+    }
+}
+
+/// The minimised index of one run, given the reference damper's comfort and road holding
+/// on the same road.
+fn index_of(index: Index, ix: &Indices, (c0, h0): (f64, f64)) -> f64 {
+    match index {
+        Index::Comfort => ix.comfort_ms2,
+        Index::Combined => ix.comfort_ms2 / c0 + ix.road_holding_mm / h0,
+    }
+}
+
+/// One search of a cell: a law's variables on the cell's training roads.
+struct Search<'a> {
+    cell: String,
+    training: &'a Training,
+    base: Scenario,
+    keys: Vec<Variable>,
+    evaluations: u32,
+    index: Index,
+    /// Runs that failed (a diverging setting), with the first one's error.
+    failed: u32,
+    first_failure: Option<String>,
+}
+
+impl<'a> Search<'a> {
+    fn new(
+        cell: String,
+        training: &'a Training,
+        base: Scenario,
+        keys: Vec<Variable>,
+        index: Index,
+    ) -> Search<'a> {
+        Search {
+            cell,
+            training,
             base,
-            train,
-            keys: variables(system),
+            keys,
             evaluations: 0,
-            index: args.index,
-            reference,
-        })
+            index,
+            failed: 0,
+            first_failure: None,
+        }
     }
 
-    /// Mean training comfort at the log-space point `u`.
+    /// The scenario at search coordinates `u`.
+    fn at(&self, base: &Scenario, u: &[f64]) -> Scenario {
+        let mut sc = base.clone();
+        for (v, x) in self.keys.iter().zip(u) {
+            v.set(&mut sc, v.value(*x));
+        }
+        sc
+    }
+
+    /// Mean training index at the search point `u`; a setting whose run fails (diverges)
+    /// is no candidate (infinite cost), and is counted.
     fn cost(&mut self, u: &[f64]) -> f64 {
-        let x: Vec<f64> = u.iter().map(|v| v.exp()).collect();
         let mut total = 0.0;
-        for ((sc, road), (c0, h0)) in self.train.iter().zip(&self.reference) {
-            let mut sc = sc.clone();
-            apply(&mut sc, &self.keys, &x);
+        for ((sc, road), reference) in self.training.roads.iter().zip(&self.training.reference) {
+            let sc = self.at(sc, u);
             self.evaluations += 1;
             total += match run_blocks_on_road(&sc, road.clone(), |_| {}) {
-                Ok(s) => match self.index {
-                    Index::Comfort => s.indices.comfort_ms2,
-                    Index::Combined => s.indices.comfort_ms2 / c0 + s.indices.road_holding_mm / h0,
-                },
-                // A diverging setting is no candidate.
-                Err(_) => f64::INFINITY,
+                Ok(s) => index_of(self.index, &s.indices, *reference),
+                Err(e) => {
+                    self.failed += 1;
+                    if self.first_failure.is_none() {
+                        let at: Vec<String> = self
+                            .keys
+                            .iter()
+                            .zip(u)
+                            .map(|(v, x)| format!("{} = {:.4e}", v.key(), v.value(*x)))
+                            .collect();
+                        let message = format!("{} at {}: {e:#}", self.cell, at.join(", "));
+                        eprintln!(
+                            "damp-by-wire: warning: table2: a training run failed, {message}"
+                        );
+                        self.first_failure = Some(message);
+                    }
+                    f64::INFINITY
+                }
             };
         }
-        total / self.train.len() as f64
+        total / self.training.roads.len() as f64
     }
 
     fn bounds(&self) -> Vec<(f64, f64)> {
+        self.keys.iter().map(|v| v.bounds(&self.base)).collect()
+    }
+
+    /// The parameters at `u`, key → value.
+    fn named(&self, u: &[f64]) -> Vec<(String, f64)> {
         self.keys
             .iter()
-            .map(|(_, lo, hi)| (lo.ln(), hi.ln()))
+            .zip(u)
+            .map(|(v, x)| (v.key().to_string(), v.value(*x)))
             .collect()
+    }
+
+    /// Runs the search: golden section for one variable (on a coarse grid first when its
+    /// range starts at zero, where the index need not be unimodal), a coarse grid then
+    /// Nelder-Mead for two. Returns the optimum and its training index.
+    fn optimise(&mut self) -> Result<(Vec<f64>, f64)> {
+        let bounds = self.bounds();
+        // The law's nominal point (the scenario as loaded) must run: a failure there is
+        // the model's, not the optimiser's, and stops the table.
+        let nominal: Vec<f64> = self
+            .keys
+            .iter()
+            .map(|v| {
+                let x = match v {
+                    Variable::PassiveDamping => self.base.damper.passive.damping_n_s_per_m,
+                    Variable::FuzzyDeflectionScale => self.base.controller.fuzzy.deflection_scale_m,
+                    Variable::FuzzyVelocityScale => {
+                        self.base.controller.fuzzy.velocity_scale_m_per_s
+                    }
+                    Variable::ConstantCurrent => self.base.controller.passive_current_a,
+                    Variable::ConstantPressure => self.base.controller.passive_pressure_pa,
+                };
+                if v.logarithmic() { x.ln() } else { x }
+            })
+            .collect();
+        let nominal_cost = self.cost(&nominal);
+        if !nominal_cost.is_finite() {
+            anyhow::bail!(
+                "{}: the nominal setting fails: {}",
+                self.cell,
+                self.first_failure.clone().unwrap_or_default()
+            );
+        }
+        let mut best = (nominal, nominal_cost);
+        let found = if bounds.len() == 1 {
+            let (lo, hi) = bounds[0];
+            if self.keys[0].logarithmic() {
+                let (u, f) = golden(|u| self.cost(&[u]), lo, hi, 18);
+                (vec![u], f)
+            } else {
+                // A grid of nine inputs, then golden section between the best one's
+                // neighbours.
+                let n = 8;
+                let step = (hi - lo) / f64::from(n);
+                let mut grid = (lo, f64::INFINITY);
+                for i in 0..=n {
+                    let u = lo + step * f64::from(i);
+                    let f = self.cost(&[u]);
+                    if f < grid.1 {
+                        grid = (u, f);
+                    }
+                }
+                let (a, b) = ((grid.0 - step).max(lo), (grid.0 + step).min(hi));
+                let (u, f) = golden(|u| self.cost(&[u]), a, b, 12);
+                if f < grid.1 {
+                    (vec![u], f)
+                } else {
+                    (vec![grid.0], grid.1)
+                }
+            }
+        } else {
+            // A coarse grid finds the basin; Nelder-Mead refines it.
+            let mut start = (vec![0.0; bounds.len()], f64::INFINITY);
+            let grid = 5;
+            for i in 0..grid {
+                for j in 0..grid {
+                    let u = vec![
+                        bounds[0].0 + (bounds[0].1 - bounds[0].0) * (i as f64 + 0.5) / grid as f64,
+                        bounds[1].0 + (bounds[1].1 - bounds[1].0) * (j as f64 + 0.5) / grid as f64,
+                    ];
+                    let f = self.cost(&u);
+                    if f < start.1 {
+                        start = (u, f);
+                    }
+                }
+            }
+            nelder_mead(|u| self.cost(u), &start.0, 0.6, &bounds, 24)
+        };
+        if found.1 < best.1 {
+            best = found;
+        }
+        Ok(best)
     }
 }
 
@@ -382,84 +695,168 @@ fn nelder_mead(
     simplex.swap_remove(0)
 }
 
-/// Optimises one cell and measures it on the held-out seeds.
-fn run_cell(args: &Table2Args, system: System, speed: u32, road: Road) -> Result<(Cell, Scenario)> {
-    let mut runner = Runner::new(args, system, speed, road)?;
-    let bounds = runner.bounds();
-    let (u, training) = if bounds.len() == 1 {
-        let (lo, hi) = bounds[0];
-        let (u, f) = golden(|u| runner.cost(&[u]), lo, hi, 18);
-        (vec![u], f)
-    } else {
-        // A coarse grid finds the basin; Nelder-Mead refines it.
-        let mut best = (vec![0.0; bounds.len()], f64::INFINITY);
-        let grid = 5;
-        for i in 0..grid {
-            for j in 0..grid {
-                let u = vec![
-                    bounds[0].0 + (bounds[0].1 - bounds[0].0) * (i as f64 + 0.5) / grid as f64,
-                    bounds[1].0 + (bounds[1].1 - bounds[1].0) * (j as f64 + 0.5) / grid as f64,
-                ];
-                let f = runner.cost(&u);
-                if f < best.1 {
-                    best = (u, f);
-                }
-            }
-        }
-        nelder_mead(|u| runner.cost(u), &best.0, 0.6, &bounds, 24)
-    };
-    let x: Vec<f64> = u.iter().map(|v| v.exp()).collect();
-    let mut optimum = runner.base.clone();
-    apply(&mut optimum, &runner.keys, &x);
-    // Held-out seeds, never seen by the optimiser.
-    let mut held_out = Vec::new();
-    for i in 0..args.settings.seeds {
-        let mut sc = optimum.clone();
-        sc.road.seed = 101 + u64::from(i);
-        sc.simulation.duration_s = args.settings.duration_s;
-        let road = road_samples(&sc);
-        held_out.push(run_blocks_on_road(&sc, road, |_| {})?.indices);
+/// A law's optimum measured on the held-out seeds.
+struct Measured {
+    optimum: Scenario,
+    parameters: Vec<(String, f64)>,
+    training_index: f64,
+    runs: Vec<Indices>,
+    /// The minimised index on each held-out road.
+    held_out_index: Vec<f64>,
+}
+
+impl Measured {
+    fn mean_index(&self) -> f64 {
+        mean(&self.held_out_index)
     }
+    fn mean(&self, f: fn(&Indices) -> f64) -> f64 {
+        mean(&self.runs.iter().map(f).collect::<Vec<_>>())
+    }
+}
+
+fn mean(v: &[f64]) -> f64 {
+    v.iter().sum::<f64>() / v.len().max(1) as f64
+}
+
+/// Optimises one law of a cell on the training roads and measures its optimum on the
+/// held-out roads.
+fn optimise_and_measure(
+    args: &Table2Args,
+    search: &mut Search,
+    held_out: &Training,
+) -> Result<Measured> {
+    let (u, training_index) = search.optimise()?;
+    let optimum = search.at(&search.base, &u);
+    let mut runs = Vec::new();
+    let mut held_out_index = Vec::new();
+    for ((sc, road), reference) in held_out.roads.iter().zip(&held_out.reference) {
+        let sc = search.at(sc, &u);
+        let ix = run_blocks_on_road(&sc, road.clone(), |_| {})
+            .with_context(|| {
+                format!(
+                    "{}: the held-out run of road seed {} failed",
+                    search.cell, sc.road.seed
+                )
+            })?
+            .indices;
+        held_out_index.push(index_of(args.index, &ix, *reference));
+        runs.push(ix);
+    }
+    Ok(Measured {
+        optimum,
+        parameters: search.named(&u),
+        training_index,
+        runs,
+        held_out_index,
+    })
+}
+
+/// Optimises one cell and measures it on the held-out seeds: the system's own law and, for
+/// a semi-active damper, the best constant input it could hold instead; the cell reports
+/// the better of the two on the training seeds.
+fn run_cell(args: &Table2Args, system: System, speed: u32, road: Road) -> Result<(Cell, Scenario)> {
+    let base = cell_sets(system, speed, road).scenario()?;
+    let name = format!("{system:?} {speed} km/h {road:?} road").to_lowercase();
+    let training = Training::new(
+        &base,
+        speed,
+        road,
+        1..=u64::from(args.settings.train_seeds),
+        args.settings.train_duration_s,
+    )?;
+    let held_out = Training::new(
+        &base,
+        speed,
+        road,
+        (101..).take(args.settings.seeds as usize),
+        args.settings.duration_s,
+    )?;
+    let mut own = Search::new(
+        name.clone(),
+        &training,
+        base.clone(),
+        variables(system),
+        args.index,
+    );
+    let law = optimise_and_measure(args, &mut own, &held_out)?;
+    let (mut evaluations, mut failed) = (own.evaluations, own.failed);
+    let constant = match constant_input(system) {
+        Some(v) => {
+            let mut search =
+                Search::new(name.clone(), &training, base.clone(), vec![v], args.index);
+            let m = optimise_and_measure(args, &mut search, &held_out)?;
+            evaluations += search.evaluations;
+            failed += search.failed;
+            Some((v, m))
+        }
+        None => None,
+    };
+    let holds_constant = constant
+        .as_ref()
+        .is_some_and(|(_, c)| c.training_index < law.training_index);
+    let chosen = match &constant {
+        Some((_, c)) if holds_constant => c,
+        _ => &law,
+    };
     let stat = |f: fn(&Indices) -> f64| {
-        let v: Vec<f64> = held_out.iter().map(f).collect();
-        let mean = v.iter().sum::<f64>() / v.len() as f64;
-        let var = v.iter().map(|x| (x - mean).powi(2)).sum::<f64>() / (v.len().max(2) - 1) as f64;
-        (mean, var.sqrt())
+        let v: Vec<f64> = chosen.runs.iter().map(f).collect();
+        let m = mean(&v);
+        let var = v.iter().map(|x| (x - m).powi(2)).sum::<f64>() / (v.len().max(2) - 1) as f64;
+        (m, var.sqrt())
     };
     let (comfort, comfort_sd) = stat(|i| i.comfort_ms2);
     let (holding, holding_sd) = stat(|i| i.road_holding_mm);
-    let (travel, _) = stat(|i| i.travel_mm);
-    let (power, _) = stat(|i| i.power_w);
-    let (comfort_wk, _) = stat(|i| i.comfort_wk_ms2);
-    let (vdv, _) = stat(|i| i.vdv_m_s175);
     let paper = PAPER
         .iter()
         .find(|p| p.0 == system && p.1 == speed && p.2 == road)
         .context("a cell of Table 2")?;
+    let summary = |m: &Measured| LawSummary {
+        parameters: m.parameters.clone(),
+        training_index: m.training_index,
+        comfort_ms2: m.mean(|i| i.comfort_ms2),
+        road_holding_mm: m.mean(|i| i.road_holding_mm),
+        index: m.mean_index(),
+    };
+    let best_constant_input = constant.as_ref().map(|(v, m)| ConstantInput {
+        input_key: v.key().to_string(),
+        input: m.parameters[0].1,
+        training_index: m.training_index,
+        comfort_ms2: m.mean(|i| i.comfort_ms2),
+        road_holding_mm: m.mean(|i| i.road_holding_mm),
+        index: m.mean_index(),
+    });
+    let mut optimum = chosen.optimum.clone();
     optimum.simulation.duration_s = args.settings.duration_s;
     Ok((
         Cell {
             system,
             speed_kmh: speed,
             road,
+            law: match system {
+                System::Passive => CellLaw::Passive,
+                _ if holds_constant => CellLaw::ConstantInput,
+                _ => CellLaw::Fuzzy,
+            },
             comfort_ms2: comfort,
             road_holding_mm: holding,
             comfort_spread_ms2: comfort_sd,
             road_holding_spread_mm: holding_sd,
-            travel_mm: travel,
-            power_w: power,
-            comfort_wk_ms2: comfort_wk,
-            vdv_m_s175: vdv,
+            travel_mm: chosen.mean(|i| i.travel_mm),
+            power_w: chosen.mean(|i| i.power_w),
+            comfort_wk_ms2: chosen.mean(|i| i.comfort_wk_ms2),
+            vdv_m_s175: chosen.mean(|i| i.vdv_m_s175),
             paper_comfort_ms2: paper.3,
             paper_road_holding_mm: paper.4,
-            optimised: runner
-                .keys
-                .iter()
-                .zip(&x)
-                .map(|((k, _, _), v)| (k.to_string(), *v))
-                .collect(),
-            training_index: training,
-            evaluations: runner.evaluations,
+            optimised: chosen.parameters.clone(),
+            training_index: chosen.training_index,
+            held_out_index: chosen.mean_index(),
+            evaluations,
+            failed_runs: failed,
+            fuzzy_vsc: (system != System::Passive).then(|| summary(&law)),
+            worse_than_constant_input: best_constant_input
+                .as_ref()
+                .map(|c| chosen.mean_index() > c.index),
+            best_constant_input,
         },
         optimum,
     ))
@@ -548,8 +945,25 @@ pub fn compute(args: &Table2Args) -> Result<(Table2, Vec<Scenario>)> {
         scenarios.push(sc);
     }
     let evaluations: u32 = cells.iter().map(|c| c.evaluations).sum();
+    // Training runs, then per cell the held-out runs of each law searched and of the
+    // reference damper (training and held-out roads).
+    let laws: u32 = cells
+        .iter()
+        .map(|c| {
+            if c.best_constant_input.is_some() {
+                2
+            } else {
+                1
+            }
+        })
+        .sum();
     let simulated_s = f64::from(evaluations) * args.settings.train_duration_s
-        + 12.0 * f64::from(args.settings.seeds) * args.settings.duration_s;
+        + f64::from(laws + cells.len() as u32)
+            * f64::from(args.settings.seeds)
+            * args.settings.duration_s
+        + cells.len() as f64
+            * f64::from(args.settings.train_seeds)
+            * args.settings.train_duration_s;
     let checks = checks(&cells);
     Ok((
         Table2 {
@@ -613,6 +1027,25 @@ fn checks(cells: &[Cell]) -> Vec<Check> {
             holds: (ours - paper).abs() <= 0.10 && (ours_h - paper_h).abs() <= 0.15,
         });
     }
+    for c in cells {
+        if let (Some(worse), Some(k)) = (c.worse_than_constant_input, &c.best_constant_input) {
+            out.push(Check {
+                requirement: format!(
+                    "{:?}, {} km/h, {:?} road: no worse than its best constant input (held-out index)",
+                    c.system, c.speed_kmh, c.road
+                ),
+                measured: format!(
+                    "{} {:.3}, constant {} = {:.4}: {:.3}",
+                    c.law.name(),
+                    c.held_out_index,
+                    k.input_key.rsplit('.').next().unwrap_or(&k.input_key),
+                    k.input,
+                    k.index
+                ),
+                holds: !worse,
+            });
+        }
+    }
     for speed in [50, 90] {
         for system in [System::Mrd, System::Fd] {
             if let (Some(c), Some(p)) = (
@@ -674,8 +1107,16 @@ pub fn render(t: &Table2) -> String {
                     line.push_str(&format!(
                         // Every group as wide as its header, the paper's value in brackets
                         // at the same place in every row (the ratio rows too).
-                        " {:>13.2}±{:<4.2} [{:>4.2}] {:>10.2}±{:<4.2} [{:>4.1}]",
-                        c.comfort_ms2,
+                        " {:>13}±{:<4.2} [{:>4.2}] {:>10.2}±{:<4.2} [{:>4.1}]",
+                        format!(
+                            "{}{:.2}",
+                            if c.law == CellLaw::ConstantInput {
+                                "*"
+                            } else {
+                                ""
+                            },
+                            c.comfort_ms2
+                        ),
                         c.comfort_spread_ms2,
                         c.paper_comfort_ms2,
                         c.road_holding_mm,
@@ -701,13 +1142,17 @@ pub fn render(t: &Table2) -> String {
             }
         }
     }
+    if t.cells.iter().any(|c| c.law == CellLaw::ConstantInput) {
+        s.push_str("* the damper holds its best constant input there: it beat the fuzzy VSC on the training seeds\n");
+    }
     s.push_str(&format!("\nindex minimised: {}\noptimised:\n", t.minimised));
     for c in &t.cells {
         s.push_str(&format!(
-            "  {:<8} {} km/h {:<5} {}; training index {:.3} after {} runs; travel {:.1} mm; drive power {:.1} W; ISO 2631-1 a_w {:.3} m/s^2, VDV {:.2} m/s^1.75\n",
-            format!("{:?}", c.system).to_lowercase(),
+            "  {:<8} {} km/h {:<5} {} {}; training index {:.3} after {} runs{}; travel {:.1} mm; drive power {:.1} W; ISO 2631-1 a_w {:.3} m/s^2, VDV {:.2} m/s^1.75\n",
+            c.system.name(),
             c.speed_kmh,
-            format!("{:?}", c.road).to_lowercase(),
+            c.road.name(),
+            c.law.name(),
             c.optimised
                 .iter()
                 .map(|(k, v)| format!("{} = {:.4}", k.rsplit('.').next().unwrap_or(k), v))
@@ -715,11 +1160,31 @@ pub fn render(t: &Table2) -> String {
                 .join(", "),
             c.training_index,
             c.evaluations,
+            if c.failed_runs > 0 {
+                format!(" ({} failed)", c.failed_runs)
+            } else {
+                String::new()
+            },
             c.travel_mm,
             c.power_w,
             c.comfort_wk_ms2,
             c.vdv_m_s175
         ));
+        if let (Some(f), Some(k)) = (&c.fuzzy_vsc, &c.best_constant_input) {
+            s.push_str(&format!(
+                "           fuzzy VSC: training index {:.3}, held out {:.3} (comfort {:.3} m/s^2, road holding {:.2} mm); best constant input {} = {:.4}: training {:.3}, held out {:.3} (comfort {:.3} m/s^2, road holding {:.2} mm)\n",
+                f.training_index,
+                f.index,
+                f.comfort_ms2,
+                f.road_holding_mm,
+                k.input_key.rsplit('.').next().unwrap_or(&k.input_key),
+                k.input,
+                k.training_index,
+                k.index,
+                k.comfort_ms2,
+                k.road_holding_mm
+            ));
+        }
     }
     s.push_str("\nchecks:\n");
     for c in &t.checks {
@@ -742,14 +1207,15 @@ pub fn render(t: &Table2) -> String {
 pub fn write(dir: &Path, t: &Table2, scenarios: &[Scenario]) -> Result<()> {
     std::fs::create_dir_all(dir).with_context(|| format!("cannot create {}", dir.display()))?;
     let mut csv = String::from(
-        "system,speed_kmh,road,comfort_ms2,comfort_spread_ms2,paper_comfort_ms2,road_holding_mm,road_holding_spread_mm,paper_road_holding_mm,travel_mm,power_w,optimised\n",
+        "system,speed_kmh,road,law,comfort_ms2,comfort_spread_ms2,paper_comfort_ms2,road_holding_mm,road_holding_spread_mm,paper_road_holding_mm,travel_mm,power_w,optimised\n",
     );
     for c in &t.cells {
         csv.push_str(&format!(
-            "{:?},{},{:?},{:?},{:?},{},{:?},{:?},{},{:?},{:?},{}\n",
-            c.system,
+            "{},{},{},{},{:?},{:?},{},{:?},{:?},{},{:?},{:?},{}\n",
+            c.system.name(),
             c.speed_kmh,
-            c.road,
+            c.road.name(),
+            c.law.name(),
             c.comfort_ms2,
             c.comfort_spread_ms2,
             c.paper_comfort_ms2,
@@ -765,37 +1231,36 @@ pub fn write(dir: &Path, t: &Table2, scenarios: &[Scenario]) -> Result<()> {
                 .join(";")
         ));
     }
-    let csv = csv
-        .replace("Passive,", "passive,")
-        .replace("Mrd,", "mrd,")
-        .replace("Fd,", "fd,")
-        .replace(",Poor,", ",poor,")
-        .replace(",Good,", ",good,");
     std::fs::write(dir.join("table2.csv"), csv)?;
     std::fs::write(dir.join("table2.json"), serde_json::to_string_pretty(t)?)?;
     std::fs::write(dir.join("table2.txt"), render(t))?;
     for (c, sc) in t.cells.iter().zip(scenarios) {
         let name = format!(
             "{}-{}kmh-{}.yaml",
-            format!("{:?}", c.system).to_lowercase(),
+            c.system.name(),
             c.speed_kmh,
-            format!("{:?}", c.road).to_lowercase()
+            c.road.name()
         );
         let mut f = std::fs::File::create(dir.join(&name))?;
         writeln!(
             f,
             "# Table 2 cell: the optimised parameters (read after params/)."
         )?;
-        match c.system {
-            System::Passive => writeln!(
+        match c.law {
+            CellLaw::Passive => writeln!(
                 f,
                 "damper:\n  ros__parameters:\n    passive:\n      damping_n_s_per_m: {:?}",
                 sc.damper.passive.damping_n_s_per_m
             )?,
-            _ => writeln!(
+            CellLaw::Fuzzy => writeln!(
                 f,
                 "controller:\n  ros__parameters:\n    fuzzy:\n      deflection_scale_m: {:?}\n      velocity_scale_m_per_s: {:?}",
                 sc.controller.fuzzy.deflection_scale_m, sc.controller.fuzzy.velocity_scale_m_per_s
+            )?,
+            CellLaw::ConstantInput => writeln!(
+                f,
+                "# A constant input beat the fuzzy VSC on the training seeds: the controller holds it.\ncontroller:\n  ros__parameters:\n    law: passive\n    passive_current_a: {:?}\n    passive_pressure_pa: {:?}",
+                sc.controller.passive_current_a, sc.controller.passive_pressure_pa
             )?,
         }
     }
@@ -889,6 +1354,91 @@ mod tests {
             200,
         );
         assert!((x[0] - 2.0).abs() < 1e-6, "{x:?}");
+    }
+
+    /// Issue 11, part 3: a semi-active damper can always hold a constant input, so no cell
+    /// may report a law worse than that on the seeds it was optimised on; the scenario and
+    /// the flags must say which law the numbers are of.
+    #[test]
+    fn no_semi_active_cell_is_worse_than_its_best_constant_input_on_the_training_seeds() {
+        let args = Table2Args {
+            settings: Table2Settings {
+                seeds: 1,
+                train_seeds: 1,
+                train_duration_s: 5.0,
+                duration_s: 5.0,
+            },
+            out: None,
+            json: true,
+            threads: None,
+            index: Index::Combined,
+        };
+        let (t, scenarios) = compute(&args).expect("the short table runs");
+        assert_eq!(t.cells.len(), PAPER.len());
+        for (c, sc) in t.cells.iter().zip(&scenarios) {
+            if c.system == System::Passive {
+                assert_eq!(c.law, CellLaw::Passive);
+                assert!(c.best_constant_input.is_none() && c.fuzzy_vsc.is_none());
+                assert!(c.worse_than_constant_input.is_none());
+                continue;
+            }
+            let k = c.best_constant_input.as_ref().expect("a constant input");
+            let f = c.fuzzy_vsc.as_ref().expect("the fuzzy VSC's optimum");
+            let label = format!("{:?} {} {:?}", c.system, c.speed_kmh, c.road);
+            assert!(c.training_index <= k.training_index, "{label}: {c:?}");
+            assert!(c.training_index <= f.training_index, "{label}: {c:?}");
+            assert_eq!(
+                c.law == CellLaw::ConstantInput,
+                k.training_index < f.training_index,
+                "{label}"
+            );
+            let (key, max) = match c.system {
+                System::Mrd => ("controller.passive_current_a", sc.controller.max_current_a),
+                _ => (
+                    "controller.passive_pressure_pa",
+                    sc.controller.max_pressure_pa,
+                ),
+            };
+            assert_eq!(k.input_key, key);
+            assert!((0.0..=max).contains(&k.input), "{label}: {k:?}");
+            match c.law {
+                CellLaw::ConstantInput => {
+                    assert_eq!(sc.controller.law, ControlLaw::Passive, "{label}");
+                    let held = match c.system {
+                        System::Mrd => sc.controller.passive_current_a,
+                        _ => sc.controller.passive_pressure_pa,
+                    };
+                    assert_eq!(held, k.input, "{label}");
+                }
+                _ => assert_eq!(sc.controller.law, ControlLaw::Fuzzy, "{label}"),
+            }
+            assert_eq!(
+                c.worse_than_constant_input,
+                Some(c.held_out_index > k.index),
+                "{label}"
+            );
+        }
+    }
+
+    #[test]
+    fn a_variable_sets_what_its_key_names() {
+        let mut sc = cell_sets(System::Mrd, 50, Road::Poor)
+            .scenario()
+            .expect("params/");
+        Variable::ConstantCurrent.set(&mut sc, 0.75);
+        assert_eq!(sc.controller.law, ControlLaw::Passive);
+        assert_eq!(sc.controller.passive_current_a, 0.75);
+        Variable::FuzzyVelocityScale.set(&mut sc, 0.3);
+        assert_eq!(sc.controller.fuzzy.velocity_scale_m_per_s, 0.3);
+        Variable::PassiveDamping.set(&mut sc, 1500.0);
+        assert_eq!(sc.damper.passive.damping_n_s_per_m, 1500.0);
+        // Scales are searched on their logarithms, inputs from zero on their values.
+        let (lo, hi) = Variable::FuzzyDeflectionScale.bounds(&sc);
+        assert!((Variable::FuzzyDeflectionScale.value(lo) - 5e-4).abs() < 1e-15 && hi < 0.0);
+        assert_eq!(
+            Variable::ConstantCurrent.bounds(&sc),
+            (0.0, sc.controller.max_current_a)
+        );
     }
 
     #[test]
