@@ -17,6 +17,7 @@ use std::sync::atomic::{AtomicUsize, Ordering};
 
 use anyhow::{Context, Result};
 use clap::Args;
+use dbw_ident::optim::{golden_section, nelder_mead};
 use dbw_physics::indices::Indices;
 use dbw_physics::params::ControlLaw;
 use dbw_physics::runner::{Scenario, road_samples, run_blocks_on_road};
@@ -549,7 +550,7 @@ impl<'a> Search<'a> {
         let found = if bounds.len() == 1 {
             let (lo, hi) = bounds[0];
             if self.keys[0].logarithmic() {
-                let (u, f) = golden(|u| self.cost(&[u]), lo, hi, 18);
+                let (u, f) = golden_section(|u| self.cost(&[u]), lo, hi, 18);
                 (vec![u], f)
             } else {
                 // A grid of nine inputs, then golden section between the best one's
@@ -565,7 +566,7 @@ impl<'a> Search<'a> {
                     }
                 }
                 let (a, b) = ((grid.0 - step).max(lo), (grid.0 + step).min(hi));
-                let (u, f) = golden(|u| self.cost(&[u]), a, b, 12);
+                let (u, f) = golden_section(|u| self.cost(&[u]), a, b, 12);
                 if f < grid.1 {
                     (vec![u], f)
                 } else {
@@ -595,104 +596,6 @@ impl<'a> Search<'a> {
         }
         Ok(best)
     }
-}
-
-/// Golden-section search of a unimodal cost on [a, b].
-fn golden(mut f: impl FnMut(f64) -> f64, mut a: f64, mut b: f64, iterations: u32) -> (f64, f64) {
-    let r = (5f64.sqrt() - 1.0) / 2.0;
-    let mut c = b - r * (b - a);
-    let mut d = a + r * (b - a);
-    let (mut fc, mut fd) = (f(c), f(d));
-    for _ in 0..iterations {
-        if fc < fd {
-            b = d;
-            d = c;
-            fd = fc;
-            c = b - r * (b - a);
-            fc = f(c);
-        } else {
-            a = c;
-            c = d;
-            fc = fd;
-            d = a + r * (b - a);
-            fd = f(d);
-        }
-    }
-    if fc < fd { (c, fc) } else { (d, fd) }
-}
-
-/// Nelder-Mead from `start` with initial step `step`, kept inside `bounds`.
-fn nelder_mead(
-    mut f: impl FnMut(&[f64]) -> f64,
-    start: &[f64],
-    step: f64,
-    bounds: &[(f64, f64)],
-    iterations: u32,
-) -> (Vec<f64>, f64) {
-    let clamp = |x: Vec<f64>| -> Vec<f64> {
-        x.iter()
-            .zip(bounds)
-            .map(|(v, (lo, hi))| v.clamp(*lo, *hi))
-            .collect()
-    };
-    let n = start.len();
-    let mut simplex: Vec<(Vec<f64>, f64)> = Vec::with_capacity(n + 1);
-    simplex.push((start.to_vec(), f(start)));
-    for i in 0..n {
-        let mut x = start.to_vec();
-        x[i] += step;
-        let x = clamp(x);
-        let fx = f(&x);
-        simplex.push((x, fx));
-    }
-    for _ in 0..iterations {
-        simplex.sort_by(|a, b| a.1.total_cmp(&b.1));
-        let worst = simplex[n].clone();
-        let centroid: Vec<f64> = (0..n)
-            .map(|j| simplex[..n].iter().map(|(x, _)| x[j]).sum::<f64>() / n as f64)
-            .collect();
-        let along = |t: f64| -> Vec<f64> {
-            clamp(
-                centroid
-                    .iter()
-                    .zip(&worst.0)
-                    .map(|(c, w)| c + t * (c - w))
-                    .collect(),
-            )
-        };
-        let reflected = along(1.0);
-        let fr = f(&reflected);
-        if fr < simplex[0].1 {
-            let expanded = along(2.0);
-            let fe = f(&expanded);
-            simplex[n] = if fe < fr {
-                (expanded, fe)
-            } else {
-                (reflected, fr)
-            };
-        } else if fr < simplex[n - 1].1 {
-            simplex[n] = (reflected, fr);
-        } else {
-            let contracted = along(-0.5);
-            let fc = f(&contracted);
-            if fc < worst.1 {
-                simplex[n] = (contracted, fc);
-            } else {
-                let best = simplex[0].0.clone();
-                for s in simplex.iter_mut().skip(1) {
-                    let x: Vec<f64> =
-                        s.0.iter()
-                            .zip(&best)
-                            .map(|(v, b)| b + 0.5 * (v - b))
-                            .collect();
-                    let fx = f(&x);
-                    *s = (x, fx);
-                }
-            }
-        }
-    }
-    simplex.sort_by(|a, b| a.1.total_cmp(&b.1));
-    simplex.swap_remove(0)
 }
 
 /// A law's optimum measured on the held-out seeds.
@@ -1325,36 +1228,6 @@ pub fn run(args: &Table2Args) -> Result<()> {
 #[cfg(test)]
 mod tests {
     use super::*;
-
-    #[test]
-    fn golden_section_finds_a_parabola_minimum() {
-        let (x, f) = golden(|x| (x - 1.3).powi(2) + 2.0, -5.0, 5.0, 40);
-        assert!((x - 1.3).abs() < 1e-6 && (f - 2.0).abs() < 1e-10);
-    }
-
-    #[test]
-    fn nelder_mead_finds_a_bowl_minimum_inside_bounds() {
-        let (x, f) = nelder_mead(
-            |u| (u[0] - 0.4).powi(2) + 3.0 * (u[1] + 0.2).powi(2),
-            &[1.5, 1.0],
-            0.5,
-            &[(-2.0, 2.0), (-2.0, 2.0)],
-            200,
-        );
-        assert!(
-            (x[0] - 0.4).abs() < 1e-3 && (x[1] + 0.2).abs() < 1e-3,
-            "{x:?} {f}"
-        );
-        // A minimum outside the box ends on its edge.
-        let (x, _) = nelder_mead(
-            |u| (u[0] - 9.0).powi(2) + u[1].powi(2),
-            &[0.0, 0.5],
-            0.5,
-            &[(-2.0, 2.0), (-2.0, 2.0)],
-            200,
-        );
-        assert!((x[0] - 2.0).abs() < 1e-6, "{x:?}");
-    }
 
     /// Issue 11, part 3: a semi-active damper can always hold a constant input, so no cell
     /// may report a law worse than that on the seeds it was optimised on; the scenario and

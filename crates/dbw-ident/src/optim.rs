@@ -1,7 +1,9 @@
 //! The optimisers, on the unit cube [0, 1]^D of a model's free parameters: differential
 //! evolution (the global search, seeded), Levenberg-Marquardt with a finite-difference
 //! Jacobian (the local refinement), and a box-constrained quadratic program for the
-//! parameters a model is linear in.
+//! parameters a model is linear in. Beside them, for costs that are a whole simulation each
+//! (Table 2's cells): golden-section search on one variable and a bounded Nelder-Mead on
+//! a few.
 
 use nalgebra::{DMatrix, DVector};
 use rand::{RngExt, SeedableRng};
@@ -415,9 +417,146 @@ pub fn box_qp(g: &DMatrix<f64>, h: &DVector<f64>, lo: &[f64], hi: &[f64]) -> DVe
     DVector::from_fn(m, |j, _| (x[j] * scale[j]).clamp(lo[j], hi[j]))
 }
 
+/// Golden-section search of a unimodal cost on [a, b] for `iterations` steps (each shrinks
+/// the bracket by the golden ratio); returns the better of the two last interior points and
+/// its cost.
+pub fn golden_section(
+    mut f: impl FnMut(f64) -> f64,
+    mut a: f64,
+    mut b: f64,
+    iterations: u32,
+) -> (f64, f64) {
+    let r = (5f64.sqrt() - 1.0) / 2.0;
+    let mut c = b - r * (b - a);
+    let mut d = a + r * (b - a);
+    let (mut fc, mut fd) = (f(c), f(d));
+    for _ in 0..iterations {
+        if fc < fd {
+            b = d;
+            d = c;
+            fd = fc;
+            c = b - r * (b - a);
+            fc = f(c);
+        } else {
+            a = c;
+            c = d;
+            fc = fd;
+            d = a + r * (b - a);
+            fd = f(d);
+        }
+    }
+    if fc < fd { (c, fc) } else { (d, fd) }
+}
+
+/// Nelder-Mead from `start` with initial step `step` along each axis, every point clamped
+/// into `bounds` (lower, upper per coordinate), for `iterations` steps; returns the best
+/// vertex and its cost.
+pub fn nelder_mead(
+    mut f: impl FnMut(&[f64]) -> f64,
+    start: &[f64],
+    step: f64,
+    bounds: &[(f64, f64)],
+    iterations: u32,
+) -> (Vec<f64>, f64) {
+    let clamp = |x: Vec<f64>| -> Vec<f64> {
+        x.iter()
+            .zip(bounds)
+            .map(|(v, (lo, hi))| v.clamp(*lo, *hi))
+            .collect()
+    };
+    let n = start.len();
+    let mut simplex: Vec<(Vec<f64>, f64)> = Vec::with_capacity(n + 1);
+    simplex.push((start.to_vec(), f(start)));
+    for i in 0..n {
+        let mut x = start.to_vec();
+        x[i] += step;
+        let x = clamp(x);
+        let fx = f(&x);
+        simplex.push((x, fx));
+    }
+    for _ in 0..iterations {
+        simplex.sort_by(|a, b| a.1.total_cmp(&b.1));
+        let worst = simplex[n].clone();
+        let centroid: Vec<f64> = (0..n)
+            .map(|j| simplex[..n].iter().map(|(x, _)| x[j]).sum::<f64>() / n as f64)
+            .collect();
+        let along = |t: f64| -> Vec<f64> {
+            clamp(
+                centroid
+                    .iter()
+                    .zip(&worst.0)
+                    .map(|(c, w)| c + t * (c - w))
+                    .collect(),
+            )
+        };
+        let reflected = along(1.0);
+        let fr = f(&reflected);
+        if fr < simplex[0].1 {
+            let expanded = along(2.0);
+            let fe = f(&expanded);
+            simplex[n] = if fe < fr {
+                (expanded, fe)
+            } else {
+                (reflected, fr)
+            };
+        } else if fr < simplex[n - 1].1 {
+            simplex[n] = (reflected, fr);
+        } else {
+            let contracted = along(-0.5);
+            let fc = f(&contracted);
+            if fc < worst.1 {
+                simplex[n] = (contracted, fc);
+            } else {
+                let best = simplex[0].0.clone();
+                for s in simplex.iter_mut().skip(1) {
+                    let x: Vec<f64> =
+                        s.0.iter()
+                            .zip(&best)
+                            .map(|(v, b)| b + 0.5 * (v - b))
+                            .collect();
+                    let fx = f(&x);
+                    *s = (x, fx);
+                }
+            }
+        }
+    }
+    simplex.sort_by(|a, b| a.1.total_cmp(&b.1));
+    simplex.swap_remove(0)
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn golden_section_finds_a_parabola_minimum() {
+        let (x, f) = golden_section(|x| (x - 1.3).powi(2) + 2.0, -5.0, 5.0, 40);
+        assert!((x - 1.3).abs() < 1e-6 && (f - 2.0).abs() < 1e-10);
+    }
+
+    #[test]
+    fn nelder_mead_finds_a_bowl_minimum_inside_bounds() {
+        let (x, f) = nelder_mead(
+            |u| (u[0] - 0.4).powi(2) + 3.0 * (u[1] + 0.2).powi(2),
+            &[1.5, 1.0],
+            0.5,
+            &[(-2.0, 2.0), (-2.0, 2.0)],
+            200,
+        );
+        assert!(
+            (x[0] - 0.4).abs() < 1e-3 && (x[1] + 0.2).abs() < 1e-3,
+            "{x:?} {f}"
+        );
+        // A minimum outside the box ends on its edge.
+        let (x, _) = nelder_mead(
+            |u| (u[0] - 9.0).powi(2) + u[1].powi(2),
+            &[0.0, 0.5],
+            0.5,
+            &[(-2.0, 2.0), (-2.0, 2.0)],
+            200,
+        );
+        assert!((x[0] - 2.0).abs() < 1e-6, "{x:?}");
+    }
 
     #[test]
     fn de_finds_the_minimum_of_a_shifted_bowl_and_repeats_itself() {

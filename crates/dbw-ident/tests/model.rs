@@ -95,17 +95,10 @@ fn a_four_times_finer_substep_changes_the_trace_by_less_than_a_thousandth() {
 
 fn project_param_files() -> Vec<PathBuf> {
     let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../params");
-    [
-        "simulation.yaml",
-        "graph.yaml",
-        "quarter_car.yaml",
-        "road_generator.yaml",
-        "damper.yaml",
-        "controller.yaml",
-    ]
-    .iter()
-    .map(|f| dir.join(f))
-    .collect()
+    dbw_physics::params::DEFAULT_FILES
+        .iter()
+        .map(|f| dir.join(f))
+        .collect()
 }
 
 #[test]

@@ -58,13 +58,8 @@ fn real(name: &str) -> String {
     std::fs::read_to_string(&path).unwrap_or_else(|e| panic!("read {}: {e}", path.display()))
 }
 
-const ALL_FILES: [&str; 5] = [
-    "simulation.yaml",
-    "quarter_car.yaml",
-    "road_generator.yaml",
-    "damper.yaml",
-    "controller.yaml",
-];
+/// The project's files, as the CLI reads them.
+const ALL_FILES: [&str; 6] = dbw_physics::params::DEFAULT_FILES;
 
 fn all_files() -> Vec<PathBuf> {
     ALL_FILES.iter().map(|f| params_file(f)).collect()

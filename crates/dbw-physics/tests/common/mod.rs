@@ -9,16 +9,10 @@ use dbw_physics::runner::Scenario;
 /// The project's parameter files, in the order the CLI reads them.
 pub fn param_files() -> Vec<PathBuf> {
     let dir = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../../params");
-    [
-        "simulation.yaml",
-        "quarter_car.yaml",
-        "road_generator.yaml",
-        "damper.yaml",
-        "controller.yaml",
-    ]
-    .iter()
-    .map(|f| dir.join(f))
-    .collect()
+    dbw_physics::params::DEFAULT_FILES
+        .iter()
+        .map(|f| dir.join(f))
+        .collect()
 }
 
 /// The default scenario with `(node, "key:=value")` overrides.
