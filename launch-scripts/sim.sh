@@ -12,7 +12,8 @@
 #   --params FILE (repeatable; read after the project's files)
 #   --set NODE.KEY:=VALUE (repeatable; NODE is a node name, or simulation / graph for the
 #                          shared keys, which go to every node)
-#   --mode lockstep|realtime       --namespace NS      --domain-id N
+#   --mode lockstep|realtime       --domain-id N
+#   --namespace NS                 every node and topic under NS, the clock too (NS/clock)
 #   --without NODE (repeatable: leave a node out, for an outside replacement)
 #   --json                         print one JSON object (as damp-by-wire simulate --json)
 #   --run-dir DIR                  logs and results (default build/runs/<time>-<pid>)
@@ -155,7 +156,9 @@ node_args() {
     elif [ "$target" = graph ]; then a+=(-p "$s")
     elif [ "$target" = "$node" ]; then a+=(-p "$rest"); fi
   done
-  [ -n "$namespace" ] && a+=(-r "__ns:=$namespace")
+  # A graph in a namespace has its own clock, NS/clock: two graphs on one domain must not
+  # pace on each other's /clock (the remap ROS setups with several simulated graphs use).
+  [ -n "$namespace" ] && a+=(-r "__ns:=$namespace" -r "/clock:=$namespace/clock")
   printf '%s\n' "${a[@]}"
 }
 
@@ -175,6 +178,14 @@ done
 # simulate uses: the same errors, naming the file, the section and the key.
 "$bin_dir/damp-by-wire" check-params --params-dir "$ROOT/params" "${scenario_flags[@]}" \
   || die "the parameters are not valid (above); no node was started"
+
+# The namespace, absolute and without a trailing slash ("/" is the root: none).
+if [ -n "$namespace" ]; then
+  [[ "$namespace" == /* ]] || namespace="/$namespace"
+  namespace="${namespace%/}"
+  [[ "$namespace" =~ ^(/[A-Za-z_][A-Za-z0-9_]*)*$ ]] \
+    || die "--namespace $namespace: expected /name or /name/name (letters, digits, underscores)"
+fi
 
 # The nodes of this graph that pace on /clock: the plant waits for them before step 0.
 clock_readers=0

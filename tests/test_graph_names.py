@@ -25,7 +25,8 @@ NODES = ("road_generator", "quarter_car", "controller", "damper")
 def expected_topics(ns: str) -> dict[str, str]:
     prefix = "" if ns == "/" else ns
     out = {f"{prefix}/{name}": t for name, t in TYPES.items()}
-    out["/clock"] = "rosgraph_msgs/msg/Clock"
+    # A namespaced graph has its own clock (sim.sh remaps /clock to NS/clock).
+    out[f"{prefix}/clock"] = "rosgraph_msgs/msg/Clock"
     out["/rosout"] = "rcl_interfaces/msg/Log"
     return out
 
@@ -80,7 +81,7 @@ def check_graph(ros, run, ns: str):
     )
     for name, t in expected_topics(ns).items():
         assert name in topics, f"topic {name} missing: {sorted(topics)}"
-        if name == "/clock":
+        if name.endswith("/clock"):
             # The single-type check of /clock is test_clock_has_one_type's.
             assert t in topics[name], f"{name}: types {topics[name]}, expected {t} among them"
         else:
@@ -91,8 +92,12 @@ def check_graph(ros, run, ns: str):
     for topic, node in PUBLISHER.items():
         pubs = {(i.node_name, i.node_namespace) for i in probe.get_publishers_info_by_topic(f"{prefix}/{topic}")}
         assert pubs == {(node, ns)}, f"publishers of {prefix}/{topic}: {pubs}"
-    clock_pubs = {(i.node_name, i.node_namespace, i.topic_type) for i in probe.get_publishers_info_by_topic("/clock")}
-    assert clock_pubs == {("quarter_car", ns, "rosgraph_msgs/msg/Clock")}, f"publishers of /clock: {clock_pubs}"
+    clock_pubs = {(i.node_name, i.node_namespace, i.topic_type)
+                  for i in probe.get_publishers_info_by_topic(f"{prefix}/clock")}
+    assert clock_pubs == {("quarter_car", ns, "rosgraph_msgs/msg/Clock")}, f"publishers of {prefix}/clock: {clock_pubs}"
+    if ns != "/":
+        root_clock = [(i.node_name, i.node_namespace) for i in probe.get_publishers_info_by_topic("/clock")]
+        assert not root_clock, f"/clock is published outside {ns} by {root_clock}"
     # The probe itself has no rosout publisher: every /rosout writer is a project node.
     rosout_pubs = {(i.node_name, i.node_namespace) for i in probe.get_publishers_info_by_topic("/rosout")}
     assert {(n, ns) for n in NODES} <= rosout_pubs, f"publishers of /rosout: {rosout_pubs}"
@@ -110,9 +115,11 @@ def test_graph_names(ros, launch):
 def test_graph_names_in_namespace(ros, launch):
     run = launch(["--duration-s", "40", "--mode", "realtime", "--namespace", "/car1"])
     nodes, topics = check_graph(ros, run, "/car1")
-    # Nothing of the graph is left in the root namespace (but /clock and /rosout).
+    # Nothing of the graph is left in the root namespace (but /rosout, and the /clock
+    # readers ros2-client's spinner makes in every node: nobody publishes /clock).
     for name in TYPES:
         assert f"/{name}" not in topics, f"/{name} exists outside /car1: {sorted(topics)}"
+
     for n in NODES:
         assert (n, "/") not in nodes, f"node /{n} exists outside /car1"
 
