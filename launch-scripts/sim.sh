@@ -15,6 +15,9 @@
 #   --mode lockstep|realtime       --domain-id N
 #   --namespace NS                 every node and topic under NS, the clock too (NS/clock)
 #   --without NODE (repeatable: leave a node out, for an outside replacement)
+#   --only NODE,NODE,...           start these nodes alone (the rest of the graph runs
+#                                  elsewhere, e.g. on another host with --discovery-range
+#                                  SUBNET and the same --domain-id and --namespace)
 #   --json                         print one JSON object (as damp-by-wire simulate --json)
 #   --run-dir DIR                  logs and results (default build/runs/<time>-<pid>)
 #   --bin-dir DIR                  where the node binaries are (default target/debug)
@@ -44,7 +47,7 @@ PARAM_FILES=(simulation.yaml graph.yaml quarter_car.yaml road_generator.yaml dam
 
 damper="" controller="" road="" speed="" duration="" seed="" mode="" namespace=""
 domain="${ROS_DOMAIN_ID:-0}" json=0 run_dir="" bin_dir="$ROOT/target/debug" range=LOCALHOST
-extra_params=() sets=() without=() record="" record_topics="" play="" play_topics=""
+extra_params=() sets=() without=() only="" record="" record_topics="" play="" play_topics=""
 
 die() { echo "sim.sh: $*" >&2; exit 2; }
 # The absolute path of $1, whose parent directory must exist.
@@ -69,6 +72,7 @@ while [ $# -gt 0 ]; do
     --namespace) need "$@"; namespace="$2"; shift 2 ;;
     --domain-id) need "$@"; domain="$2"; shift 2 ;;
     --without) need "$@"; without+=("$2"); shift 2 ;;
+    --only) need "$@"; only="$2"; shift 2 ;;
     --json) json=1; shift ;;
     --run-dir) need "$@"; run_dir="$2"; shift 2 ;;
     --bin-dir) need "$@"; bin_dir="$2"; shift 2 ;;
@@ -88,6 +92,18 @@ case "$range" in LOCALHOST|SUBNET) ;; *) die "--discovery-range must be LOCALHOS
 for w in "${without[@]}"; do
   [[ " ${NODES[*]} " == *" $w "* ]] || die "--without $w: not a node (${NODES[*]})"
 done
+if [ -n "$only" ]; then
+  [ "${#without[@]}" -eq 0 ] || die "--only and --without: give one of them"
+  IFS=, read -r -a only_nodes <<<"$only"
+  [ "${#only_nodes[@]}" -gt 0 ] || die "--only: no node given"
+  for o in "${only_nodes[@]}"; do
+    [[ " ${NODES[*]} " == *" $o "* ]] || die "--only $o: not a node (${NODES[*]})"
+  done
+  # --only is --without of every other node of the graph.
+  for n in "${NODES[@]}"; do
+    [[ " ${only_nodes[*]} " == *" $n "* ]] || without+=("$n")
+  done
+fi
 if [ -n "$record" ]; then
   NODES+=(recorder)
   mkdir -p "$(dirname "$record")" 2>/dev/null || die "--record $record: its parent directory cannot be made"

@@ -52,6 +52,8 @@ RULES: list[tuple[str, str, str]] = [
 SKIPS: dict[str, str] = {
     "scripts/setup.sh": "the setup: CI runs it (.ci/run) before this suite, on a clean clone",
     "scripts/test.sh": "the test command: this suite is its last stage",
+    "sudo scripts/multihost.sh": "needs root and network namespaces: tests/test_multihost.py "
+                                 "runs it where `ip netns` is allowed",
 }
 
 BLOCK_TIMEOUT_S = 420
