@@ -250,6 +250,121 @@ reap_all() {
 # progress lines; killed by its pid on the way out like the nodes.
 ticker=""
 start_ticker() { sleep 1 & ticker=$!; }
+
+# --- The root cause of a stopped graph ------------------------------------------------
+# Every node says what it waits for once a wait lasts a second (RUN_DIR/NODE.waiting, see
+# nodes/src/lockstep.rs), and its fatal log line says what it waited for when it gave up.
+# From the node that failed, the launcher follows "waits for a topic" to the topic's
+# publisher until it reaches the cause: a node left out (--without) with no replacement,
+# a node that exited, a stopped (SIGSTOP) process, or a message its publisher had sent
+# that never arrived.
+
+# The node of this graph that publishes a topic (a played topic: the player).
+publisher_of() {
+  local t="${1##*/}"
+  if [[ ",${play_topics}," == *",$t,"* || ",${play_topics}," == *",/$t,"* ]]; then echo player; return; fi
+  case "$t" in
+    road_profile) echo road_generator ;;
+    car_state|clock) echo quarter_car ;;
+    damper_command) echo controller ;;
+    damper_state) echo damper ;;
+  esac
+}
+# The nodes of this graph that read a topic.
+readers_of() {
+  case "${1##*/}" in
+    road_profile|damper_state) echo quarter_car ;;
+    car_state) echo controller damper ;;
+    damper_command) echo damper ;;
+    clock) echo road_generator ;;
+  esac
+}
+# What node $1 waits for, as "kind topic step" (kind: data, readers or writers; step -
+# when none): its report of a wait, else its fatal log line.
+waits_of() {
+  local line=""
+  [ -s "$run_dir/$1.waiting" ] && line="$(head -n 1 "$run_dir/$1.waiting")"
+  [ -z "$line" ] && line="$(grep -a -m 1 -E 'FATAL|ERROR' "$run_dir/$1.log" 2>/dev/null)"
+  if [[ "$line" =~ step\ ([0-9]+)\ on\ ([^ ]+) ]]; then echo "data ${BASH_REMATCH[2]} ${BASH_REMATCH[1]}"
+  elif [[ "$line" =~ matched\ readers\ of\ ([^ ]+) || "$line" =~ ([^ ]+)\ has\ [0-9]+\ matched\ readers ]]; then echo "readers ${BASH_REMATCH[1]} -"
+  elif [[ "$line" =~ matched\ writers\ of\ ([^ ]+) || "$line" =~ ([^ ]+)\ has\ [0-9]+\ matched\ writers ]]; then echo "writers ${BASH_REMATCH[1]} -"
+  elif [[ "$line" =~ (/[^ ]*clock)\ (for\ [0-9.]+\ s\ )?after\ ([0-9]+)\ road ]]; then echo "data ${BASH_REMATCH[1]} after:${BASH_REMATCH[3]}"
+  fi
+}
+# The last step of topic $2 that node $1 has published, judged from what it waits for
+# now ("" when that cannot be told).
+published_upto() {
+  local kind topic step
+  read -r kind topic step <<<"$(waits_of "$1")"
+  [ "$kind" = data ] || return 0
+  case "$1:${2##*/}:${topic##*/}" in
+    quarter_car:car_state:damper_state|quarter_car:clock:damper_state) echo "$step" ;;
+    quarter_car:car_state:road_profile|quarter_car:clock:road_profile) echo "$((step - 1))" ;;
+    controller:damper_command:*|damper:damper_state:*) echo "$((step - 1))" ;;
+    road_generator:road_profile:*) echo "$(( ${step#after:} - 1 ))" ;;
+  esac
+}
+# The state letter of node $1's process (R, S, T, Z, ...; empty when it is gone).
+proc_state() { [ -n "${PID_OF[$1]:-}" ] && awk '{print $3}' "/proc/${PID_OF[$1]}/stat" 2>/dev/null; }
+# Running: neither gone nor a zombie (exited, not yet reaped).
+is_running() { local st; st="$(proc_state "$1")"; [ -n "$st" ] && [ "$st" != Z ] && [ "$st" != X ]; }
+is_stopped() { [ "$(proc_state "$1")" = T ]; }
+is_left_out() { [[ " ${without[*]} " == *" $1 "* ]]; }
+
+# Prints the root cause of the failure of node $1.
+root_cause() {
+  local node="$1" seen=" $1 " kind topic step p hops=0 last
+  while [ "$hops" -lt 8 ]; do
+    hops=$((hops + 1))
+    read -r kind topic step <<<"$(waits_of "$node")"
+    if [ -z "${kind:-}" ]; then
+      [ "$node" = "$1" ] && return 0
+      echo "$node runs but waits for nothing: it is busy, or stuck outside a wait"
+      return 0
+    fi
+    if [ "$kind" = readers ]; then
+      for p in $(readers_of "$topic"); do
+        if is_left_out "$p"; then
+          echo "nothing read $topic: --without $p was given and no outside $p subscribed it"; return 0
+        fi
+      done
+      echo "$node found too few readers of $topic (an outside observer or node that never came)"; return 0
+    fi
+    p="$(publisher_of "$topic")"
+    local what="$topic${step:+ $([ "$step" = - ] || echo "step ${step#after:}")}"
+    [[ "$step" == after:* ]] && what="$topic (after ${step#after:} road samples)"
+    if [ -z "$p" ]; then
+      echo "$node waited for $what, which no node of this graph publishes"; return 0
+    fi
+    if is_left_out "$p"; then
+      if [ "$kind" = writers ] || [ "$step" = 0 ] || [ "$step" = - ]; then
+        echo "nothing published $topic: --without $p was given and no outside $p replaced it"
+      else
+        echo "the outside $p stopped: $node waited for $what"
+      fi
+      return 0
+    fi
+    if ! is_running "$p" && [ -z "$(waits_of "$p")" ]; then
+      # It stopped on an error of its own, not on a wait: that error is the cause.
+      echo "$p failed before $node could get $what: $(grep -a -m 1 -E 'FATAL|ERROR' "$run_dir/$p.log" 2>/dev/null | sed 's/^\[[A-Z]*\] \[[^]]*\]: //')"
+      return 0
+    fi
+    if is_stopped "$p"; then
+      echo "$p (pid ${PID_OF[$p]}) is stopped (SIGSTOP or a debugger): $node waited for its $what"; return 0
+    fi
+    last="$(published_upto "$p" "$topic")"
+    if [ -n "$last" ] && [[ "$step" =~ ^[0-9]+$ ]] && [ "$last" -ge "$step" ]; then
+      echo "a message was lost: $p had published $topic step $step (it now waits for $(waits_of "$p" | awk '{print $2" step "$3}')), but $node never received it"
+      return 0
+    fi
+    if [[ "$seen" == *" $p "* ]]; then
+      echo "$node and $p wait for each other ($what)"; return 0
+    fi
+    seen+="$p "
+    node="$p"
+  done
+  echo "no cause found within 8 hops"
+}
 stop_ticker() { [ -n "$ticker" ] && kill "$ticker" 2>/dev/null && wait "$ticker" 2>/dev/null; ticker=""; }
 on_exit() { stop_ticker; [ ${#NAME_OF[@]} -gt 0 ] && reap_all; }
 on_signal() {
@@ -302,6 +417,8 @@ while [ "$remaining" -gt 0 ]; do
   if [ "$status" -ne 0 ]; then
     if [ "$status" -gt 128 ]; then why="was killed by signal $((status - 128))"; else why="exited with status $status"; fi
     failed="$node"
+    cause="$(root_cause "$node")"
+    [ -n "$cause" ] && echo "sim.sh: root cause: $cause" >&2
     echo "sim.sh: node $node (pid $done_pid) $why; stopping the graph. Its last log lines ($run_dir/$node.log):" >&2
     tail -n 15 "$run_dir/$node.log" | sed 's/^/  | /' >&2
     break

@@ -26,6 +26,8 @@ pub async fn run(args: Vec<String>) -> Result<()> {
     let out = rt.publisher::<msg::DamperCommand>("damper_command", &data_qos())?;
     let states = rt.subscription::<msg::CarState>("car_state", &data_qos())?;
     let mut shutdown = Shutdown::new()?;
+    rt.report_stalls_in(&cfg.graph.result_dir);
+    let stall = rt.stall();
     let mut controller = Controller::new(&cfg.own);
     rt.log(
         LogLevel::Info,
@@ -49,6 +51,7 @@ pub async fn run(args: Vec<String>) -> Result<()> {
                     |m| m.step,
                     cfg.graph.input_timeout_s(k),
                     &mut shutdown,
+                    &stall,
                 )
                 .await
                 {

@@ -29,6 +29,8 @@ pub async fn run(args: Vec<String>) -> Result<()> {
     let states = rt.subscription::<msg::CarState>("car_state", &data_qos())?;
     let commands = rt.subscription::<msg::DamperCommand>("damper_command", &data_qos())?;
     let mut shutdown = Shutdown::new()?;
+    rt.report_stalls_in(&cfg.graph.result_dir);
+    let stall = rt.stall();
     let mut damper = Damper::new(&cfg.own);
     rt.log(
         LogLevel::Info,
@@ -49,16 +51,19 @@ pub async fn run(args: Vec<String>) -> Result<()> {
         Mode::Lockstep => {
             for k in 0..n {
                 let timeout = cfg.graph.input_timeout_s(k);
-                let state = match expect_step(&states, k, |m| m.step, timeout, &mut shutdown).await
-                {
-                    Ok(m) => m,
-                    Err(Stop::Signal) => {
-                        return Err(NodeError::StoppedMidRun { step: k, steps: n }.into());
-                    }
-                    Err(Stop::Error(e)) => return Err(e.into()),
-                };
+                let state =
+                    match expect_step(&states, k, |m| m.step, timeout, &mut shutdown, &stall).await
+                    {
+                        Ok(m) => m,
+                        Err(Stop::Signal) => {
+                            return Err(NodeError::StoppedMidRun { step: k, steps: n }.into());
+                        }
+                        Err(Stop::Error(e)) => return Err(e.into()),
+                    };
                 let command =
-                    match expect_step(&commands, k, |m| m.step, timeout, &mut shutdown).await {
+                    match expect_step(&commands, k, |m| m.step, timeout, &mut shutdown, &stall)
+                        .await
+                    {
                         Ok(m) => m,
                         Err(Stop::Signal) => {
                             return Err(NodeError::StoppedMidRun { step: k, steps: n }.into());

@@ -54,32 +54,86 @@ impl Shutdown {
     }
 }
 
+/// How long a wait lasts before the node says what it waits for [s]: long against a step
+/// (about 0.3 ms), short against the step timeout (10 s by default).
+pub const STALL_REPORT_S: f64 = 1.0;
+
+/// Where a node says what it waits for, once a wait has lasted [`STALL_REPORT_S`]:
+/// `<graph.result_dir>/<node>.waiting`, one line, removed when the wait ends. When the
+/// graph stops, the launcher follows these from the node that failed to the one that
+/// stalled (a stopped process, a missing replacement, a crashed node). Writing it is
+/// best effort: a report that cannot be written never stops the node.
+#[derive(Debug, Clone)]
+pub struct StallReport {
+    path: Option<std::path::PathBuf>,
+}
+
+impl StallReport {
+    /// The report of node `node` in `result_dir` (none when `result_dir` is empty).
+    pub fn new(result_dir: &str, node: &str) -> StallReport {
+        StallReport {
+            path: (!result_dir.is_empty())
+                .then(|| std::path::Path::new(result_dir).join(format!("{node}.waiting"))),
+        }
+    }
+
+    /// Says what the node waits for (`what`, e.g. "step 12 on /car_state").
+    pub fn waiting(&self, what: &str) {
+        if let Some(p) = &self.path {
+            let _ = std::fs::write(p, format!("waiting for {what}\n"));
+        }
+    }
+
+    /// The wait is over.
+    pub fn resumed(&self) {
+        if let Some(p) = &self.path {
+            let _ = std::fs::remove_file(p);
+        }
+    }
+}
+
 /// Waits for the message of step `k` on `input`: it must be the next one (no loss, no
-/// reordering), within `timeout_s`.
+/// reordering), within `timeout_s`. A wait longer than [`STALL_REPORT_S`] is reported to
+/// `stall` (and the report withdrawn when the message comes).
 pub async fn expect_step<M: DeserializeOwned + 'static>(
     input: &In<M>,
     k: u64,
     step_of: fn(&M) -> u64,
     timeout_s: f64,
     shutdown: &mut Shutdown,
+    stall: &StallReport,
 ) -> Result<M, Stop> {
-    tokio::select! {
-        m = input.next() => {
-            let m = m?;
-            let got = step_of(&m);
-            if got != k {
-                return Err(Stop::Error(NodeError::Protocol(format!(
-                    "{}: expected step {k}, received step {got} (a message was lost or reordered)",
-                    input.topic
-                ))));
+    let message = input.next();
+    tokio::pin!(message);
+    let deadline = tokio::time::sleep(Duration::from_secs_f64(timeout_s));
+    tokio::pin!(deadline);
+    let report_at = tokio::time::sleep(Duration::from_secs_f64(STALL_REPORT_S.min(timeout_s)));
+    tokio::pin!(report_at);
+    let mut reported = false;
+    let received = loop {
+        tokio::select! {
+            m = &mut message => break m?,
+            _ = shutdown.recv() => return Err(Stop::Signal),
+            _ = &mut deadline => return Err(Stop::Error(NodeError::Protocol(format!(
+                "no message for step {k} on {} within {timeout_s} s", input.topic
+            )))),
+            _ = &mut report_at, if !reported => {
+                reported = true;
+                stall.waiting(&format!("step {k} on {}", input.topic));
             }
-            Ok(m)
         }
-        _ = shutdown.recv() => Err(Stop::Signal),
-        _ = tokio::time::sleep(Duration::from_secs_f64(timeout_s)) => Err(Stop::Error(NodeError::Protocol(format!(
-            "no message for step {k} on {} within {timeout_s} s", input.topic
-        )))),
+    };
+    if reported {
+        stall.resumed();
     }
+    let got = step_of(&received);
+    if got != k {
+        return Err(Stop::Error(NodeError::Protocol(format!(
+            "{}: expected step {k}, received step {got} (a message was lost or reordered)",
+            input.topic
+        ))));
+    }
+    Ok(received)
 }
 
 /// Waits for SIGTERM/SIGINT or `linger_s`, whichever comes first, so that readers still

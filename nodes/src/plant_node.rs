@@ -115,6 +115,8 @@ pub async fn run(args: Vec<String>) -> Result<()> {
     let roads = rt.subscription::<msg::RoadProfile>("road_profile", &data_qos())?;
     let dampers = rt.subscription::<msg::DamperState>("damper_state", &data_qos())?;
     let mut shutdown = Shutdown::new()?;
+    rt.report_stalls_in(&cfg.graph.result_dir);
+    let stall = rt.stall();
     let t = cfg.graph.start_timeout_s;
     rt.log(
         LogLevel::Info,
@@ -148,14 +150,22 @@ pub async fn run(args: Vec<String>) -> Result<()> {
             for k in 0..n {
                 let timeout = cfg.graph.input_timeout_s(k);
                 let stamp = msg::Time::from_seconds(k as f64 * h);
-                let road_msg =
-                    match expect_step(&roads, k, |m| m.step, timeout, &mut shutdown).await {
-                        Ok(m) => m,
-                        Err(Stop::Signal) => {
-                            return Err(NodeError::StoppedMidRun { step: k, steps: n }.into());
-                        }
-                        Err(Stop::Error(e)) => return Err(e.into()),
-                    };
+                let road_msg = match expect_step(
+                    &roads,
+                    k,
+                    |m| m.step,
+                    timeout,
+                    &mut shutdown,
+                    &stall,
+                )
+                .await
+                {
+                    Ok(m) => m,
+                    Err(Stop::Signal) => {
+                        return Err(NodeError::StoppedMidRun { step: k, steps: n }.into());
+                    }
+                    Err(Stop::Error(e)) => return Err(e.into()),
+                };
                 let road = road_from_wire(&road_msg, h).context(ON_ROAD)?;
                 let car = plant.get_or_insert_with(|| QuarterCar::at_rest_on(&cfg.own, &road));
                 if let Some(new) = rt.take_changed::<VehicleParams>() {
@@ -163,18 +173,28 @@ pub async fn run(args: Vec<String>) -> Result<()> {
                     rt.log(LogLevel::Info, &format!("parameters changed at step {k}"));
                 }
                 let state = car.output(&road);
+                // A diverging state stops the plant at once, as it stops simulate.
+                dbw_physics::runner::check_step_finite(&state, None)?;
                 out.publish(state_to_wire(&state, stamp))?;
                 // After the car state, so that it is off the step's critical path.
                 clock.publish(msg::Clock { clock: stamp })?;
                 clock_published += 1;
-                let damper_msg =
-                    match expect_step(&dampers, k, |m| m.step, timeout, &mut shutdown).await {
-                        Ok(m) => m,
-                        Err(Stop::Signal) => {
-                            return Err(NodeError::StoppedMidRun { step: k, steps: n }.into());
-                        }
-                        Err(Stop::Error(e)) => return Err(e.into()),
-                    };
+                let damper_msg = match expect_step(
+                    &dampers,
+                    k,
+                    |m| m.step,
+                    timeout,
+                    &mut shutdown,
+                    &stall,
+                )
+                .await
+                {
+                    Ok(m) => m,
+                    Err(Stop::Signal) => {
+                        return Err(NodeError::StoppedMidRun { step: k, steps: n }.into());
+                    }
+                    Err(Stop::Error(e)) => return Err(e.into()),
+                };
                 let damper = damper_from_wire(&damper_msg, h).context(ON_DAMPER_STATE)?;
                 acc.add(&state, &damper);
                 car.advance(&road, &damper, h);
@@ -227,6 +247,7 @@ pub async fn run(args: Vec<String>) -> Result<()> {
                     car.retune(&new.own);
                 }
                 let state = car.output(&here);
+                dbw_physics::runner::check_step_finite(&state, None)?;
                 out.publish(state_to_wire(&state, wall_stamp()))?;
                 acc.add_values(
                     state.time_s,

@@ -248,6 +248,23 @@ pub async fn run(args: Vec<String>) -> Result<()> {
         };
         counts.insert(rt.topic_name(t.name()), n);
     }
+    // In lockstep a bag shorter than the run would stall the graph at its end: said at
+    // once, here. (In real time the messages follow the wall clock, not the steps.)
+    let steps = cfg.shared.steps();
+    let short: Vec<String> = counts
+        .iter()
+        .filter(|(_, n)| cfg.graph.mode == Mode::Lockstep && (**n as u64) < steps)
+        .map(|(topic, n)| format!("{topic} has {n}"))
+        .collect();
+    if !short.is_empty() {
+        bail!(
+            "the bag {} is shorter than the run: {} messages, the run needs {steps} ({} s of {} s steps); shorten --duration-s or record a longer bag",
+            path.display(),
+            short.join(", "),
+            cfg.shared.duration_s,
+            h
+        );
+    }
     rt.log(
         LogLevel::Info,
         &format!(
@@ -290,6 +307,7 @@ pub async fn run(args: Vec<String>) -> Result<()> {
             .await?;
     }
     let mut shutdown = Shutdown::new()?;
+    rt.report_stalls_in(&cfg.graph.result_dir);
     match cfg.graph.mode {
         Mode::Lockstep => {
             let lead = u64::from(cfg.own.lead_steps);

@@ -29,6 +29,8 @@ pub async fn run(args: Vec<String>) -> Result<()> {
     let out = rt.publisher::<msg::RoadProfile>("road_profile", &data_qos())?;
     let clock = rt.subscription::<msg::Clock>("/clock", &clock_qos())?;
     let mut shutdown = Shutdown::new()?;
+    rt.report_stalls_in(&cfg.graph.result_dir);
+    let stall = rt.stall();
     let mut road = RoadGenerator::new(&cfg.own, h);
     rt.log(
         LogLevel::Info,
@@ -59,9 +61,18 @@ pub async fn run(args: Vec<String>) -> Result<()> {
             };
             publish_until(lead, &mut published)?;
             let mut ticked = false;
+            let mut reported = false;
+            // The last tick (or the start): both the report and the timeout count from it.
+            let mut last = tokio::time::Instant::now();
             while published < n {
+                let timeout_s = cfg.graph.input_timeout_s(u64::from(ticked));
                 tokio::select! {
                     m = clock.next() => {
+                        if reported {
+                            stall.resumed();
+                            reported = false;
+                        }
+                        last = tokio::time::Instant::now();
                         ticked = true;
                         let step = (m?.clock.as_seconds() / h).round() as u64;
                         publish_until(step + 1 + lead, &mut published)?;
@@ -69,9 +80,13 @@ pub async fn run(args: Vec<String>) -> Result<()> {
                     _ = shutdown.recv() => {
                         return Err(crate::runtime::NodeError::StoppedMidRun { step: published, steps: n }.into());
                     }
+                    _ = tokio::time::sleep_until(last + std::time::Duration::from_secs_f64(crate::lockstep::STALL_REPORT_S)), if !reported => {
+                        reported = true;
+                        stall.waiting(&format!("{} after {published} road samples", clock.topic));
+                    }
                     // Until the first tick the graph is still starting (see input_timeout_s).
-                    _ = tokio::time::sleep(std::time::Duration::from_secs_f64(cfg.graph.input_timeout_s(u64::from(ticked)))) => {
-                        anyhow::bail!("no /clock for {} s after {published} road samples", cfg.graph.input_timeout_s(u64::from(ticked)));
+                    _ = tokio::time::sleep_until(last + std::time::Duration::from_secs_f64(timeout_s)) => {
+                        anyhow::bail!("no {} for {timeout_s} s after {published} road samples", clock.topic);
                     }
                 }
             }

@@ -304,6 +304,8 @@ pub struct NodeRuntime {
     pub domain: u16,
     /// The discovery range in use.
     pub range: DiscoveryRange,
+    /// Where long waits are reported (set once the graph parameters are known).
+    stall: std::sync::OnceLock<crate::lockstep::StallReport>,
     // Keep the context alive as long as the node.
     _context: Context,
 }
@@ -427,6 +429,7 @@ impl NodeRuntime {
                 signalled,
                 domain,
                 range,
+                stall: std::sync::OnceLock::new(),
                 _context: context,
             },
             config,
@@ -441,6 +444,22 @@ impl NodeRuntime {
     /// The node's name.
     pub fn name(&self) -> &str {
         &self.name
+    }
+
+    /// Reports long waits (for inputs, readers, writers) to `<result_dir>/<name>.waiting`
+    /// from now on (see [`crate::lockstep::StallReport`]); the first call wins.
+    pub fn report_stalls_in(&self, result_dir: &str) {
+        let _ = self
+            .stall
+            .set(crate::lockstep::StallReport::new(result_dir, &self.name));
+    }
+
+    /// Where long waits are reported (nowhere before [`Self::report_stalls_in`]).
+    pub fn stall(&self) -> crate::lockstep::StallReport {
+        self.stall
+            .get()
+            .cloned()
+            .unwrap_or_else(|| crate::lockstep::StallReport::new("", &self.name))
     }
 
     /// The node's namespace.
@@ -553,6 +572,7 @@ impl NodeRuntime {
     ) -> Result<(), NodeError> {
         self.wait_until(
             timeout_s,
+            &format!("{n} matched readers of {}", out.topic),
             || out.publisher.get_subscription_count(&self.node) >= n,
             || {
                 format!(
@@ -574,6 +594,7 @@ impl NodeRuntime {
     ) -> Result<(), NodeError> {
         self.wait_until(
             timeout_s,
+            &format!("{n} matched writers of {}", input.topic),
             || input.subscription.get_publisher_count(&self.node) >= n,
             || {
                 format!(
@@ -589,19 +610,32 @@ impl NodeRuntime {
     async fn wait_until(
         &self,
         timeout_s: f64,
+        what: &str,
         ready: impl Fn() -> bool,
         why: impl Fn() -> String,
     ) -> Result<(), NodeError> {
-        let deadline = tokio::time::Instant::now() + Duration::from_secs_f64(timeout_s);
+        let started = tokio::time::Instant::now();
+        let deadline = started + Duration::from_secs_f64(timeout_s);
+        let report_at = started + Duration::from_secs_f64(crate::lockstep::STALL_REPORT_S);
+        let stall = self.stall();
+        let mut reported = false;
         loop {
             if ready() {
+                if reported {
+                    stall.resumed();
+                }
                 return Ok(());
             }
             if self.signalled.load(Ordering::SeqCst) {
                 return Err(NodeError::Interrupted);
             }
-            if tokio::time::Instant::now() >= deadline {
+            let now = tokio::time::Instant::now();
+            if now >= deadline {
                 return Err(NodeError::NotMatched(why()));
+            }
+            if !reported && now >= report_at {
+                reported = true;
+                stall.waiting(what);
             }
             tokio::time::sleep(Duration::from_millis(5)).await;
         }

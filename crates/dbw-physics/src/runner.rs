@@ -480,16 +480,23 @@ pub fn run_block_set(
 }
 
 fn check_finite(rec: &StepRecord) -> Result<(), SimError> {
+    check_step_finite(&rec.state, Some(rec.damper.force_n))
+}
+
+/// The divergence check of one exchange step, the in-process runner's and the plant
+/// node's alike: the first of the car state's sprung acceleration and suspension
+/// deflection, then (when known) the damper force, that is NaN or infinite.
+pub fn check_step_finite(state: &CarState, damper_force_n: Option<f64>) -> Result<(), SimError> {
     let checks = [
-        ("sprung acceleration", rec.state.sprung_acceleration_m_s2),
-        ("suspension deflection", rec.state.suspension_deflection_m),
-        ("damper force", rec.damper.force_n),
+        ("sprung acceleration", state.sprung_acceleration_m_s2),
+        ("suspension deflection", state.suspension_deflection_m),
+        ("damper force", damper_force_n.unwrap_or(0.0)),
     ];
     for (what, value) in checks {
         if !value.is_finite() {
             return Err(SimError::Diverged {
-                step: rec.state.step,
-                time_s: rec.state.time_s,
+                step: state.step,
+                time_s: state.time_s,
                 what,
                 value,
             });

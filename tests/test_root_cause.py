@@ -1,0 +1,113 @@
+"""When the graph stops, the launcher names the root cause, not the node that timed out
+first: a stopped (SIGSTOP) node within the step timeout, a --without node nobody
+replaced, and a played bag shorter than the run (said by the player). The step and start
+timeouts are shortened here (graph.step_timeout_s, graph.start_timeout_s) to keep the
+tests short; README gives the defaults."""
+
+from __future__ import annotations
+
+import os
+import re
+import signal
+import time
+
+from helpers.procs import is_alive
+from test_faults import wait_running
+
+
+def root_cause(err: str) -> str:
+    m = re.search(r"^sim\.sh: root cause: (.*)$", err, re.M)
+    assert m, f"no root cause line in:\n{err}"
+    return m.group(1)
+
+
+def test_a_stopped_damper_is_named_within_the_step_timeout(launch):
+    run = launch(["--duration-s", "120", "--set", "graph.step_timeout_s:=3"])
+    pids = wait_running(run)
+    os.kill(pids["damper"], signal.SIGSTOP)
+    t0 = time.monotonic()
+    try:
+        rc = run.wait(20.0)
+        took = time.monotonic() - t0
+    finally:
+        if is_alive(pids["damper"]):
+            os.kill(pids["damper"], signal.SIGCONT)
+    err = run.stderr()
+    print(f"launcher exit {rc} {took:.1f} s after SIGSTOP; stderr:\n{err}")
+    assert rc not in (None, 0), rc
+    cause = root_cause(err)
+    assert re.match(rf"damper \(pid {pids['damper']}\) is stopped", cause), cause
+    # Named once the first wait runs out (3 s), not after every node's.
+    assert took < 3.0 + 5.0, took
+    left = {n: p for n, p in run.pids().items() if is_alive(p)}
+    assert not left, f"still alive after the launcher exited: {left}"
+
+
+def test_a_missing_replacement_is_said_as_such(launch):
+    run = launch(["--duration-s", "5", "--without", "controller", "--set", "graph.start_timeout_s:=4"])
+    rc = run.wait(60.0)
+    err = run.stderr()
+    print(f"launcher exit {rc}; stderr:\n{err}")
+    assert rc not in (None, 0), rc
+    cause = root_cause(err)
+    assert "--without controller was given and no outside controller" in cause, cause
+
+
+def test_a_played_bag_shorter_than_the_run_is_said_by_the_player(launch, tmp_path):
+    bag = tmp_path / "short"
+    first = launch(["--duration-s", "3", "--record", str(bag)], name="record")
+    assert first.wait(120.0) == 0, first.diagnostics()
+    run = launch(["--duration-s", "5", "--without", "road_generator", "--play", str(bag),
+                  "--topics", "road_profile"], name="play")
+    rc = run.wait(60.0)
+    err = run.stderr()
+    print(f"launcher exit {rc}; stderr:\n{err}")
+    assert rc not in (None, 0), rc
+    assert "node player" in err, err
+    assert re.search(r"is shorter than the run: /road_profile has 3000 messages, the run needs 5000", err), err
+
+
+def test_readme_timeouts_are_the_parameter_files():
+    """README's numbers for the timeouts are params/graph.yaml's."""
+    import yaml
+
+    from helpers.procs import ROOT
+
+    graph = yaml.safe_load((ROOT / "params" / "graph.yaml").read_text())["/**"]["ros__parameters"]["graph"]
+    readme = (ROOT / "README.md").read_text().replace("\n", " ")
+    for key in ("start_timeout_s", "step_timeout_s"):
+        m = re.search(rf"`graph\.{key}` \((\d+(?:\.\d+)?) s\)", readme)
+        assert m, f"README does not give graph.{key}"
+        assert float(m.group(1)) == float(graph[key]), (key, m.group(1), graph[key])
+
+
+def test_a_diverging_plant_stops_at_once_as_simulate_does(launch):
+    """A diverging parameter stops the graph within a step of where simulate stops, naming
+    the step and the signal (not a run to the end that fails on its JSON). simulate stops
+    on the first non-finite signal; the graph's wire check also refuses a finite force
+    beyond its bound (1 MN), so it may stop one step earlier, on the same signal."""
+    from helpers.bags import damp_by_wire
+
+    diverging = ["--set", "quarter_car.tyre_stiffness_n_per_m:=1e8", "--duration-s", "5"]
+    sim = damp_by_wire("simulate", *diverging)
+    assert sim.returncode != 0, sim.stdout
+    want = re.search(r"diverged at step (\d+) \(t = [0-9.e+-]+ s\): ([a-z ]+) is", sim.stderr)
+    assert want, sim.stderr
+    step, signal_name = int(want.group(1)), want.group(2)
+    t0 = time.monotonic()
+    run = launch(diverging)
+    rc = run.wait(60.0)
+    took = time.monotonic() - t0
+    err = run.stderr()
+    print(f"simulate: {want.group(0)}\nlauncher exit {rc} after {took:.1f} s; stderr:\n{err}")
+    assert rc not in (None, 0), rc
+    assert "node quarter_car" in err, err
+    diverged = re.search(r"diverged at step (\d+) \(t = [0-9.e+-]+ s\): ([a-z ]+) is", err)
+    refused = re.search(r"refused a message on damper_state: DamperState of step (\d+): field `force_n`", err)
+    if diverged:
+        assert (int(diverged.group(1)), diverged.group(2)) == (step, signal_name), diverged.group(0)
+    else:
+        assert refused, err
+        assert signal_name == "damper force", signal_name
+        assert step - 1 <= int(refused.group(1)) <= step, (refused.group(0), step)
+    assert took < 30.0, took
