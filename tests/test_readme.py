@@ -46,6 +46,10 @@ RULES: list[tuple[str, str, str]] = [
      "one benchmark run, not a hundred (the figures in README are the hundred's)"),
     (r"^(\$B diagnose-bench --model mrd) (--out)", r"\1 --effects seal_friction \2",
      "one candidate effect of the MRD's bench library, not all seven (80 s)"),
+    (r"^(\$B diagnose-bench --model fd)\b(?!.*--effects)", r"\1 --effects seal_friction",
+     "one candidate effect of the FD's bench library, not all of them"),
+    (r"^(\$B make-measured .*)--duration-s 60\b", r"\1--duration-s 30",
+     "a 30 s measured bag: its diagnosis takes half as long"),
 ]
 
 # Commands not run by this test, and why.
