@@ -10,7 +10,8 @@
 #
 # For each condition it reports the lockstep run's indices against `damp-by-wire simulate`
 # (they must be bit-identical: the protocol is lossless), its steps/s (the plant's own
-# count), and the real-time loop latency the plant measured (median, p99).
+# count) beside the same run on one host, and the real-time loop latency the plant
+# measured (median, p99).
 #
 # Usage: sudo scripts/multihost.sh [--duration-s T] [--out DIR] [--bin-dir DIR]
 #   --duration-s T   simulated seconds per run (default 6: 3 s settle + 3 s counted)
@@ -116,6 +117,15 @@ if [ "$have_netem" = 1 ]; then
 fi
 
 failures=0
+# The reference of the same run: the whole graph on host A alone (its loopback).
+rm -rf "$out/one-host"; mkdir -p "$out/one-host"
+if ip netns exec "$A" "$ROOT/launch-scripts/sim.sh" --duration-s "$duration" --domain-id 78 --json \
+    --bin-dir "$bin_dir" --run-dir "$out/one-host/a" >"$out/one-host/a.json" 2>"$out/one-host/a.err"; then
+  echo "one host (reference): $(rate_of "$out/one-host")"
+else
+  echo "multihost.sh: the one-host reference run failed; logs in $out/one-host" >&2
+  failures=$((failures + 1))
+fi
 printf '%-26s %-16s %-14s %s\n' "link" "lockstep" "steps/s" "real time: loop latency (median, p99)"
 for c in "${conditions[@]}"; do
   label="${c%%|*}" NETEM="${c#*|}"
