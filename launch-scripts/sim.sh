@@ -15,9 +15,10 @@
 #   --mode lockstep|realtime       --domain-id N
 #   --namespace NS                 every node and topic under NS, the clock too (NS/clock)
 #   --without NODE (repeatable: leave a node out, for an outside replacement)
-#   --only NODE,NODE,...           start these nodes alone (the rest of the graph runs
-#                                  elsewhere, e.g. on another host with --discovery-range
-#                                  SUBNET and the same --domain-id and --namespace)
+#   --only NODE,NODE,...           start these nodes alone, with the recorder or player if
+#                                  asked for (the rest of the graph runs elsewhere, e.g. on
+#                                  another host with --discovery-range SUBNET and the same
+#                                  --domain-id and --namespace)
 #   --json                         print one JSON object (as damp-by-wire simulate --json)
 #   --run-dir DIR                  logs and results (default build/runs/<time>-<pid>)
 #   --bin-dir DIR                  where the node binaries are (default target/debug)
@@ -122,7 +123,8 @@ for f in "${extra_params[@]}"; do [ -r "$f" ] || die "cannot read parameter file
 [ -n "$run_dir" ] || run_dir="$ROOT/build/runs/$(date +%Y%m%d-%H%M%S)-$$"
 mkdir -p "$run_dir" || die "cannot create $run_dir"
 run_dir="$(cd "$run_dir" && pwd)"
-rm -f "$run_dir/indices.json" "$run_dir/latency.json"
+# Results and wait reports of an earlier run in the same directory would mislead.
+rm -f "$run_dir/indices.json" "$run_dir/latency.json" "$run_dir"/*.waiting
 
 # Scenario flags, for damp-by-wire graph-report (it loads the same scenario to print it).
 scenario_flags=()
@@ -206,6 +208,10 @@ fi
 # The nodes of this graph that pace on /clock: the plant waits for them before step 0.
 clock_readers=0
 [[ " ${without[*]} " == *" road_generator "* ]] || clock_readers=$((clock_readers + 1))
+# With --only, a road generator left out runs elsewhere, and it is ours: it paces on /clock.
+if [ -n "$only" ] && [[ " ${only_nodes[*]} " != *" road_generator "* ]] && [ -z "$play" ]; then
+  clock_readers=$((clock_readers + 1))
+fi
 if [ -n "$play" ]; then
   pace=/clock
   for s in "${sets[@]}"; do
@@ -288,20 +294,21 @@ waits_of() {
   if [[ "$line" =~ step\ ([0-9]+)\ on\ ([^ ]+) ]]; then echo "data ${BASH_REMATCH[2]} ${BASH_REMATCH[1]}"
   elif [[ "$line" =~ matched\ readers\ of\ ([^ ]+) || "$line" =~ ([^ ]+)\ has\ [0-9]+\ matched\ readers ]]; then echo "readers ${BASH_REMATCH[1]} -"
   elif [[ "$line" =~ matched\ writers\ of\ ([^ ]+) || "$line" =~ ([^ ]+)\ has\ [0-9]+\ matched\ writers ]]; then echo "writers ${BASH_REMATCH[1]} -"
-  elif [[ "$line" =~ (/[^ ]*clock)\ (for\ [0-9.]+\ s\ )?after\ ([0-9]+)\ road ]]; then echo "data ${BASH_REMATCH[1]} after:${BASH_REMATCH[3]}"
+  elif [[ "$line" =~ nothing\ on\ ([^ ]+)\ for ]]; then echo "data ${BASH_REMATCH[1]} -"
   fi
 }
 # The last step of topic $2 that node $1 has published, judged from what it waits for
 # now ("" when that cannot be told).
 published_upto() {
-  local kind topic step
+  local kind topic step line_tail
   read -r kind topic step <<<"$(waits_of "$1")"
+  line_tail="$( { cat "$run_dir/$1.waiting" 2>/dev/null; grep -a -m 1 -E 'FATAL|ERROR' "$run_dir/$1.log" 2>/dev/null; } | head -n 1)"
   [ "$kind" = data ] || return 0
   case "$1:${2##*/}:${topic##*/}" in
     quarter_car:car_state:damper_state|quarter_car:clock:damper_state) echo "$step" ;;
     quarter_car:car_state:road_profile|quarter_car:clock:road_profile) echo "$((step - 1))" ;;
     controller:damper_command:*|damper:damper_state:*) echo "$((step - 1))" ;;
-    road_generator:road_profile:*) echo "$(( ${step#after:} - 1 ))" ;;
+    road_generator:road_profile:*) [[ "$line_tail" =~ after\ ([0-9]+)\ road ]] && echo "$((BASH_REMATCH[1] - 1))" ;;
   esac
 }
 # The state letter of node $1's process (R, S, T, Z, ...; empty when it is gone).
@@ -310,6 +317,7 @@ proc_state() { [ -n "${PID_OF[$1]:-}" ] && awk '{print $3}' "/proc/${PID_OF[$1]}
 is_running() { local st; st="$(proc_state "$1")"; [ -n "$st" ] && [ "$st" != Z ] && [ "$st" != X ]; }
 is_stopped() { [ "$(proc_state "$1")" = T ]; }
 is_left_out() { [[ " ${without[*]} " == *" $1 "* ]]; }
+left_out_why() { if [ -n "$only" ]; then echo "$1 is not started here (--only $only)"; else echo "--without $1 was given"; fi; }
 
 # Prints the root cause of the failure of node $1.
 root_cause() {
@@ -325,22 +333,22 @@ root_cause() {
     if [ "$kind" = readers ]; then
       for p in $(readers_of "$topic"); do
         if is_left_out "$p"; then
-          echo "nothing read $topic: --without $p was given and no outside $p subscribed it"; return 0
+          echo "nothing read $topic: $(left_out_why "$p") and no $p elsewhere subscribed it"; return 0
         fi
       done
       echo "$node found too few readers of $topic (an outside observer or node that never came)"; return 0
     fi
     p="$(publisher_of "$topic")"
-    local what="$topic${step:+ $([ "$step" = - ] || echo "step ${step#after:}")}"
-    [[ "$step" == after:* ]] && what="$topic (after ${step#after:} road samples)"
+    local what="$topic"
+    [ "$step" = - ] || what="$topic step $step"
     if [ -z "$p" ]; then
       echo "$node waited for $what, which no node of this graph publishes"; return 0
     fi
     if is_left_out "$p"; then
       if [ "$kind" = writers ] || [ "$step" = 0 ] || [ "$step" = - ]; then
-        echo "nothing published $topic: --without $p was given and no outside $p replaced it"
+        echo "nothing published $topic: $(left_out_why "$p") and no $p elsewhere replaced it"
       else
-        echo "the outside $p stopped: $node waited for $what"
+        echo "the $p that runs elsewhere stopped: $node waited for $what"
       fi
       return 0
     fi

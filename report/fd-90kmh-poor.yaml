@@ -1,5 +1,6 @@
 # Table 2 cell: the optimised parameters (read after params/).
 # A constant input beat the fuzzy VSC on the training seeds: the controller holds it.
+# Run it with --controller passive: --damper alone implies the fuzzy law, over this file.
 controller:
   ros__parameters:
     law: passive

@@ -121,7 +121,7 @@ failures=0
 rm -rf "$out/one-host"; mkdir -p "$out/one-host"
 if ip netns exec "$A" "$ROOT/launch-scripts/sim.sh" --duration-s "$duration" --domain-id 78 --json \
     --bin-dir "$bin_dir" --run-dir "$out/one-host/a" >"$out/one-host/a.json" 2>"$out/one-host/a.err"; then
-  echo "one host (reference): $(rate_of "$out/one-host")"
+  echo "one host (reference): $(rate_of "$out/one-host" || true)"
 else
   echo "multihost.sh: the one-host reference run failed; logs in $out/one-host" >&2
   failures=$((failures + 1))
@@ -145,7 +145,7 @@ if bad:
 sys.exit(1 if bad else 0)
 EOF
     then identical="bit-identical"; else identical="DIFFERS"; failures=$((failures + 1)); fi
-    rate="$(rate_of "$out/$tag-lockstep")"
+    rate="$(rate_of "$out/$tag-lockstep" || true)"
   else
     failures=$((failures + 1))
   fi

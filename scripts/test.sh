@@ -23,7 +23,9 @@ fi
 
 # The Python side needs nothing of the Rust build: it runs beside the Rust stages and is
 # waited for before the integration tests. It runs in its own session, so that if a stage
-# fails its whole process group (pip, colcon) is killed by the group's id, its own pid.
+# fails its whole process group (pip, colcon) is killed by the group's id, its own pid
+# (setsid does not fork here: a background job of a script without job control is not a
+# group leader, so setsid makes the new session in place and $! is its id).
 setsid scripts/setup-python.sh >build/setup-python.log 2>&1 &
 setup_python_pid=$!
 trap 'kill -- -"$setup_python_pid" 2>/dev/null || true' EXIT
@@ -54,6 +56,8 @@ set +e
 wait "$setup_python_pid"
 status=$?
 set -e
+# Reaped: its pid (and group id) may be reused now, so the trap must not kill it.
+trap - EXIT
 cat build/setup-python.log
 if [ "$status" -ne 0 ]; then
   echo "Python setup FAILED (exit $status); see build/setup-python.log" >&2

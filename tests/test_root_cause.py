@@ -50,7 +50,7 @@ def test_a_missing_replacement_is_said_as_such(launch):
     print(f"launcher exit {rc}; stderr:\n{err}")
     assert rc not in (None, 0), rc
     cause = root_cause(err)
-    assert "--without controller was given and no outside controller" in cause, cause
+    assert "--without controller was given and no controller elsewhere" in cause, cause
 
 
 def test_a_played_bag_shorter_than_the_run_is_said_by_the_player(launch, tmp_path):

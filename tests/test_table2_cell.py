@@ -87,6 +87,26 @@ def test_readme_shows_the_committed_table():
     assert copy == table, "README.md's Table 2 differs from report/table2.txt: copy the table across"
 
 
+def test_a_constant_input_cell_is_what_simulate_gives_with_the_passive_law():
+    """A cell that holds its damper's best constant input (marked * in the table) is
+    reproduced by its parameter file with `--controller passive`, as the report says."""
+    table = json.loads((ROOT / "report" / "table2.json").read_text())
+    held = [c for c in table["cells"] if c["law"] == "constant_input"]
+    assert held, "no cell holds a constant input: this test has nothing to check"
+    cell = held[0]
+    params = ROOT / "report" / f"{cell['system']}-{cell['speed_kmh']}kmh-{cell['road']}.yaml"
+    comfort = []
+    for seed in table["held_out_seeds"]:
+        run = damp_by_wire("simulate", "--damper", cell["system"], "--controller", "passive",
+                           "--road", cell["road"], "--speed-kmh", str(cell["speed_kmh"]),
+                           "--duration-s", repr(table["duration_s"]), "--seed", str(seed),
+                           "--params", str(params), "--json", timeout_s=120.0)
+        assert run.returncode == 0, run.stderr
+        comfort.append(json.loads(run.stdout)["comfort_ms2"])
+    print(cell["system"], cell["speed_kmh"], cell["road"], statistics.fmean(comfort), cell["comfort_ms2"])
+    assert close(statistics.fmean(comfort), cell["comfort_ms2"], 1e-9), (comfort, cell["comfort_ms2"])
+
+
 def test_report_json_says_which_law_and_the_best_constant_input():
     """Every semi-active cell of the committed report carries the best constant input of its
     damper and, on the held-out seeds, is no worse than it (issue 11's third target)."""

@@ -90,6 +90,51 @@ impl StallReport {
             let _ = std::fs::remove_file(p);
         }
     }
+
+    /// A guard that withdraws the report when the wait ends in any way (the message, a
+    /// timeout, a signal or an error: the node's fatal log line then says what it waited
+    /// for), so that no report outlives its wait.
+    pub fn guard(&self) -> StallGuard<'_> {
+        StallGuard {
+            stall: self,
+            reported: false,
+        }
+    }
+}
+
+/// See [`StallReport::guard`].
+pub struct StallGuard<'a> {
+    stall: &'a StallReport,
+    reported: bool,
+}
+
+impl StallGuard<'_> {
+    /// Says what the node waits for (once).
+    pub fn waiting(&mut self, what: &str) {
+        if !self.reported {
+            self.reported = true;
+            self.stall.waiting(what);
+        }
+    }
+
+    /// Whether the wait was reported.
+    pub fn reported(&self) -> bool {
+        self.reported
+    }
+
+    /// The wait is over (the report, if any, is withdrawn).
+    pub fn resumed(&mut self) {
+        if self.reported {
+            self.reported = false;
+            self.stall.resumed();
+        }
+    }
+}
+
+impl Drop for StallGuard<'_> {
+    fn drop(&mut self) {
+        self.resumed();
+    }
 }
 
 /// Waits for the message of step `k` on `input`: it must be the next one (no loss, no
@@ -109,7 +154,7 @@ pub async fn expect_step<M: DeserializeOwned + 'static>(
     tokio::pin!(deadline);
     let report_at = tokio::time::sleep(Duration::from_secs_f64(STALL_REPORT_S.min(timeout_s)));
     tokio::pin!(report_at);
-    let mut reported = false;
+    let mut report = stall.guard();
     let received = loop {
         tokio::select! {
             m = &mut message => break m?,
@@ -117,15 +162,12 @@ pub async fn expect_step<M: DeserializeOwned + 'static>(
             _ = &mut deadline => return Err(Stop::Error(NodeError::Protocol(format!(
                 "no message for step {k} on {} within {timeout_s} s", input.topic
             )))),
-            _ = &mut report_at, if !reported => {
-                reported = true;
-                stall.waiting(&format!("step {k} on {}", input.topic));
+            _ = &mut report_at, if !report.reported() => {
+                report.waiting(&format!("step {k} on {}", input.topic));
             }
         }
     };
-    if reported {
-        stall.resumed();
-    }
+    drop(report);
     let got = step_of(&received);
     if got != k {
         return Err(Stop::Error(NodeError::Protocol(format!(

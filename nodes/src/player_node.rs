@@ -253,7 +253,10 @@ pub async fn run(args: Vec<String>) -> Result<()> {
     let steps = cfg.shared.steps();
     let short: Vec<String> = counts
         .iter()
-        .filter(|(_, n)| cfg.graph.mode == Mode::Lockstep && (**n as u64) < steps)
+        .filter(|(topic, n)| {
+            // /clock is best effort: a full bag may hold fewer ticks than steps.
+            cfg.graph.mode == Mode::Lockstep && !topic.ends_with("/clock") && (**n as u64) < steps
+        })
         .map(|(topic, n)| format!("{topic} has {n}"))
         .collect();
     if !short.is_empty() {
@@ -283,6 +286,7 @@ pub async fn run(args: Vec<String>) -> Result<()> {
     // other would count as a reader of someone else's topic.
     let pace_topic = GraphTopic::parse(&cfg.own.pace_topic).context("pace_topic")?;
     let pace = Pace::subscribe(&mut rt, pace_topic)?;
+    rt.report_stalls_in(&cfg.graph.result_dir);
     let t = cfg.graph.start_timeout_s;
     // Each topic waits for the readers the graph has of it (the car state: controller and
     // damper), plus the observers.
@@ -307,7 +311,6 @@ pub async fn run(args: Vec<String>) -> Result<()> {
             .await?;
     }
     let mut shutdown = Shutdown::new()?;
-    rt.report_stalls_in(&cfg.graph.result_dir);
     match cfg.graph.mode {
         Mode::Lockstep => {
             let lead = u64::from(cfg.own.lead_steps);

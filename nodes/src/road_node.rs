@@ -61,17 +61,14 @@ pub async fn run(args: Vec<String>) -> Result<()> {
             };
             publish_until(lead, &mut published)?;
             let mut ticked = false;
-            let mut reported = false;
+            let mut report = stall.guard();
             // The last tick (or the start): both the report and the timeout count from it.
             let mut last = tokio::time::Instant::now();
             while published < n {
                 let timeout_s = cfg.graph.input_timeout_s(u64::from(ticked));
                 tokio::select! {
                     m = clock.next() => {
-                        if reported {
-                            stall.resumed();
-                            reported = false;
-                        }
+                        report.resumed();
                         last = tokio::time::Instant::now();
                         ticked = true;
                         let step = (m?.clock.as_seconds() / h).round() as u64;
@@ -80,13 +77,14 @@ pub async fn run(args: Vec<String>) -> Result<()> {
                     _ = shutdown.recv() => {
                         return Err(crate::runtime::NodeError::StoppedMidRun { step: published, steps: n }.into());
                     }
-                    _ = tokio::time::sleep_until(last + std::time::Duration::from_secs_f64(crate::lockstep::STALL_REPORT_S)), if !reported => {
-                        reported = true;
-                        stall.waiting(&format!("{} after {published} road samples", clock.topic));
+                    // The tick that lets the next sample out is the one of step
+                    // published - lead (a later one does as well).
+                    _ = tokio::time::sleep_until(last + std::time::Duration::from_secs_f64(crate::lockstep::STALL_REPORT_S)), if !report.reported() => {
+                        report.waiting(&format!("step {} on {} (after {published} road samples)", published.saturating_sub(lead), clock.topic));
                     }
                     // Until the first tick the graph is still starting (see input_timeout_s).
                     _ = tokio::time::sleep_until(last + std::time::Duration::from_secs_f64(timeout_s)) => {
-                        anyhow::bail!("no {} for {timeout_s} s after {published} road samples", clock.topic);
+                        anyhow::bail!("no message for step {} on {} within {timeout_s} s (after {published} road samples)", published.saturating_sub(lead), clock.topic);
                     }
                 }
             }

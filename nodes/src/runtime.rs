@@ -618,12 +618,9 @@ impl NodeRuntime {
         let deadline = started + Duration::from_secs_f64(timeout_s);
         let report_at = started + Duration::from_secs_f64(crate::lockstep::STALL_REPORT_S);
         let stall = self.stall();
-        let mut reported = false;
+        let mut report = stall.guard();
         loop {
             if ready() {
-                if reported {
-                    stall.resumed();
-                }
                 return Ok(());
             }
             if self.signalled.load(Ordering::SeqCst) {
@@ -633,9 +630,8 @@ impl NodeRuntime {
             if now >= deadline {
                 return Err(NodeError::NotMatched(why()));
             }
-            if !reported && now >= report_at {
-                reported = true;
-                stall.waiting(what);
+            if now >= report_at {
+                report.waiting(what);
             }
             tokio::time::sleep(Duration::from_millis(5)).await;
         }

@@ -406,7 +406,8 @@ passive damper; on the good road that costs comfort against passive.\n\
 pressure, so each semi-active cell is also optimised over that option (the best constant \
 input, searched on the training seeds as the law's scales are) and reports the better of \
 the two on the training seeds: the cells marked `*` hold the constant, and the `optimised:` \
-lines under the table give both. Where the MRD's best constant current is itself worse than \
+lines under the table give both (a `*` cell's parameter file runs with `--controller \
+passive`: `--damper` alone implies the fuzzy law, which overrides the file). Where the MRD's best constant current is itself worse than \
 the passive damper (compare its training index with the passive cell's of the same road \
 and speed), the cause is the MR damper's force law, not a controller: its yield \
 force alpha(i) (`params/damper.yaml`) holds the piston, through the Bouc-Wen pre-yield \

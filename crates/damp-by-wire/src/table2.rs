@@ -1162,7 +1162,7 @@ pub fn write(dir: &Path, t: &Table2, scenarios: &[Scenario]) -> Result<()> {
             )?,
             CellLaw::ConstantInput => writeln!(
                 f,
-                "# A constant input beat the fuzzy VSC on the training seeds: the controller holds it.\ncontroller:\n  ros__parameters:\n    law: passive\n    passive_current_a: {:?}\n    passive_pressure_pa: {:?}",
+                "# A constant input beat the fuzzy VSC on the training seeds: the controller holds it.\n# Run it with --controller passive: --damper alone implies the fuzzy law, over this file.\ncontroller:\n  ros__parameters:\n    law: passive\n    passive_current_a: {:?}\n    passive_pressure_pa: {:?}",
                 sc.controller.passive_current_a, sc.controller.passive_pressure_pa
             )?,
         }
