@@ -26,9 +26,16 @@ fi
 # fails its whole process group (pip, colcon) is killed by the group's id, its own pid
 # (setsid does not fork here: a background job of a script without job control is not a
 # group leader, so setsid makes the new session in place and $! is its id).
-setsid scripts/setup-python.sh >build/setup-python.log 2>&1 &
-setup_python_pid=$!
-trap 'kill -- -"$setup_python_pid" 2>/dev/null || true' EXIT
+if command -v setsid >/dev/null; then
+  setsid scripts/setup-python.sh >build/setup-python.log 2>&1 &
+  setup_python_pid=$!
+  trap 'kill -- -"$setup_python_pid" 2>/dev/null || true' EXIT
+else
+  # No setsid (util-linux) here: the script alone is killed by its pid.
+  scripts/setup-python.sh >build/setup-python.log 2>&1 &
+  setup_python_pid=$!
+  trap 'kill "$setup_python_pid" 2>/dev/null || true' EXIT
+fi
 
 echo "== format and lints"
 cargo fmt --all -- --check
