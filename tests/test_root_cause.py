@@ -11,7 +11,7 @@ import re
 import signal
 import time
 
-from helpers.procs import is_alive
+from helpers.procs import is_alive, wait_until
 from test_faults import wait_running
 
 
@@ -27,18 +27,21 @@ def test_a_stopped_damper_is_named_within_the_step_timeout(launch):
     os.kill(pids["damper"], signal.SIGSTOP)
     t0 = time.monotonic()
     try:
-        rc = run.wait(20.0)
+        # The cause is named when the first wait runs out (3 s after the last message);
+        # the teardown of a stopped process afterwards takes the launcher's grace period.
+        named = wait_until(lambda: "root cause:" in run.stderr(), 20.0, 0.05)
         took = time.monotonic() - t0
+        rc = run.wait(30.0)
     finally:
         if is_alive(pids["damper"]):
             os.kill(pids["damper"], signal.SIGCONT)
     err = run.stderr()
-    print(f"launcher exit {rc} {took:.1f} s after SIGSTOP; stderr:\n{err}")
+    print(f"root cause named {took:.1f} s after SIGSTOP; launcher exit {rc}; stderr:\n{err}")
+    assert named, err
     assert rc not in (None, 0), rc
     cause = root_cause(err)
     assert re.match(rf"damper \(pid {pids['damper']}\) is stopped", cause), cause
-    # Named once the first wait runs out (3 s), not after every node's.
-    assert took < 3.0 + 5.0, took
+    assert took < 3.0 + 3.0, took
     left = {n: p for n, p in run.pids().items() if is_alive(p)}
     assert not left, f"still alive after the launcher exited: {left}"
 
