@@ -2,7 +2,8 @@
 # constant (passive) command.
 controller:
   ros__parameters:
-    # passive, vsc or fuzzy.
+    # passive, vsc or fuzzy; or a classic semi-active law set beside the paper's:
+    # skyhook, groundhook, add (acceleration-driven damper) or skyhook_add.
     law: fuzzy
     # The damper it commands: mrd (current), fd (pressure) or passive (no command).
     actuator: mrd
@@ -32,3 +33,14 @@ controller:
       # pos or neg. The Table 2 optimisation replaces them.
       deflection_scale_m: 0.01
       velocity_scale_m_per_s: 0.1
+    classic:
+      # The classic laws ask for a force, which the vsc calibration above turns into a
+      # current or a pressure; a force that is not dissipative is asked as the least input.
+      # Skyhook F = c_sky * x1' and groundhook F = -c_gnd * x2' [N s/m].
+      skyhook_damping_n_s_per_m: 2500.0
+      groundhook_damping_n_s_per_m: 1500.0
+      # ADD and skyhook_add: F = c * x' with c hard or soft [N s/m].
+      hard_damping_n_s_per_m: 4000.0
+      soft_damping_n_s_per_m: 0.0
+      # skyhook_add switches as ADD above this body-motion frequency, as skyhook below [Hz].
+      mix_crossover_hz: 2.0

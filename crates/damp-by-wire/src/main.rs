@@ -3,11 +3,13 @@
 mod bag_cmd;
 mod bench;
 mod bench_convert;
+mod calibrate_car;
 mod characteristics;
 mod coupling;
 mod diagnose_cmd;
 mod graph_report;
 mod identify;
+mod ladder;
 mod plot;
 mod progress;
 mod report;
@@ -43,6 +45,9 @@ enum Command {
     Report(report::ReportArgs),
     /// The paper's Table 2 with its optimisation, beside the paper's numbers.
     Table2(table2::Table2Args),
+    /// Fits the car and road A to the paper's passive rows of Table 2 (for `table2 --car
+    /// calibrated`).
+    CalibrateCar(calibrate_car::CalibrateCarArgs),
     /// Prints a graph run's indices (the plant's file) with its scenario, like simulate.
     GraphReport(graph_report::GraphReportArgs),
     /// Fits the MRD or FD model to measured bench data and validates it on held-out tests.
@@ -71,6 +76,7 @@ fn run(cli: Cli) -> anyhow::Result<()> {
         Command::Coupling(args) => coupling::run(&args),
         Command::GraphReport(args) => graph_report::run(&args),
         Command::Table2(args) => table2::run(&args),
+        Command::CalibrateCar(args) => calibrate_car::run(&args),
         Command::Report(args) => report::run(&args),
         Command::BagInfo(args) => bag_cmd::info(&args),
         Command::BagRecover(args) => bag_cmd::recover(&args),

@@ -322,8 +322,11 @@ pub fn run(args: &ReportArgs) -> Result<()> {
         json: false,
         threads: None,
         index: table2::Index::Combined,
+        ladder: true,
+        car: table2::Car::Typical,
     };
-    let (table, scenarios) = table2::compute(&table_args)?;
+    let (mut table, scenarios) = table2::compute(&table_args)?;
+    table.ladder = Some(crate::ladder::compute(&table_args, &table)?);
     table2::write(out, &table, &scenarios)?;
     let mut text = String::new();
     writeln!(

@@ -18,9 +18,10 @@ use std::sync::atomic::{AtomicUsize, Ordering};
 use anyhow::{Context, Result};
 use clap::Args;
 use dbw_ident::optim::{golden_section, nelder_mead};
+use dbw_physics::idealised::{Idealisation, run_idealised_on_road};
 use dbw_physics::indices::Indices;
 use dbw_physics::params::ControlLaw;
-use dbw_physics::runner::{Scenario, road_samples, run_blocks_on_road};
+use dbw_physics::runner::{Scenario, SimError, road_samples, run_blocks_on_road};
 use dbw_physics::signals::RoadSample;
 use serde::Serialize;
 
@@ -64,6 +65,15 @@ pub struct Table2Args {
     /// params/damper.yaml on the same road, summed) or `comfort` (σ(ẍ1) alone).
     #[arg(long, value_enum, default_value_t = Index::Combined)]
     pub index: Index,
+    /// Also run the ladder from an ideal force actuator to the paper's system, with the
+    /// classic semi-active laws beside it (`ladder` in the JSON; ladder.json and
+    /// ladder.txt with `--out`).
+    #[arg(long)]
+    pub ladder: bool,
+    /// The car: `typical` (params/) or `calibrated` (params/cars/calibrated.yaml after
+    /// params/: the car and road A fitted to the paper's passive rows).
+    #[arg(long, value_enum, default_value_t = Car::Typical)]
+    pub car: Car,
 }
 
 /// What the optimiser minimises.
@@ -254,7 +264,7 @@ impl Cell {
 }
 
 /// The overrides that set up a cell.
-fn cell_sets(system: System, speed: u32, road: Road) -> ScenarioArgs {
+pub(crate) fn cell_sets(car: Car, system: System, speed: u32, road: Road) -> ScenarioArgs {
     let (damper, controller) = match system {
         System::Passive => ("passive", "passive"),
         System::Mrd => ("mrd", "fuzzy"),
@@ -270,16 +280,51 @@ fn cell_sets(system: System, speed: u32, road: Road) -> ScenarioArgs {
         speed_kmh: Some(f64::from(speed)),
         duration_s: None,
         seed: None,
-        params: Vec::new(),
+        params: car.files(),
         no_default_params: false,
         params_dir: None,
         set: Vec::new(),
     }
 }
 
+/// Which car (and road A) the table runs on.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, clap::ValueEnum)]
+#[serde(rename_all = "lowercase")]
+pub enum Car {
+    /// The documented typical saloon car of params/quarter_car.yaml and road A of
+    /// params/road_generator.yaml.
+    Typical,
+    /// The car and road A that the paper's passive rows imply: params/cars/calibrated.yaml
+    /// (`damp-by-wire calibrate-car --out params/cars` writes it), read after params/.
+    Calibrated,
+}
+
+impl Car {
+    /// The parameter files read after the project's own.
+    pub fn files(self) -> Vec<PathBuf> {
+        match self {
+            Car::Typical => Vec::new(),
+            Car::Calibrated => {
+                vec![crate::scenario_args::default_params_dir().join(CALIBRATED_CAR_FILE)]
+            }
+        }
+    }
+
+    /// The name the CLI and the JSON use.
+    pub fn name(self) -> &'static str {
+        match self {
+            Car::Typical => "typical",
+            Car::Calibrated => "calibrated",
+        }
+    }
+}
+
+/// The calibrated car's parameter file, in the project's params/ directory.
+pub const CALIBRATED_CAR_FILE: &str = "cars/calibrated.yaml";
+
 /// A parameter the optimiser varies, with its typed setter.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
-enum Variable {
+pub(crate) enum Variable {
     /// The passive damper's coefficient [N s/m], searched on its logarithm.
     PassiveDamping,
     /// The fuzzy controller's deflection scale [m], on its logarithm.
@@ -290,6 +335,14 @@ enum Variable {
     ConstantCurrent,
     /// The FD's constant pressure [Pa] (the passive law), linear on [0, BIG].
     ConstantPressure,
+    /// The crisp VSC's gain δ of eq 10 [-], on its logarithm.
+    VscGain,
+    /// Skyhook's coefficient c_sky [N s/m], on its logarithm.
+    SkyhookDamping,
+    /// Groundhook's coefficient c_gnd [N s/m], on its logarithm.
+    GroundhookDamping,
+    /// ADD's and skyhook-ADD's hard damping [N s/m], on its logarithm.
+    HardDamping,
 }
 
 impl Variable {
@@ -301,6 +354,10 @@ impl Variable {
             Variable::FuzzyVelocityScale => "controller.fuzzy.velocity_scale_m_per_s",
             Variable::ConstantCurrent => "controller.passive_current_a",
             Variable::ConstantPressure => "controller.passive_pressure_pa",
+            Variable::VscGain => "controller.vsc.gain_delta",
+            Variable::SkyhookDamping => "controller.classic.skyhook_damping_n_s_per_m",
+            Variable::GroundhookDamping => "controller.classic.groundhook_damping_n_s_per_m",
+            Variable::HardDamping => "controller.classic.hard_damping_n_s_per_m",
         }
     }
 
@@ -318,6 +375,25 @@ impl Variable {
             Variable::FuzzyVelocityScale => (5e-3, 3.0),
             Variable::ConstantCurrent => (0.0, scenario.controller.max_current_a),
             Variable::ConstantPressure => (0.0, scenario.controller.max_pressure_pa),
+            Variable::VscGain => (0.02, 50.0),
+            Variable::SkyhookDamping | Variable::GroundhookDamping => (100.0, 30_000.0),
+            Variable::HardDamping => (300.0, 60_000.0),
+        }
+    }
+
+    /// The parameter's value in `scenario`.
+    fn get(self, scenario: &Scenario) -> f64 {
+        let c = &scenario.controller;
+        match self {
+            Variable::PassiveDamping => scenario.damper.passive.damping_n_s_per_m,
+            Variable::FuzzyDeflectionScale => c.fuzzy.deflection_scale_m,
+            Variable::FuzzyVelocityScale => c.fuzzy.velocity_scale_m_per_s,
+            Variable::ConstantCurrent => c.passive_current_a,
+            Variable::ConstantPressure => c.passive_pressure_pa,
+            Variable::VscGain => c.vsc.gain_delta,
+            Variable::SkyhookDamping => c.classic.skyhook_damping_n_s_per_m,
+            Variable::GroundhookDamping => c.classic.groundhook_damping_n_s_per_m,
+            Variable::HardDamping => c.classic.hard_damping_n_s_per_m,
         }
     }
 
@@ -352,6 +428,14 @@ impl Variable {
                 scenario.controller.law = ControlLaw::Passive;
                 scenario.controller.passive_pressure_pa = value;
             }
+            Variable::VscGain => scenario.controller.vsc.gain_delta = value,
+            Variable::SkyhookDamping => {
+                scenario.controller.classic.skyhook_damping_n_s_per_m = value
+            }
+            Variable::GroundhookDamping => {
+                scenario.controller.classic.groundhook_damping_n_s_per_m = value
+            }
+            Variable::HardDamping => scenario.controller.classic.hard_damping_n_s_per_m = value,
         }
     }
 }
@@ -376,14 +460,15 @@ fn constant_input(system: System) -> Option<Variable> {
 }
 
 /// A cell's training roads and the reference passive damper's indices on them.
-struct Training {
+pub(crate) struct Training {
     roads: Vec<(Scenario, Arc<[RoadSample]>)>,
     /// Comfort and road holding of the reference passive damper on each training road.
     reference: Vec<(f64, f64)>,
 }
 
 impl Training {
-    fn new(
+    pub(crate) fn new(
+        car: Car,
         base: &Scenario,
         speed: u32,
         road: Road,
@@ -400,7 +485,7 @@ impl Training {
             })
             .collect();
         // The reference passive damper (params/damper.yaml) on the same roads.
-        let reference_base = cell_sets(System::Passive, speed, road).scenario()?;
+        let reference_base = cell_sets(car, System::Passive, speed, road).scenario()?;
         let mut reference = Vec::new();
         for (sc, road) in &roads {
             let mut r = reference_base.clone();
@@ -429,11 +514,36 @@ fn index_of(index: Index, ix: &Indices, (c0, h0): (f64, f64)) -> f64 {
     }
 }
 
+/// What runs one setting on one road: the blocks of the graph, or the road, car and
+/// controller with an idealised actuator in place of the damper block.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub(crate) enum Runner {
+    /// The in-process runner's blocks, as the graph runs them.
+    Blocks,
+    /// An idealised actuator ([`dbw_physics::idealised`]).
+    Idealised(Idealisation),
+}
+
+impl Runner {
+    // The runner's own error, which carries parameter provenance (see params::loader).
+    #[allow(clippy::result_large_err)]
+    fn run(self, sc: &Scenario, road: Arc<[RoadSample]>) -> Result<Indices, SimError> {
+        match self {
+            Runner::Blocks => run_blocks_on_road(sc, road, |_| {}).map(|s| s.indices),
+            Runner::Idealised(stage) => run_idealised_on_road(sc, road, stage).map(|s| s.indices),
+        }
+    }
+}
+
 /// One search of a cell: a law's variables on the cell's training roads.
-struct Search<'a> {
+pub(crate) struct Search<'a> {
     cell: String,
     training: &'a Training,
+    /// The law's scenario; each run takes its road and duration from the training road.
     base: Scenario,
+    runner: Runner,
+    /// Golden-section iterations of a one-variable search on a logarithm.
+    golden_iterations: u32,
     keys: Vec<Variable>,
     evaluations: u32,
     index: Index,
@@ -443,7 +553,7 @@ struct Search<'a> {
 }
 
 impl<'a> Search<'a> {
-    fn new(
+    pub(crate) fn new(
         cell: String,
         training: &'a Training,
         base: Scenario,
@@ -454,12 +564,45 @@ impl<'a> Search<'a> {
             cell,
             training,
             base,
+            runner: Runner::Blocks,
+            golden_iterations: 18,
             keys,
             evaluations: 0,
             index,
             failed: 0,
             first_failure: None,
         }
+    }
+
+    /// Runs made so far.
+    pub(crate) fn evaluations(&self) -> u32 {
+        self.evaluations
+    }
+
+    /// Of them, runs that failed.
+    pub(crate) fn failed(&self) -> u32 {
+        self.failed
+    }
+
+    /// The same search run by `runner`.
+    pub(crate) fn with_runner(mut self, runner: Runner) -> Self {
+        self.runner = runner;
+        self
+    }
+
+    /// The same search with `n` golden-section iterations (18 by default: c to 0.03 % on
+    /// [300, 8000] N s/m).
+    pub(crate) fn with_golden_iterations(mut self, n: u32) -> Self {
+        self.golden_iterations = n;
+        self
+    }
+
+    /// The law's scenario on the road (and for the duration) of `road`.
+    fn on(&self, road: &Scenario) -> Scenario {
+        let mut sc = self.base.clone();
+        sc.road = road.road.clone();
+        sc.simulation = road.simulation.clone();
+        sc
     }
 
     /// The scenario at search coordinates `u`.
@@ -476,10 +619,10 @@ impl<'a> Search<'a> {
     fn cost(&mut self, u: &[f64]) -> f64 {
         let mut total = 0.0;
         for ((sc, road), reference) in self.training.roads.iter().zip(&self.training.reference) {
-            let sc = self.at(sc, u);
+            let sc = self.at(&self.on(sc), u);
             self.evaluations += 1;
-            total += match run_blocks_on_road(&sc, road.clone(), |_| {}) {
-                Ok(s) => index_of(self.index, &s.indices, *reference),
+            total += match self.runner.run(&sc, road.clone()) {
+                Ok(ix) => index_of(self.index, &ix, *reference),
                 Err(e) => {
                     self.failed += 1;
                     if self.first_failure.is_none() {
@@ -526,15 +669,7 @@ impl<'a> Search<'a> {
             .keys
             .iter()
             .map(|v| {
-                let x = match v {
-                    Variable::PassiveDamping => self.base.damper.passive.damping_n_s_per_m,
-                    Variable::FuzzyDeflectionScale => self.base.controller.fuzzy.deflection_scale_m,
-                    Variable::FuzzyVelocityScale => {
-                        self.base.controller.fuzzy.velocity_scale_m_per_s
-                    }
-                    Variable::ConstantCurrent => self.base.controller.passive_current_a,
-                    Variable::ConstantPressure => self.base.controller.passive_pressure_pa,
-                };
+                let x = v.get(&self.base);
                 if v.logarithmic() { x.ln() } else { x }
             })
             .collect();
@@ -550,7 +685,8 @@ impl<'a> Search<'a> {
         let found = if bounds.len() == 1 {
             let (lo, hi) = bounds[0];
             if self.keys[0].logarithmic() {
-                let (u, f) = golden_section(|u| self.cost(&[u]), lo, hi, 18);
+                let n = self.golden_iterations;
+                let (u, f) = golden_section(|u| self.cost(&[u]), lo, hi, n);
                 (vec![u], f)
             } else {
                 // A grid of nine inputs, then golden section between the best one's
@@ -599,20 +735,20 @@ impl<'a> Search<'a> {
 }
 
 /// A law's optimum measured on the held-out seeds.
-struct Measured {
+pub(crate) struct Measured {
     optimum: Scenario,
-    parameters: Vec<(String, f64)>,
-    training_index: f64,
+    pub(crate) parameters: Vec<(String, f64)>,
+    pub(crate) training_index: f64,
     runs: Vec<Indices>,
     /// The minimised index on each held-out road.
     held_out_index: Vec<f64>,
 }
 
 impl Measured {
-    fn mean_index(&self) -> f64 {
+    pub(crate) fn mean_index(&self) -> f64 {
         mean(&self.held_out_index)
     }
-    fn mean(&self, f: fn(&Indices) -> f64) -> f64 {
+    pub(crate) fn mean(&self, f: fn(&Indices) -> f64) -> f64 {
         mean(&self.runs.iter().map(f).collect::<Vec<_>>())
     }
 }
@@ -623,8 +759,8 @@ fn mean(v: &[f64]) -> f64 {
 
 /// Optimises one law of a cell on the training roads and measures its optimum on the
 /// held-out roads.
-fn optimise_and_measure(
-    args: &Table2Args,
+pub(crate) fn optimise_and_measure(
+    index: Index,
     search: &mut Search,
     held_out: &Training,
 ) -> Result<Measured> {
@@ -633,16 +769,14 @@ fn optimise_and_measure(
     let mut runs = Vec::new();
     let mut held_out_index = Vec::new();
     for ((sc, road), reference) in held_out.roads.iter().zip(&held_out.reference) {
-        let sc = search.at(sc, &u);
-        let ix = run_blocks_on_road(&sc, road.clone(), |_| {})
-            .with_context(|| {
-                format!(
-                    "{}: the held-out run of road seed {} failed",
-                    search.cell, sc.road.seed
-                )
-            })?
-            .indices;
-        held_out_index.push(index_of(args.index, &ix, *reference));
+        let sc = search.at(&search.on(sc), &u);
+        let ix = search.runner.run(&sc, road.clone()).with_context(|| {
+            format!(
+                "{}: the held-out run of road seed {} failed",
+                search.cell, sc.road.seed
+            )
+        })?;
+        held_out_index.push(index_of(index, &ix, *reference));
         runs.push(ix);
     }
     Ok(Measured {
@@ -658,9 +792,10 @@ fn optimise_and_measure(
 /// a semi-active damper, the best constant input it could hold instead; the cell reports
 /// the better of the two on the training seeds.
 fn run_cell(args: &Table2Args, system: System, speed: u32, road: Road) -> Result<(Cell, Scenario)> {
-    let base = cell_sets(system, speed, road).scenario()?;
+    let base = cell_sets(args.car, system, speed, road).scenario()?;
     let name = format!("{system:?} {speed} km/h {road:?} road").to_lowercase();
     let training = Training::new(
+        args.car,
         &base,
         speed,
         road,
@@ -668,6 +803,7 @@ fn run_cell(args: &Table2Args, system: System, speed: u32, road: Road) -> Result
         args.settings.train_duration_s,
     )?;
     let held_out = Training::new(
+        args.car,
         &base,
         speed,
         road,
@@ -681,13 +817,13 @@ fn run_cell(args: &Table2Args, system: System, speed: u32, road: Road) -> Result
         variables(system),
         args.index,
     );
-    let law = optimise_and_measure(args, &mut own, &held_out)?;
+    let law = optimise_and_measure(args.index, &mut own, &held_out)?;
     let (mut evaluations, mut failed) = (own.evaluations, own.failed);
     let constant = match constant_input(system) {
         Some(v) => {
             let mut search =
                 Search::new(name.clone(), &training, base.clone(), vec![v], args.index);
-            let m = optimise_and_measure(args, &mut search, &held_out)?;
+            let m = optimise_and_measure(args.index, &mut search, &held_out)?;
             evaluations += search.evaluations;
             failed += search.failed;
             Some((v, m))
@@ -770,6 +906,8 @@ fn run_cell(args: &Table2Args, system: System, speed: u32, road: Road) -> Result
 pub struct Table2 {
     /// The cells, in the order of [`PAPER`].
     pub cells: Vec<Cell>,
+    /// The car the table ran on.
+    pub car: Car,
     /// The index minimised.
     pub minimised: String,
     /// Training seeds.
@@ -784,8 +922,11 @@ pub struct Table2 {
     pub checks: Vec<Check>,
     /// Wall time [s].
     pub wall_s: f64,
-    /// Simulated seconds in all.
+    /// Simulated seconds in all (the table's; the ladder's wall time is its own).
     pub simulated_s: f64,
+    /// The ladder, with `--ladder`.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub ladder: Option<crate::ladder::Ladder>,
 }
 
 /// One requirement and whether it holds.
@@ -870,6 +1011,7 @@ pub fn compute(args: &Table2Args) -> Result<(Table2, Vec<Scenario>)> {
     let checks = checks(&cells);
     Ok((
         Table2 {
+            car: args.car,
             minimised: match args.index {
                 Index::Comfort => "comfort sigma(x1'') [m/s^2], the mean over the training seeds".into(),
                 Index::Combined => "sigma(x1'')/sigma0(x1'') + sigma(x2-z0)/sigma0(x2-z0), sigma0 of the reference passive damper (params/damper.yaml) on the same road, the mean over the training seeds: the paper minimised 'the performance indices' for every system without saying how it combined them".into(),
@@ -882,6 +1024,7 @@ pub fn compute(args: &Table2Args) -> Result<(Table2, Vec<Scenario>)> {
             wall_s: started.elapsed().as_secs_f64(),
             simulated_s,
             cells,
+            ladder: None,
         },
         scenarios,
     ))
@@ -987,7 +1130,13 @@ fn checks(cells: &[Cell]) -> Vec<Check> {
 /// The table in the paper's layout, each cell with the paper's value beside ours.
 pub fn render(t: &Table2) -> String {
     let mut s = String::new();
-    s.push_str("Table 2: ours (held-out seeds: mean ± s.d.) [paper]; semi-active/passive ratio ours [paper]\n");
+    s.push_str(&format!(
+        "Table 2{}: ours (held-out seeds: mean ± s.d.) [paper]; semi-active/passive ratio ours [paper]\n",
+        match t.car {
+            Car::Typical => String::new(),
+            car => format!(" on the {} car", car.name()),
+        }
+    ));
     s.push_str(&format!(
         "{:<8} {:>26} {:>23} {:>26} {:>23}\n",
         "speed",
@@ -1137,6 +1286,10 @@ pub fn write(dir: &Path, t: &Table2, scenarios: &[Scenario]) -> Result<()> {
     std::fs::write(dir.join("table2.csv"), csv)?;
     std::fs::write(dir.join("table2.json"), serde_json::to_string_pretty(t)?)?;
     std::fs::write(dir.join("table2.txt"), render(t))?;
+    if let Some(l) = &t.ladder {
+        std::fs::write(dir.join("ladder.json"), serde_json::to_string_pretty(l)?)?;
+        std::fs::write(dir.join("ladder.txt"), crate::ladder::render(l))?;
+    }
     for (c, sc) in t.cells.iter().zip(scenarios) {
         let name = format!(
             "{}-{}kmh-{}.yaml",
@@ -1213,7 +1366,10 @@ fn plots(dir: &Path, cells: &[Cell]) -> Result<()> {
 
 /// `table2`.
 pub fn run(args: &Table2Args) -> Result<()> {
-    let (t, scenarios) = compute(args)?;
+    let (mut t, scenarios) = compute(args)?;
+    if args.ladder {
+        t.ladder = Some(crate::ladder::compute(args, &t)?);
+    }
     if let Some(dir) = &args.out {
         write(dir, &t, &scenarios)?;
     }
@@ -1221,6 +1377,9 @@ pub fn run(args: &Table2Args) -> Result<()> {
         println!("{}", serde_json::to_string(&t)?);
     } else {
         print!("{}", render(&t));
+        if let Some(l) = &t.ladder {
+            print!("\n{}", crate::ladder::render(l));
+        }
     }
     Ok(())
 }
@@ -1245,6 +1404,8 @@ mod tests {
             json: true,
             threads: None,
             index: Index::Combined,
+            ladder: false,
+            car: Car::Typical,
         };
         let (t, scenarios) = compute(&args).expect("the short table runs");
         assert_eq!(t.cells.len(), PAPER.len());
@@ -1295,7 +1456,7 @@ mod tests {
 
     #[test]
     fn a_variable_sets_what_its_key_names() {
-        let mut sc = cell_sets(System::Mrd, 50, Road::Poor)
+        let mut sc = cell_sets(Car::Typical, System::Mrd, 50, Road::Poor)
             .scenario()
             .expect("params/");
         Variable::ConstantCurrent.set(&mut sc, 0.75);

@@ -865,6 +865,21 @@ fn identify_controller(
                 best.fuzzy.deflection_scale_m, best.fuzzy.velocity_scale_m_per_s
             ),
             dbw_physics::params::ControlLaw::Vsc => format!("gain {:.4}", best.vsc.gain_delta),
+            dbw_physics::params::ControlLaw::Skyhook => {
+                format!("c_sky {:.0} N s/m", best.classic.skyhook_damping_n_s_per_m)
+            }
+            dbw_physics::params::ControlLaw::Groundhook => format!(
+                "c_gnd {:.0} N s/m",
+                best.classic.groundhook_damping_n_s_per_m
+            ),
+            dbw_physics::params::ControlLaw::Add | dbw_physics::params::ControlLaw::SkyhookAdd => {
+                format!(
+                    "hard {:.0} N s/m, soft {:.0} N s/m, crossover {:.2} Hz",
+                    best.classic.hard_damping_n_s_per_m,
+                    best.classic.soft_damping_n_s_per_m,
+                    best.classic.mix_crossover_hz
+                )
+            }
             dbw_physics::params::ControlLaw::Passive => {
                 if pressure {
                     format!("{:.4e} Pa", best.passive_pressure_pa)

@@ -12,6 +12,7 @@
 //!   [`plot`]: SVG plots.
 #![warn(missing_docs)]
 
+pub mod car_calibration;
 pub mod data;
 pub mod error;
 pub mod fd;

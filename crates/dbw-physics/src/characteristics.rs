@@ -86,13 +86,24 @@ pub fn dissipated_energy_j(samples: &[BenchSample]) -> f64 {
 /// and a dashpot, F = α(i)·z_max·sign(ẋ) + c0(i)·ẋ + k0(i)·x + f0, with the MRD's own
 /// parameters: what eq 1-2 reduces to without the Bouc-Wen memory.
 pub fn bingham_force_n(p: &crate::params::MrdParams, current_a: f64, x_m: f64, v_m_s: f64) -> f64 {
+    let i = current_a;
+    bingham_dissipative_force_n(p, i, v_m_s)
+        + (p.stiffness_n_per_m_at_0a + p.stiffness_n_per_m_per_a * i) * x_m
+        + p.gas_force_n
+}
+
+/// The dissipative part of [`bingham_force_n`]: α(i)·z_max·sign(ẋ) + c0(i)·ẋ [N] (the
+/// yield force and the dashpot, without the accumulator's spring and gas force).
+pub fn bingham_dissipative_force_n(
+    p: &crate::params::MrdParams,
+    current_a: f64,
+    v_m_s: f64,
+) -> f64 {
     let bw = crate::bouc_wen::BoucWen::new(&p.bouc_wen);
     let i = current_a;
     let sign = crate::numerics::sign_or_zero(v_m_s);
     (p.hysteretic_force_n_at_0a + p.hysteretic_force_n_per_a * i) * bw.bound() * sign
         + (p.viscous_damping_n_s_per_m_at_0a + p.viscous_damping_n_s_per_m_per_a * i) * v_m_s
-        + (p.stiffness_n_per_m_at_0a + p.stiffness_n_per_m_per_a * i) * x_m
-        + p.gas_force_n
 }
 
 /// The Coulomb model the FD's degenerates into without its frictional memory:

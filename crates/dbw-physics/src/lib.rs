@@ -15,6 +15,7 @@ pub mod damper;
 pub mod drives;
 pub mod effects;
 pub mod hydraulics;
+pub mod idealised;
 pub mod indices;
 pub mod iso2631;
 pub mod linear;

@@ -791,7 +791,7 @@ impl Validate for DamperParams {
 
 /// Which control law.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
-#[serde(rename_all = "lowercase")]
+#[serde(rename_all = "snake_case")]
 pub enum ControlLaw {
     /// A constant command (the damper's passive setting).
     Passive,
@@ -799,6 +799,16 @@ pub enum ControlLaw {
     Vsc,
     /// The fuzzified VSC of Table 1.
     Fuzzy,
+    /// Skyhook (Karnopp): F = c_sky·ẋ1, held to the dissipative side by the damper.
+    Skyhook,
+    /// Groundhook: F = −c_gnd·ẋ2, held to the dissipative side by the damper.
+    Groundhook,
+    /// The acceleration-driven damper (ADD, Savaresi et al. 2005): F = c·ẋ with c hard
+    /// when ẍ1·ẋ > 0, soft otherwise.
+    Add,
+    /// The mixed skyhook-ADD law (Savaresi and Spelta 2007): ADD's switching where the
+    /// body motion is faster than the crossover frequency, skyhook's where it is slower.
+    SkyhookAdd,
 }
 
 impl ControlLaw {
@@ -808,6 +818,10 @@ impl ControlLaw {
             "passive" => Some(ControlLaw::Passive),
             "vsc" => Some(ControlLaw::Vsc),
             "fuzzy" => Some(ControlLaw::Fuzzy),
+            "skyhook" => Some(ControlLaw::Skyhook),
+            "groundhook" => Some(ControlLaw::Groundhook),
+            "add" => Some(ControlLaw::Add),
+            "skyhook_add" => Some(ControlLaw::SkyhookAdd),
             _ => None,
         }
     }
@@ -818,6 +832,10 @@ impl ControlLaw {
             ControlLaw::Passive => "passive",
             ControlLaw::Vsc => "vsc",
             ControlLaw::Fuzzy => "fuzzy",
+            ControlLaw::Skyhook => "skyhook",
+            ControlLaw::Groundhook => "groundhook",
+            ControlLaw::Add => "add",
+            ControlLaw::SkyhookAdd => "skyhook_add",
         }
     }
 }
@@ -876,6 +894,59 @@ pub struct FuzzyParams {
     pub velocity_scale_m_per_s: f64,
 }
 
+/// The classic semi-active laws set beside the paper's: their damping coefficients. Each
+/// law asks for a force; the controller turns it into a current or a pressure with the
+/// `vsc` calibration, as it does for eq 10, and commands the least input when the force
+/// asked for is not dissipative (F·ẋ < 0), which no semi-active damper can give.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ClassicParams {
+    /// Skyhook: F = c_sky·ẋ1, ẋ1 the body's absolute velocity [N s/m].
+    pub skyhook_damping_n_s_per_m: f64,
+    /// Groundhook: F = −c_gnd·ẋ2, ẋ2 the wheel's absolute velocity [N s/m].
+    pub groundhook_damping_n_s_per_m: f64,
+    /// ADD and skyhook-ADD: the damping of the hard state [N s/m].
+    pub hard_damping_n_s_per_m: f64,
+    /// ADD and skyhook-ADD: the damping of the soft state [N s/m].
+    pub soft_damping_n_s_per_m: f64,
+    /// Skyhook-ADD: the crossover frequency f_c [Hz]; the law switches as ADD where
+    /// |ẍ1| ≥ 2π·f_c·|ẋ1| (body motion faster than f_c) and as skyhook elsewhere
+    /// (Savaresi and Spelta's α = 1/(2π·f_c)).
+    pub mix_crossover_hz: f64,
+}
+
+impl Default for ClassicParams {
+    /// Coefficients of the order of a saloon car's passive damper; the Table 2 ladder
+    /// optimises them per cell.
+    fn default() -> Self {
+        ClassicParams {
+            skyhook_damping_n_s_per_m: 2500.0,
+            groundhook_damping_n_s_per_m: 1500.0,
+            hard_damping_n_s_per_m: 4000.0,
+            soft_damping_n_s_per_m: 0.0,
+            mix_crossover_hz: 2.0,
+        }
+    }
+}
+
+impl Validate for ClassicParams {
+    fn validate(&self, c: &mut Check) {
+        c.non_negative("skyhook_damping_n_s_per_m", self.skyhook_damping_n_s_per_m);
+        c.non_negative(
+            "groundhook_damping_n_s_per_m",
+            self.groundhook_damping_n_s_per_m,
+        );
+        c.non_negative("hard_damping_n_s_per_m", self.hard_damping_n_s_per_m);
+        c.within(
+            "soft_damping_n_s_per_m",
+            self.soft_damping_n_s_per_m,
+            0.0,
+            self.hard_damping_n_s_per_m,
+        );
+        c.positive("mix_crossover_hz", self.mix_crossover_hz);
+    }
+}
+
 impl Validate for FuzzyParams {
     fn validate(&self, c: &mut Check) {
         c.positive("deflection_scale_m", self.deflection_scale_m);
@@ -887,7 +958,8 @@ impl Validate for FuzzyParams {
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct ControllerParams {
-    /// Control law: `passive`, `vsc` or `fuzzy`.
+    /// Control law: `passive`, `vsc`, `fuzzy`, or one of the classic semi-active laws
+    /// `skyhook`, `groundhook`, `add`, `skyhook_add`.
     pub law: ControlLaw,
     /// The damper being commanded: `mrd` (current), `fd` (pressure) or `passive` (none).
     pub actuator: DamperKind,
@@ -903,6 +975,9 @@ pub struct ControllerParams {
     pub vsc: VscParams,
     /// The fuzzy VSC.
     pub fuzzy: FuzzyParams,
+    /// The classic semi-active laws (optional in a file: the defaults below).
+    #[serde(default)]
+    pub classic: ClassicParams,
 }
 
 impl Validate for ControllerParams {
@@ -923,5 +998,6 @@ impl Validate for ControllerParams {
         );
         c.nested("vsc", |c| self.vsc.validate(c));
         c.nested("fuzzy", |c| self.fuzzy.validate(c));
+        c.nested("classic", |c| self.classic.validate(c));
     }
 }
