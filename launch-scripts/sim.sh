@@ -7,7 +7,7 @@
 # behind: every node it started is killed by its own process id on the way out.
 #
 # Usage: launch-scripts/sim.sh [options]
-#   --damper passive|mrd|fd        --controller passive|vsc|fuzzy
+#   --damper passive|mrd|fd        --controller passive|vsc|fuzzy|skyhook|groundhook|add|skyhook_add
 #   --road A|B|good|poor|sine|iso8608:A..H   --speed-kmh V   --duration-s T   --seed S
 #   --params FILE (repeatable; read after the project's files)
 #   --set NODE.KEY:=VALUE (repeatable; NODE is a node name, or simulation / graph for the

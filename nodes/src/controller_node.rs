@@ -10,8 +10,8 @@ use dbw_physics::controller::Controller;
 use dbw_physics::params::ControllerParams;
 use ros2_client::log::LogLevel;
 
-use crate::lockstep::{Shutdown, Stop, expect_step, linger};
-use crate::runtime::{Mode, NodeError, NodeRuntime, data_qos, is_run_constant};
+use crate::lockstep::{Shutdown, expect_run_step, linger};
+use crate::runtime::{Mode, NodeRuntime, data_qos, is_run_constant};
 use dbw_msgs::convert::{command_to_wire, state_from_wire};
 
 fn live(key: &str) -> bool {
@@ -45,22 +45,16 @@ pub async fn run(args: Vec<String>) -> Result<()> {
     match cfg.graph.mode {
         Mode::Lockstep => {
             for k in 0..n {
-                let state = match expect_step(
+                let state = expect_run_step(
                     &states,
                     k,
-                    |m| m.step,
+                    n,
                     cfg.graph.input_timeout_s(k),
                     &mut shutdown,
                     &stall,
+                    |m| m.step,
                 )
-                .await
-                {
-                    Ok(m) => m,
-                    Err(Stop::Signal) => {
-                        return Err(NodeError::StoppedMidRun { step: k, steps: n }.into());
-                    }
-                    Err(Stop::Error(e)) => return Err(e.into()),
-                };
+                .await?;
                 if let Some(new) = rt.take_changed::<ControllerParams>() {
                     controller = Controller::new(&new.own);
                     rt.log(LogLevel::Info, &format!("parameters changed at step {k}"));

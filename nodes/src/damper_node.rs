@@ -12,8 +12,8 @@ use dbw_physics::params::DamperParams;
 use dbw_physics::signals::DamperCommand;
 use ros2_client::log::LogLevel;
 
-use crate::lockstep::{Shutdown, Stop, expect_step, linger};
-use crate::runtime::{Mode, NodeError, NodeRuntime, data_qos, is_run_constant};
+use crate::lockstep::{Shutdown, expect_run_step, linger};
+use crate::runtime::{Mode, NodeRuntime, data_qos, is_run_constant};
 use dbw_msgs::convert::{command_from_wire, damper_to_wire, state_from_wire};
 
 fn live(key: &str) -> bool {
@@ -52,24 +52,11 @@ pub async fn run(args: Vec<String>) -> Result<()> {
             for k in 0..n {
                 let timeout = cfg.graph.input_timeout_s(k);
                 let state =
-                    match expect_step(&states, k, |m| m.step, timeout, &mut shutdown, &stall).await
-                    {
-                        Ok(m) => m,
-                        Err(Stop::Signal) => {
-                            return Err(NodeError::StoppedMidRun { step: k, steps: n }.into());
-                        }
-                        Err(Stop::Error(e)) => return Err(e.into()),
-                    };
+                    expect_run_step(&states, k, n, timeout, &mut shutdown, &stall, |m| m.step)
+                        .await?;
                 let command =
-                    match expect_step(&commands, k, |m| m.step, timeout, &mut shutdown, &stall)
-                        .await
-                    {
-                        Ok(m) => m,
-                        Err(Stop::Signal) => {
-                            return Err(NodeError::StoppedMidRun { step: k, steps: n }.into());
-                        }
-                        Err(Stop::Error(e)) => return Err(e.into()),
-                    };
+                    expect_run_step(&commands, k, n, timeout, &mut shutdown, &stall, |m| m.step)
+                        .await?;
                 if let Some(new) = rt.take_changed::<DamperParams>() {
                     damper.retune(&new.own);
                     rt.log(LogLevel::Info, &format!("parameters changed at step {k}"));

@@ -178,6 +178,25 @@ pub async fn expect_step<M: DeserializeOwned + 'static>(
     Ok(received)
 }
 
+/// [`expect_step`] in a node's lockstep loop of `steps` steps: a signal while waiting is
+/// the run stopped at step `k` ([`NodeError::StoppedMidRun`]), any other stop the error
+/// that ended the wait.
+pub async fn expect_run_step<M: DeserializeOwned + 'static>(
+    input: &In<M>,
+    k: u64,
+    steps: u64,
+    timeout_s: f64,
+    shutdown: &mut Shutdown,
+    stall: &StallReport,
+    step_of: fn(&M) -> u64,
+) -> Result<M, NodeError> {
+    match expect_step(input, k, step_of, timeout_s, shutdown, stall).await {
+        Ok(m) => Ok(m),
+        Err(Stop::Signal) => Err(NodeError::StoppedMidRun { step: k, steps }),
+        Err(Stop::Error(e)) => Err(e),
+    }
+}
+
 /// Waits for SIGTERM/SIGINT or `linger_s`, whichever comes first, so that readers still
 /// catching up get the node's last messages.
 pub async fn linger(shutdown: &mut Shutdown, linger_s: f64) {

@@ -19,7 +19,7 @@ use dbw_physics::signals::{DamperOutput, RoadSample};
 use ros2_client::log::LogLevel;
 use serde::{Deserialize, Serialize};
 
-use crate::lockstep::{Shutdown, Stop, expect_step, linger, seconds_between, wall_stamp};
+use crate::lockstep::{Shutdown, expect_run_step, linger, seconds_between, wall_stamp};
 use crate::runtime::{
     GraphParams, Mode, NodeError, NodeRuntime, clock_writer_qos, data_qos, is_run_constant,
 };
@@ -150,22 +150,9 @@ pub async fn run(args: Vec<String>) -> Result<()> {
             for k in 0..n {
                 let timeout = cfg.graph.input_timeout_s(k);
                 let stamp = msg::Time::from_seconds(k as f64 * h);
-                let road_msg = match expect_step(
-                    &roads,
-                    k,
-                    |m| m.step,
-                    timeout,
-                    &mut shutdown,
-                    &stall,
-                )
-                .await
-                {
-                    Ok(m) => m,
-                    Err(Stop::Signal) => {
-                        return Err(NodeError::StoppedMidRun { step: k, steps: n }.into());
-                    }
-                    Err(Stop::Error(e)) => return Err(e.into()),
-                };
+                let road_msg =
+                    expect_run_step(&roads, k, n, timeout, &mut shutdown, &stall, |m| m.step)
+                        .await?;
                 let road = road_from_wire(&road_msg, h).context(ON_ROAD)?;
                 let car = plant.get_or_insert_with(|| QuarterCar::at_rest_on(&cfg.own, &road));
                 if let Some(new) = rt.take_changed::<VehicleParams>() {
@@ -179,22 +166,9 @@ pub async fn run(args: Vec<String>) -> Result<()> {
                 // After the car state, so that it is off the step's critical path.
                 clock.publish(msg::Clock { clock: stamp })?;
                 clock_published += 1;
-                let damper_msg = match expect_step(
-                    &dampers,
-                    k,
-                    |m| m.step,
-                    timeout,
-                    &mut shutdown,
-                    &stall,
-                )
-                .await
-                {
-                    Ok(m) => m,
-                    Err(Stop::Signal) => {
-                        return Err(NodeError::StoppedMidRun { step: k, steps: n }.into());
-                    }
-                    Err(Stop::Error(e)) => return Err(e.into()),
-                };
+                let damper_msg =
+                    expect_run_step(&dampers, k, n, timeout, &mut shutdown, &stall, |m| m.step)
+                        .await?;
                 let damper = damper_from_wire(&damper_msg, h).context(ON_DAMPER_STATE)?;
                 acc.add(&state, &damper);
                 car.advance(&road, &damper, h);

@@ -16,3 +16,8 @@ road_generator:
       exponent_below_break: 2.0
       exponent_above_break: 1.989997293124512
       min_wavenumber_cycles_per_m: 0.002321195643960176
+# The controller's model of the plant: eq 10's k_s is the car's.
+controller:
+  ros__parameters:
+    vsc:
+      suspension_stiffness_n_per_m: 23919.905721846633

@@ -88,7 +88,10 @@ pub fn parameter_file(c: &Calibration) -> String {
          \x20     break_wavenumber_cycles_per_m: {:?}\n\
          \x20     exponent_below_break: {:?}\n\
          \x20     exponent_above_break: {:?}\n\
-         \x20     min_wavenumber_cycles_per_m: {:?}\n",
+         \x20     min_wavenumber_cycles_per_m: {:?}\n\
+         # The controller's model of the plant: eq 10's k_s is the car's.\n\
+         controller:\n  ros__parameters:\n    vsc:\n\
+         \x20     suspension_stiffness_n_per_m: {:?}\n",
         v.sprung_mass_kg,
         v.unsprung_mass_kg,
         v.suspension_stiffness_n_per_m,
@@ -98,6 +101,7 @@ pub fn parameter_file(c: &Calibration) -> String {
         r.exponent_below_break,
         r.exponent_above_break,
         r.min_wavenumber_cycles_per_m,
+        v.suspension_stiffness_n_per_m,
     );
     s
 }

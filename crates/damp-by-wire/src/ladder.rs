@@ -20,9 +20,6 @@
 //! passive cell (optimised for the table's index) and a passive damper optimised for
 //! comfort alone.
 
-use std::sync::Mutex;
-use std::sync::atomic::{AtomicUsize, Ordering};
-
 use anyhow::{Context, Result};
 use dbw_physics::idealised::Idealisation;
 use dbw_physics::params::{ControlLaw, DamperKind};
@@ -137,7 +134,8 @@ pub struct Baseline {
     pub road_holding_mm: f64,
 }
 
-/// The rung whose change raised the comfort ratio most.
+/// The rung whose change cost most: in the comfort ratio (the paper's semi-active gain),
+/// or in the index every rung minimises.
 #[derive(Debug, Clone, Serialize)]
 pub struct Loss {
     /// The rung (2-6).
@@ -148,6 +146,10 @@ pub struct Loss {
     pub comfort_ratio_before: f64,
     /// And after it.
     pub comfort_ratio_after: f64,
+    /// The minimised index (held-out mean) before it.
+    pub index_before: f64,
+    /// And after it.
+    pub index_after: f64,
 }
 
 /// The ladder of one damper at one speed and road.
@@ -161,8 +163,11 @@ pub struct DamperLadder {
     pub rungs: Vec<Row>,
     /// The classic laws on the ideal semi-active actuator and on this damper.
     pub references: Vec<Row>,
-    /// The rung that loses most.
+    /// The rung that raises the comfort ratio most.
     pub largest_loss: Option<Loss>,
+    /// The rung that raises the minimised index most (a rung may trade comfort for road
+    /// holding: this is the loss in what every rung is optimised for).
+    pub largest_index_loss: Option<Loss>,
 }
 
 /// The ladder at one speed and road.
@@ -187,7 +192,7 @@ pub struct Ladder {
     pub cells: Vec<LadderCell>,
     /// Skyhook-ADD's crossover frequency, held (not optimised) [Hz].
     pub mix_crossover_hz: f64,
-    /// Wall time [s].
+    /// Wall time of the table and the ladder together [s] (their runs share the workers).
     pub wall_s: f64,
 }
 
@@ -283,7 +288,7 @@ fn jobs(cells: usize) -> Vec<Job> {
 }
 
 /// What a job found (before the ratios, which need the baselines).
-struct Found {
+pub(crate) struct Found {
     parameters: Vec<(String, f64)>,
     training_index: f64,
     comfort_ms2: f64,
@@ -340,80 +345,72 @@ fn run_job(args: &Table2Args, job: &Job, place: &Place) -> Result<Found> {
     })
 }
 
-/// Runs the ladder on the roads of Table 2, reusing the table's passive cells (the
-/// baseline of its index) and its fuzzy optima (rung 6).
-pub fn compute(args: &Table2Args, table: &Table2) -> Result<Ladder> {
-    let started = std::time::Instant::now();
-    let passive: Vec<(u32, Road)> = PAPER
-        .iter()
-        .filter(|p| p.0 == System::Passive)
-        .map(|p| (p.1, p.2))
-        .collect();
-    let mut places = Vec::new();
-    for &(speed, road) in &passive {
-        let base = cell_sets(args.car, System::Passive, speed, road).scenario()?;
-        places.push(Place {
-            speed,
-            road,
-            training: Training::new(
-                args.car,
-                &base,
+/// The ladder's optimisations and the roads they run on, to be run by Table 2's workers
+/// beside its cells.
+pub(crate) struct Work {
+    places: Vec<Place>,
+    jobs: Vec<Job>,
+}
+
+impl Work {
+    /// The roads of every speed and road of Table 2 (those of the table's cells) and the
+    /// rows to optimise on them.
+    pub(crate) fn new(args: &Table2Args) -> Result<Work> {
+        let passive: Vec<(u32, Road)> = PAPER
+            .iter()
+            .filter(|p| p.0 == System::Passive)
+            .map(|p| (p.1, p.2))
+            .collect();
+        let mut places = Vec::new();
+        for &(speed, road) in &passive {
+            let base = cell_sets(args.car, System::Passive, speed, road).scenario()?;
+            places.push(Place {
                 speed,
                 road,
-                1..=u64::from(args.settings.train_seeds),
-                args.settings.train_duration_s,
-            )?,
-            held_out: Training::new(
-                args.car,
-                &base,
-                speed,
-                road,
-                (101..).take(args.settings.seeds as usize),
-                args.settings.duration_s,
-            )?,
-        });
-    }
-    let jobs = jobs(places.len());
-    let threads = args
-        .threads
-        .unwrap_or_else(|| std::thread::available_parallelism().map_or(2, |n| n.get()))
-        .max(1);
-    let next = AtomicUsize::new(0);
-    let results: Vec<Mutex<Option<Result<Found>>>> =
-        jobs.iter().map(|_| Mutex::new(None)).collect();
-    let bar = crate::progress::Bar::new(
-        "Table 2 ladder: optimising each row, then its held-out seeds",
-        jobs.len() as u64,
-        "rows",
-        args.json,
-    );
-    std::thread::scope(|scope| {
-        for _ in 0..threads {
-            scope.spawn(|| {
-                loop {
-                    let i = next.fetch_add(1, Ordering::SeqCst);
-                    let Some(job) = jobs.get(i) else {
-                        break;
-                    };
-                    let r = run_job(args, job, &places[job.cell]);
-                    bar.inc(1);
-                    if let Ok(mut slot) = results[i].lock() {
-                        *slot = Some(r);
-                    }
-                }
+                training: Training::new(
+                    args.car,
+                    &base,
+                    speed,
+                    road,
+                    1..=u64::from(args.settings.train_seeds),
+                    args.settings.train_duration_s,
+                )?,
+                held_out: Training::new(
+                    args.car,
+                    &base,
+                    speed,
+                    road,
+                    (101..).take(args.settings.seeds as usize),
+                    args.settings.duration_s,
+                )?,
             });
         }
-    });
-    bar.finish();
-    let mut found = Vec::new();
-    for slot in results {
-        found.push(
-            slot.into_inner()
-                .ok()
-                .flatten()
-                .context("a ladder row was not computed")??,
-        );
+        let jobs = jobs(places.len());
+        Ok(Work { places, jobs })
     }
+
+    /// How many rows to optimise.
+    pub(crate) fn len(&self) -> usize {
+        self.jobs.len()
+    }
+
+    /// Optimises and measures row `i`.
+    pub(crate) fn run(&self, args: &Table2Args, i: usize) -> Result<Found> {
+        let job = self.jobs.get(i).context("no such ladder row")?;
+        run_job(args, job, &self.places[job.cell])
+    }
+}
+
+/// The ladder from its rows (`found[i]` of `work`'s row i), Table 2's passive cells (the
+/// baseline of its index) and its fuzzy optima (rung 6).
+pub(crate) fn assemble(
+    args: &Table2Args,
+    table: &Table2,
+    work: &Work,
+    found: &[Found],
+    wall_s: f64,
+) -> Result<Ladder> {
+    let (places, jobs) = (&work.places, &work.jobs);
     let mut cells = Vec::new();
     for (ci, place) in places.iter().enumerate() {
         let table_cell = |system: System| {
@@ -494,7 +491,7 @@ pub fn compute(args: &Table2Args, table: &Table2) -> Result<Ladder> {
             };
             let mut rungs: Vec<Row> = jobs
                 .iter()
-                .zip(&found)
+                .zip(found)
                 .filter(|(j, _)| mine(j) && j.rung.is_some())
                 .map(|(j, f)| row(j, f))
                 .collect();
@@ -524,22 +521,25 @@ pub fn compute(args: &Table2Args, table: &Table2) -> Result<Ladder> {
             rungs.sort_by_key(|r| r.rung);
             let references = jobs
                 .iter()
-                .zip(&found)
+                .zip(found)
                 .filter(|(j, _)| mine(j) && j.rung.is_none())
                 .map(|(j, f)| row(j, f))
                 .collect();
-            let largest_loss = rungs
+            let steps: Vec<Loss> = rungs
                 .windows(2)
                 .map(|w| Loss {
                     rung: w[1].rung.unwrap_or(0),
                     change: w[1].change.clone(),
                     comfort_ratio_before: w[0].comfort_ratio.vs_passive_optimised_for_index,
                     comfort_ratio_after: w[1].comfort_ratio.vs_passive_optimised_for_index,
+                    index_before: w[0].index,
+                    index_after: w[1].index,
                 })
-                .max_by(|a, b| {
-                    (a.comfort_ratio_after - a.comfort_ratio_before)
-                        .total_cmp(&(b.comfort_ratio_after - b.comfort_ratio_before))
-                });
+                .collect();
+            let largest =
+                |by: fn(&Loss) -> f64| steps.iter().max_by(|a, b| by(a).total_cmp(&by(b))).cloned();
+            let largest_loss = largest(|l| l.comfort_ratio_after - l.comfort_ratio_before);
+            let largest_index_loss = largest(|l| l.index_after - l.index_before);
             let paper_ratio = paper_comfort_ratio(system, place.speed, place.road)?;
             dampers.push(DamperLadder {
                 damper: system,
@@ -547,6 +547,7 @@ pub fn compute(args: &Table2Args, table: &Table2) -> Result<Ladder> {
                 rungs,
                 references,
                 largest_loss,
+                largest_index_loss,
             });
         }
         cells.push(LadderCell {
@@ -565,7 +566,7 @@ pub fn compute(args: &Table2Args, table: &Table2) -> Result<Ladder> {
     Ok(Ladder {
         cells,
         mix_crossover_hz,
-        wall_s: started.elapsed().as_secs_f64(),
+        wall_s,
     })
 }
 
@@ -666,20 +667,23 @@ pub fn render(l: &Ladder) -> String {
             ));
         }
         for d in &c.dampers {
-            if let Some(loss) = &d.largest_loss {
+            if let (Some(loss), Some(ix)) = (&d.largest_loss, &d.largest_index_loss) {
                 s.push_str(&format!(
-                    "  {:?}: the largest loss is rung {} ({}): comfort ratio {:.2} -> {:.2}\n",
+                    "  {:?}: the largest loss of comfort is rung {} ({}): comfort ratio {:.2} -> {:.2}; of the minimised index rung {}: {:.3} -> {:.3}\n",
                     d.damper,
                     loss.rung,
                     loss.change,
                     loss.comfort_ratio_before,
-                    loss.comfort_ratio_after
+                    loss.comfort_ratio_after,
+                    ix.rung,
+                    ix.index_before,
+                    ix.index_after
                 ));
             }
         }
     }
     s.push_str(&format!(
-        "\nrungs 1-5 and the classic laws optimised on one coefficient each (12 golden-section steps on its logarithm); rung 6 is the table's fuzzy optimum; skyhook-ADD's crossover held at {:.1} Hz. {:.1} s wall\n",
+        "\nrungs 1-5 and the classic laws optimised on one coefficient each (12 golden-section steps on its logarithm); rung 6 is the table's fuzzy optimum; skyhook-ADD's crossover held at {:.1} Hz. {:.1} s wall for the table and the ladder\n",
         l.mix_crossover_hz, l.wall_s
     ));
     s
@@ -704,6 +708,7 @@ mod tests {
             index: Index::Combined,
             ladder: true,
             car: crate::table2::Car::Typical,
+            capacity: false,
         }
     }
 
@@ -711,7 +716,7 @@ mod tests {
     fn the_ladder_has_every_rung_and_reference_for_both_dampers_in_every_cell() {
         let args = short();
         let (table, _) = crate::table2::compute(&args).expect("the short table runs");
-        let l = compute(&args, &table).expect("the short ladder runs");
+        let l = table.ladder.as_ref().expect("the ladder was asked for");
         assert_eq!(l.cells.len(), 4);
         for c in &l.cells {
             let label = format!("{} km/h {:?}", c.speed_kmh, c.road);
@@ -753,6 +758,13 @@ mod tests {
                 // changes nothing: rungs 1 and 2 are the same runs.
                 assert_eq!(d.rungs[0].comfort_ms2, d.rungs[1].comfort_ms2, "{label}");
                 assert_eq!(d.rungs[0].parameters, d.rungs[1].parameters, "{label}");
+                let ix = d.largest_index_loss.as_ref().expect("a largest index loss");
+                let most_ix = d
+                    .rungs
+                    .windows(2)
+                    .map(|w| w[1].index - w[0].index)
+                    .fold(f64::NEG_INFINITY, f64::max);
+                assert_eq!(ix.index_after - ix.index_before, most_ix, "{label}");
                 let loss = d.largest_loss.as_ref().expect("a largest loss");
                 let most = d
                     .rungs
@@ -785,7 +797,10 @@ mod tests {
             assert_eq!(shared(m).len(), 4);
             assert_eq!(shared(m), shared(f), "{label}");
         }
-        let text = render(&l);
-        assert!(text.contains("the largest loss is rung"), "{text}");
+        let text = render(l);
+        assert!(
+            text.contains("the largest loss of comfort is rung"),
+            "{text}"
+        );
     }
 }

@@ -4,6 +4,7 @@ mod bag_cmd;
 mod bench;
 mod bench_convert;
 mod calibrate_car;
+mod capacity;
 mod characteristics;
 mod coupling;
 mod diagnose_cmd;

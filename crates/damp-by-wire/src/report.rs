@@ -324,9 +324,9 @@ pub fn run(args: &ReportArgs) -> Result<()> {
         index: table2::Index::Combined,
         ladder: true,
         car: table2::Car::Typical,
+        capacity: true,
     };
-    let (mut table, scenarios) = table2::compute(&table_args)?;
-    table.ladder = Some(crate::ladder::compute(&table_args, &table)?);
+    let (table, scenarios) = table2::compute(&table_args)?;
     table2::write(out, &table, &scenarios)?;
     let mut text = String::new();
     writeln!(
@@ -366,6 +366,23 @@ pub fn run(args: &ReportArgs) -> Result<()> {
         "\nThe MRD's power is the current driver's draw from its 12 V supply (12 V x the coil current); \
          the FD's is the fixed-displacement pump's output at the supply pressure, whatever the valve does.\n"
     )?;
+    if let Some(ladder) = &table.ladder {
+        ladder_section(ladder, &mut text)?;
+    }
+    if let Some(sweep) = &table.capacity {
+        writeln!(
+            text,
+            "## The damper's force capacity\n\n\
+             The damper's controllable force scaled by s (the MRD's yield force and viscous \
+             coefficient per ampere, its off-state force kept; the FD's pad area; the \
+             controller's calibration with them), the \
+             cell optimised at each s as Table 2's are, and the crisp VSC of eq 10 on the same \
+             damper. Also [capacity.json](capacity.json) and the plot \
+             [capacity.svg](capacity.svg).\n\n```\n{}```\n",
+            crate::capacity::render(sweep)
+        )?;
+    }
+    calibrated_car_section(args, out, &mut text)?;
     iso_measures(&table, &scenarios, &mut text)?;
     characteristics(out, &mut text)?;
     drives(out, &mut text)?;
@@ -386,6 +403,95 @@ pub fn run(args: &ReportArgs) -> Result<()> {
     Ok(())
 }
 
+/// The ladder: the table of rungs and, per cell and damper, the rung that loses most.
+fn ladder_section(l: &crate::ladder::Ladder, text: &mut String) -> Result<()> {
+    writeln!(
+        text,
+        "## Where the semi-active gain is lost: the ladder\n\n\
+         From an ideal force actuator running the crisp VSC of eq 10 to the paper's system, one \
+         change per rung, every rung optimised on the training seeds as the cells are (its one \
+         coefficient, golden section on its logarithm) and measured on the held-out seeds; beside \
+         them the classic semi-active laws on the ideal semi-active actuator and on each damper \
+         (`controller.law`: `skyhook`, `groundhook`, `add`, `skyhook_add`). Each ratio is given \
+         against the table's passive cell and against a passive damper optimised for comfort \
+         alone. Also [ladder.json](ladder.json) (`table2 --ladder --json`).\n\n```\n{}```\n",
+        crate::ladder::render(l)
+    )?;
+    writeln!(
+        text,
+        "The rung that loses most, per cell and damper, in the comfort ratio (the paper's gain) \
+         and in the index every rung minimises (a rung may trade comfort for road holding):\n"
+    )?;
+    writeln!(
+        text,
+        "| cell | damper | comfort: rung, ratio before, after | index: rung, before, after | the paper's comfort ratio |"
+    )?;
+    writeln!(text, "|---|---|---|---|---|")?;
+    for c in &l.cells {
+        for d in &c.dampers {
+            if let (Some(loss), Some(ix)) = (&d.largest_loss, &d.largest_index_loss) {
+                writeln!(
+                    text,
+                    "| {} km/h, {} road | {:?} | {} ({}): {:.2}, {:.2} | {}: {:.3}, {:.3} | {:.2} |",
+                    c.speed_kmh,
+                    c.road.name(),
+                    d.damper,
+                    loss.rung,
+                    loss.change,
+                    loss.comfort_ratio_before,
+                    loss.comfort_ratio_after,
+                    ix.rung,
+                    ix.index_before,
+                    ix.index_after,
+                    d.paper_comfort_ratio
+                )?;
+            }
+        }
+    }
+    writeln!(text)?;
+    Ok(())
+}
+
+/// The car and road A fitted to the paper's passive rows, and Table 2 on them: the
+/// semi-active rows are then a prediction.
+fn calibrated_car_section(
+    args: &ReportArgs,
+    out: &std::path::Path,
+    text: &mut String,
+) -> Result<()> {
+    let calibration = crate::calibrate_car::compute()?;
+    let dir = out.join("calibrated");
+    crate::calibrate_car::write(&dir, &calibration)?;
+    let table_args = Table2Args {
+        settings: args.table.clone(),
+        out: Some(dir.clone()),
+        json: false,
+        threads: None,
+        index: table2::Index::Combined,
+        ladder: false,
+        car: table2::Car::Calibrated,
+        capacity: false,
+    };
+    let (table, scenarios) = table2::compute(&table_args)?;
+    table2::write(&dir, &table, &scenarios)?;
+    writeln!(
+        text,
+        "## The car the paper's passive rows imply\n\n\
+         The paper gives neither its car nor road A's shape. `damp-by-wire calibrate-car` fits \
+         m1, m2, k_s, k_t, c2 (within the literature's ranges for a saloon corner, c2 up to \
+         500 N s/m) and road A's n0, n1, n2 (within 2 >= n1 > n2 > 1) so that the optimised \
+         passive damper gives the paper's eight passive numbers, by the spectral integrals of \
+         the linear passive car (the fit's own numbers below); road A's band is then moved to \
+         keep its 0.012 m r.m.s. The fitted set is `params/cars/calibrated.yaml` (a test keeps \
+         it current); `table2 --car calibrated` runs on it, and its table below is measured in \
+         time on the held-out seeds: the semi-active rows are a prediction, nothing in them \
+         was fitted. Files in [calibrated/](calibrated/).\n\n```\n{}```\n\n```\n{}```\n",
+        crate::calibrate_car::render(&calibration),
+        table2::render(&table)
+    )?;
+    Ok(())
+}
+
 /// Why the rows of Table 2 are not reproduced: the reasoning only. Every figure it relies
 /// on is in the table and checks above it, or in the cited notes; none is written here.
 const FINDINGS: &str = "## What does not reproduce, and why\n\n\
@@ -393,7 +499,9 @@ const FINDINGS: &str = "## What does not reproduce, and why\n\n\
 (`docs/model-choices.md`), not fitted to the cells. The checks above give each passive \
 cell's distance from the paper: comfort on the poor road comes close, road holding is higher \
 than the paper's in every cell and good-road comfort lower. The paper does not give its car, \
-so these rows measure how far a typical car is from the one the paper used.\n\
+so these rows measure how far a typical car is from the one the paper used; the section on \
+the car the passive rows imply fits one to them, within the literature's ranges, and gives \
+what remains.\n\
 - **Semi-active rows.** The paper's semi-active dampers halve the comfort index on the poor \
 road. The project's reading notes (`../shared/docs/paper-notes.md`, \"A check on Table 2's \
 ratios\") found by an independent simulation of a typical quarter car that even an ideal \
@@ -416,8 +524,8 @@ and speed), the cause is the MR damper's force law, not a controller: its yield 
 force alpha(i) (`params/damper.yaml`) holds the piston, through the Bouc-Wen pre-yield \
 stiffness alpha(i) A, until the stroke has yielded, so on small strokes it acts as a stiff \
 spring and a friction, and a current low enough to shrink that also lowers the post-yield \
-damping c0(i) the body mode needs; the linear passive damper has no such compromise. Which part of the chain costs the fuzzy VSC its gain over a constant input \
-(the FD's cells, the MRD's on the good road) is not measured here.\n\
+damping c0(i) the body mode needs; the linear passive damper has no such compromise. Which part of the chain costs the gain is measured, one change at a \
+time, by the ladder above.\n\
 - **Drive power.** The MRD's figure is the coil driver's draw at the currents the \
 controller commanded. The FD's is the pump's output at the supply pressure, with the pump \
 flow chosen (`params/damper.yaml`) so that it is the paper's 500 W: that row checks the \

@@ -16,7 +16,8 @@ pub struct ScenarioArgs {
     /// Damper: passive, mrd or fd [default: from the parameter files].
     #[arg(long)]
     pub damper: Option<String>,
-    /// Controller: passive, vsc or fuzzy [default: fuzzy for mrd and fd, passive for the
+    /// Controller: passive, vsc or fuzzy, or a classic semi-active law (skyhook,
+    /// groundhook, add, skyhook_add) [default: fuzzy for mrd and fd, passive for the
     /// passive damper].
     #[arg(long)]
     pub controller: Option<String>,
@@ -79,7 +80,7 @@ impl ScenarioArgs {
         }
         let law = match &self.controller {
             Some(text) => Some(ControlLaw::parse(text).with_context(|| {
-                format!("--controller `{text}`: expected passive, vsc or fuzzy")
+                format!("--controller `{text}`: expected passive, vsc, fuzzy, skyhook, groundhook, add or skyhook_add")
             })?),
             None => match damper {
                 Some(DamperKind::Passive) => Some(ControlLaw::Passive),

@@ -74,6 +74,10 @@ pub struct Table2Args {
     /// params/: the car and road A fitted to the paper's passive rows).
     #[arg(long, value_enum, default_value_t = Car::Typical)]
     pub car: Car,
+    /// Also sweep the damper's force capacity on the poor road at 50 km/h (`capacity` in
+    /// the JSON; capacity.json, capacity.txt and capacity.svg with `--out`).
+    #[arg(long)]
+    pub capacity: bool,
 }
 
 /// What the optimiser minimises.
@@ -661,7 +665,7 @@ impl<'a> Search<'a> {
     /// Runs the search: golden section for one variable (on a coarse grid first when its
     /// range starts at zero, where the index need not be unimodal), a coarse grid then
     /// Nelder-Mead for two. Returns the optimum and its training index.
-    fn optimise(&mut self) -> Result<(Vec<f64>, f64)> {
+    pub(crate) fn optimise(&mut self) -> Result<(Vec<f64>, f64)> {
         let bounds = self.bounds();
         // The law's nominal point (the scenario as loaded) must run: a failure there is
         // the model's, not the optimiser's, and stops the table.
@@ -793,6 +797,18 @@ pub(crate) fn optimise_and_measure(
 /// the better of the two on the training seeds.
 fn run_cell(args: &Table2Args, system: System, speed: u32, road: Road) -> Result<(Cell, Scenario)> {
     let base = cell_sets(args.car, system, speed, road).scenario()?;
+    run_cell_on(args, system, speed, road, base)
+}
+
+/// [`run_cell`] on a base scenario of the caller's (a resized damper, say): the passive
+/// reference and the roads are the cell's own.
+pub(crate) fn run_cell_on(
+    args: &Table2Args,
+    system: System,
+    speed: u32,
+    road: Road,
+    base: Scenario,
+) -> Result<(Cell, Scenario)> {
     let name = format!("{system:?} {speed} km/h {road:?} road").to_lowercase();
     let training = Training::new(
         args.car,
@@ -927,6 +943,9 @@ pub struct Table2 {
     /// The ladder, with `--ladder`.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub ladder: Option<crate::ladder::Ladder>,
+    /// The capacity sweep, with `--capacity`.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub capacity: Option<crate::capacity::Sweep>,
 }
 
 /// One requirement and whether it holds.
@@ -943,6 +962,9 @@ pub struct Check {
 /// Where a worker leaves one cell's result.
 type CellSlot = std::sync::Mutex<Option<Result<(Cell, Scenario)>>>;
 
+/// Where a worker leaves one ladder row's result.
+type RowSlot = std::sync::Mutex<Option<Result<crate::ladder::Found>>>;
+
 /// Runs every cell (on `threads` threads) and returns the table with the optimised
 /// scenario of each cell.
 pub fn compute(args: &Table2Args) -> Result<(Table2, Vec<Scenario>)> {
@@ -951,12 +973,29 @@ pub fn compute(args: &Table2Args) -> Result<(Table2, Vec<Scenario>)> {
         .threads
         .unwrap_or_else(|| std::thread::available_parallelism().map_or(2, |n| n.get()))
         .max(1);
+    // The ladder's rows run on the same workers after the cells (the longest jobs first),
+    // so that no worker idles while another finishes a cell.
+    let work = if args.ladder {
+        Some(crate::ladder::Work::new(args)?)
+    } else {
+        None
+    };
+    let rows = work.as_ref().map_or(0, |w| w.len());
     let next = AtomicUsize::new(0);
     let results: Vec<CellSlot> = PAPER.iter().map(|_| std::sync::Mutex::new(None)).collect();
+    let row_results: Vec<RowSlot> = (0..rows).map(|_| std::sync::Mutex::new(None)).collect();
     let bar = crate::progress::Bar::new(
-        "Table 2: optimising each cell, then its held-out seeds",
-        PAPER.len() as u64,
-        "cells",
+        if args.ladder {
+            "Table 2 and its ladder: optimising each cell and row, then its held-out seeds"
+        } else {
+            "Table 2: optimising each cell, then its held-out seeds"
+        },
+        (PAPER.len() + rows) as u64,
+        if args.ladder {
+            "cells and rows"
+        } else {
+            "cells"
+        },
         args.json,
     );
     std::thread::scope(|scope| {
@@ -964,13 +1003,21 @@ pub fn compute(args: &Table2Args) -> Result<(Table2, Vec<Scenario>)> {
             scope.spawn(|| {
                 loop {
                     let i = next.fetch_add(1, Ordering::SeqCst);
-                    let Some(&(system, speed, road, _, _)) = PAPER.get(i) else {
+                    if let Some(&(system, speed, road, _, _)) = PAPER.get(i) {
+                        let r = run_cell(args, system, speed, road);
+                        bar.inc(1);
+                        if let Ok(mut slot) = results[i].lock() {
+                            *slot = Some(r);
+                        }
+                    } else if let (Some(w), Some(slot)) = (&work, row_results.get(i - PAPER.len()))
+                    {
+                        let r = w.run(args, i - PAPER.len());
+                        bar.inc(1);
+                        if let Ok(mut slot) = slot.lock() {
+                            *slot = Some(r);
+                        }
+                    } else {
                         break;
-                    };
-                    let r = run_cell(args, system, speed, road);
-                    bar.inc(1);
-                    if let Ok(mut slot) = results[i].lock() {
-                        *slot = Some(r);
                     }
                 }
             });
@@ -987,6 +1034,15 @@ pub fn compute(args: &Table2Args) -> Result<(Table2, Vec<Scenario>)> {
             .context("a cell was not computed")??;
         cells.push(cell);
         scenarios.push(sc);
+    }
+    let mut found = Vec::new();
+    for slot in row_results {
+        found.push(
+            slot.into_inner()
+                .ok()
+                .flatten()
+                .context("a ladder row was not computed")??,
+        );
     }
     let evaluations: u32 = cells.iter().map(|c| c.evaluations).sum();
     // Training runs, then per cell the held-out runs of each law searched and of the
@@ -1009,8 +1065,7 @@ pub fn compute(args: &Table2Args) -> Result<(Table2, Vec<Scenario>)> {
             * f64::from(args.settings.train_seeds)
             * args.settings.train_duration_s;
     let checks = checks(&cells);
-    Ok((
-        Table2 {
+    let mut table = Table2 {
             car: args.car,
             minimised: match args.index {
                 Index::Comfort => "comfort sigma(x1'') [m/s^2], the mean over the training seeds".into(),
@@ -1025,9 +1080,21 @@ pub fn compute(args: &Table2Args) -> Result<(Table2, Vec<Scenario>)> {
             simulated_s,
             cells,
             ladder: None,
-        },
-        scenarios,
-    ))
+            capacity: None,
+    };
+    if let Some(w) = &work {
+        table.ladder = Some(crate::ladder::assemble(
+            args,
+            &table,
+            w,
+            &found,
+            started.elapsed().as_secs_f64(),
+        )?);
+    }
+    if args.capacity {
+        table.capacity = Some(crate::capacity::compute(args, &table)?);
+    }
+    Ok((table, scenarios))
 }
 
 fn find(cells: &[Cell], system: System, speed: u32, road: Road) -> Option<&Cell> {
@@ -1290,6 +1357,9 @@ pub fn write(dir: &Path, t: &Table2, scenarios: &[Scenario]) -> Result<()> {
         std::fs::write(dir.join("ladder.json"), serde_json::to_string_pretty(l)?)?;
         std::fs::write(dir.join("ladder.txt"), crate::ladder::render(l))?;
     }
+    if let Some(c) = &t.capacity {
+        crate::capacity::write(dir, c)?;
+    }
     for (c, sc) in t.cells.iter().zip(scenarios) {
         let name = format!(
             "{}-{}kmh-{}.yaml",
@@ -1366,10 +1436,7 @@ fn plots(dir: &Path, cells: &[Cell]) -> Result<()> {
 
 /// `table2`.
 pub fn run(args: &Table2Args) -> Result<()> {
-    let (mut t, scenarios) = compute(args)?;
-    if args.ladder {
-        t.ladder = Some(crate::ladder::compute(args, &t)?);
-    }
+    let (t, scenarios) = compute(args)?;
     if let Some(dir) = &args.out {
         write(dir, &t, &scenarios)?;
     }
@@ -1379,6 +1446,9 @@ pub fn run(args: &Table2Args) -> Result<()> {
         print!("{}", render(&t));
         if let Some(l) = &t.ladder {
             print!("\n{}", crate::ladder::render(l));
+        }
+        if let Some(c) = &t.capacity {
+            print!("\n{}", crate::capacity::render(c));
         }
     }
     Ok(())
@@ -1406,6 +1476,7 @@ mod tests {
             index: Index::Combined,
             ladder: false,
             car: Car::Typical,
+            capacity: false,
         };
         let (t, scenarios) = compute(&args).expect("the short table runs");
         assert_eq!(t.cells.len(), PAPER.len());

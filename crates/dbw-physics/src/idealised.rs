@@ -194,6 +194,17 @@ pub fn run_idealised_on_road(
     samples: Arc<[RoadSample]>,
     stage: Idealisation,
 ) -> Result<RunSummary, SimError> {
+    run_idealised_with(scenario, samples, stage, |_, _, _| {})
+}
+
+/// [`run_idealised_on_road`], handing every step's car state, command and actuator
+/// record to `observer`.
+pub fn run_idealised_with(
+    scenario: &Scenario,
+    samples: Arc<[RoadSample]>,
+    stage: Idealisation,
+    mut observer: impl FnMut(&CarState, &DamperCommand, &DamperOutput),
+) -> Result<RunSummary, SimError> {
     scenario.check()?;
     if matches!(
         scenario.controller.law,
@@ -227,6 +238,7 @@ pub fn run_idealised_on_road(
         check_step_finite(&state, Some(out.force_n))?;
         plant.advance(road, &out, h);
         acc.add(&state, &out);
+        observer(&state, &command, &out);
     }
     Ok(RunSummary {
         indices: acc.indices(),
