@@ -11,7 +11,7 @@ use dbw_ident::car_calibration::{Bounds, Calibration, PassiveTarget, calibrate};
 use dbw_physics::params::RoadKind;
 
 use crate::scenario_args::ScenarioArgs;
-use crate::table2::{PAPER, Road, System};
+use dbw_table2::{PAPER, Road, System};
 
 /// Flags of `calibrate-car`.
 #[derive(Debug, Clone, Args)]

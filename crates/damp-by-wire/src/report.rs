@@ -17,7 +17,8 @@ use dbw_physics::signals::{CommandKind, DamperCommand};
 
 use crate::plot::{Series, line_plot, line_plot_log_x};
 use crate::scenario_args::ScenarioArgs;
-use crate::table2::{self, Road, System, Table2Args, Table2Settings};
+use crate::table2::{self, Table2Settings};
+use dbw_table2::{Car, Config, Index, Road, System};
 
 /// Flags of `report`.
 #[derive(Debug, Clone, Args)]
@@ -51,7 +52,7 @@ fn damper_params(kind: DamperKind, extra: &[&str]) -> Result<DamperParams> {
 
 /// The paper's roads in ISO 8608 classes, and every cell's ISO 2631-1 comfort beside σ(ẍ1).
 fn iso_measures(
-    table: &table2::Table2,
+    table: &dbw_table2::Table2,
     scenarios: &[dbw_physics::runner::Scenario],
     text: &mut String,
 ) -> Result<()> {
@@ -316,17 +317,15 @@ fn drives(out: &std::path::Path, text: &mut String) -> Result<()> {
 pub fn run(args: &ReportArgs) -> Result<()> {
     let out = &args.out;
     std::fs::create_dir_all(out).with_context(|| format!("cannot create {}", out.display()))?;
-    let table_args = Table2Args {
-        settings: args.table.clone(),
-        out: Some(out.clone()),
-        json: false,
+    let config = Config {
+        settings: args.table.settings(),
         threads: None,
-        index: table2::Index::Combined,
+        index: Index::Combined,
         ladder: true,
-        car: table2::Car::Typical,
+        car: Car::Typical,
         capacity: true,
     };
-    let (table, scenarios) = table2::compute(&table_args)?;
+    let (table, scenarios) = table2::compute(&config, false)?;
     table2::write(out, &table, &scenarios)?;
     let mut text = String::new();
     writeln!(
@@ -337,7 +336,7 @@ pub fn run(args: &ReportArgs) -> Result<()> {
          ## Table 2\n\n```\n{}```\n\nAlso [table2.csv](table2.csv), [table2.json](table2.json), \
          [comfort against the paper](table2-comfort.svg), [road holding against the paper](table2-road-holding.svg), \
          and the optimised parameters of every cell (`*-kmh-*.yaml`, read after `params/`).\n",
-        table2::render(&table)
+        dbw_table2::render(&table)
     )?;
     writeln!(
         text,
@@ -379,7 +378,7 @@ pub fn run(args: &ReportArgs) -> Result<()> {
              cell optimised at each s as Table 2's are, and the crisp VSC of eq 10 on the same \
              damper. Also [capacity.json](capacity.json) and the plot \
              [capacity.svg](capacity.svg).\n\n```\n{}```\n",
-            crate::capacity::render(sweep)
+            dbw_table2::capacity::render(sweep)
         )?;
     }
     calibrated_car_section(args, out, &mut text)?;
@@ -387,7 +386,7 @@ pub fn run(args: &ReportArgs) -> Result<()> {
     characteristics(out, &mut text)?;
     drives(out, &mut text)?;
     writeln!(text, "{}", FINDINGS)?;
-    let held: Vec<&table2::Check> = table.checks.iter().filter(|c| c.holds).collect();
+    let held: Vec<&dbw_table2::Check> = table.checks.iter().filter(|c| c.holds).collect();
     writeln!(
         text,
         "Checks that hold ({} of {}):\n",
@@ -398,13 +397,13 @@ pub fn run(args: &ReportArgs) -> Result<()> {
         writeln!(text, "- {}: {}", c.requirement, c.measured)?;
     }
     std::fs::write(out.join("README.md"), &text)?;
-    print!("{}", table2::render(&table));
+    print!("{}", dbw_table2::render(&table));
     println!("wrote the report to {}", out.join("README.md").display());
     Ok(())
 }
 
 /// The ladder: the table of rungs and, per cell and damper, the rung that loses most.
-fn ladder_section(l: &crate::ladder::Ladder, text: &mut String) -> Result<()> {
+fn ladder_section(l: &dbw_table2::ladder::Ladder, text: &mut String) -> Result<()> {
     writeln!(
         text,
         "## Where the semi-active gain is lost: the ladder\n\n\
@@ -415,7 +414,7 @@ fn ladder_section(l: &crate::ladder::Ladder, text: &mut String) -> Result<()> {
          (`controller.law`: `skyhook`, `groundhook`, `add`, `skyhook_add`). Each ratio is given \
          against the table's passive cell and against a passive damper optimised for comfort \
          alone. Also [ladder.json](ladder.json) (`table2 --ladder --json`).\n\n```\n{}```\n",
-        crate::ladder::render(l)
+        dbw_table2::ladder::render(l)
     )?;
     writeln!(
         text,
@@ -462,17 +461,15 @@ fn calibrated_car_section(
     let calibration = crate::calibrate_car::compute()?;
     let dir = out.join("calibrated");
     crate::calibrate_car::write(&dir, &calibration)?;
-    let table_args = Table2Args {
-        settings: args.table.clone(),
-        out: Some(dir.clone()),
-        json: false,
+    let config = Config {
+        settings: args.table.settings(),
         threads: None,
-        index: table2::Index::Combined,
+        index: Index::Combined,
         ladder: false,
-        car: table2::Car::Calibrated,
+        car: Car::Calibrated,
         capacity: false,
     };
-    let (table, scenarios) = table2::compute(&table_args)?;
+    let (table, scenarios) = table2::compute(&config, false)?;
     table2::write(&dir, &table, &scenarios)?;
     writeln!(
         text,
@@ -487,7 +484,7 @@ fn calibrated_car_section(
          time on the held-out seeds: the semi-active rows are a prediction, nothing in them \
          was fitted. Files in [calibrated/](calibrated/).\n\n```\n{}```\n\n```\n{}```\n",
         crate::calibrate_car::render(&calibration),
-        table2::render(&table)
+        dbw_table2::render(&table)
     )?;
     Ok(())
 }

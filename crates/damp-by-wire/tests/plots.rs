@@ -547,6 +547,49 @@ fn check_frequency(svg: &Svg) {
     );
 }
 
+/// The capacity sweep: its six series (two laws on two dampers, the paper's two ratios)
+/// each drawn inside the plot in its own colour, the legend off the data, the capacity
+/// factor on the x axis.
+fn check_capacity(svg: &Svg) {
+    let legend = [
+        "MRD, Table 2's law",
+        "FD, Table 2's law",
+        "MRD, crisp VSC",
+        "FD, crisp VSC",
+        "paper, MRD",
+        "paper, FD",
+    ];
+    let layout = check_common(svg, &legend);
+    let colours: Vec<String> = legend
+        .iter()
+        .map(|l| svg.swatch_colour(l, &layout.legend))
+        .collect();
+    for (l, c) in legend.iter().zip(&colours) {
+        let drawn = svg
+            .polys
+            .iter()
+            .filter(|p| &p.stroke == c && layout.plot.contains(p.points[0], 0.0))
+            .count();
+        assert!(drawn > 0, "{}: {l} is not drawn", svg.file);
+    }
+    let mut distinct = colours.clone();
+    distinct.sort();
+    distinct.dedup();
+    assert_eq!(
+        distinct.len(),
+        legend.len(),
+        "{}: colours {colours:?}",
+        svg.file
+    );
+    assert_eq!(
+        svg.text("capacity factor s of the damper's controllable force [-]")
+            .len(),
+        1,
+        "{}",
+        svg.file
+    );
+}
+
 #[test]
 fn report_plots_frequency_responses_on_a_log_axis_in_hz_and_keeps_legends_off_the_data() {
     let tmp = TempDir::new("report");
@@ -595,7 +638,9 @@ fn report_plots_frequency_responses_on_a_log_axis_in_hz_and_keeps_legends_off_th
         .filter(|p| p.extension().is_some_and(|x| x == "svg"))
         .collect();
     svgs.sort();
+    check_capacity(&read_svg(&out.join("capacity.svg")));
     let checked = [
+        "capacity.svg",
         "drive-frequency-gain.svg",
         "drive-frequency-phase.svg",
         "table2-comfort.svg",

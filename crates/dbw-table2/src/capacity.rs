@@ -15,15 +15,18 @@
 //! about 1 kN at 0.6 A on the 1.5 Hz identification test), and what the crisp VSC asks for
 //! on this car (percentiles of |F| on the ideal force actuator at the ladder's optimum).
 
-use anyhow::{Context, Result};
+use crate::{OrMissing, Table2Error};
+
+type Result<T, E = Table2Error> = std::result::Result<T, E>;
 use dbw_physics::characteristics::bingham_dissipative_force_n;
 use dbw_physics::idealised::{Idealisation, run_idealised_with};
 use dbw_physics::params::ControlLaw;
+use dbw_physics::progress::Progress;
 use dbw_physics::runner::{Scenario, road_samples};
 use serde::Serialize;
 
-use crate::table2::{
-    Cell, CellLaw, PAPER, Road, Search, System, Table2, Table2Args, Training, Variable, cell_sets,
+use crate::table::{
+    Cell, CellLaw, Config, PAPER, Road, Search, System, Table2, Training, Variable, cell_scenario,
     optimise_and_measure, run_cell_on,
 };
 
@@ -116,7 +119,7 @@ fn ratio_of(table: &Table2, c: &Cell) -> Result<(f64, f64)> {
         .cells
         .iter()
         .find(|p| p.system == System::Passive && p.speed_kmh == c.speed_kmh && p.road == c.road)
-        .context("the passive cell of the swept speed and road")?;
+        .or_missing("the passive cell of the swept speed and road")?;
     Ok((
         c.comfort_ms2 / p.comfort_ms2,
         c.road_holding_mm / p.road_holding_mm,
@@ -124,8 +127,8 @@ fn ratio_of(table: &Table2, c: &Cell) -> Result<(f64, f64)> {
 }
 
 /// One point: the cell at capacity s, and the crisp VSC on the same damper.
-fn point(args: &Table2Args, table: &Table2, system: System, s: f64) -> Result<Point> {
-    let mut base = cell_sets(args.car, system, SPEED_KMH, ROAD).scenario()?;
+fn point(args: &Config, table: &Table2, system: System, s: f64) -> Result<Point> {
+    let mut base = cell_scenario(args.car, system, SPEED_KMH, ROAD)?;
     scale_damper(&mut base, s);
     let (cell, _) = run_cell_on(args, system, SPEED_KMH, ROAD, base.clone())?;
     let (comfort_ratio, road_holding_ratio) = ratio_of(table, &cell)?;
@@ -161,7 +164,7 @@ fn point(args: &Table2Args, table: &Table2, system: System, s: f64) -> Result<Po
         .cells
         .iter()
         .find(|p| p.system == System::Passive && p.speed_kmh == SPEED_KMH && p.road == ROAD)
-        .context("the passive cell")?;
+        .or_missing("the passive cell")?;
     let v = 0.3;
     let max_force = match system {
         System::Mrd => {
@@ -186,8 +189,8 @@ fn point(args: &Table2Args, table: &Table2, system: System, s: f64) -> Result<Po
 }
 
 /// What the crisp VSC asks for at its optimum on the ideal force actuator.
-fn vsc_demand(args: &Table2Args) -> Result<Demand> {
-    let base = cell_sets(args.car, System::Mrd, SPEED_KMH, ROAD).scenario()?;
+fn vsc_demand(args: &Config) -> Result<Demand> {
+    let base = cell_scenario(args.car, System::Mrd, SPEED_KMH, ROAD)?;
     let training = Training::new(
         args.car,
         &base,
@@ -205,12 +208,10 @@ fn vsc_demand(args: &Table2Args) -> Result<Demand> {
         vec![Variable::VscGain],
         args.index,
     )
-    .with_runner(crate::table2::Runner::Idealised(
-        Idealisation::ForceActuator,
-    ))
+    .with_runner(crate::table::Runner::Idealised(Idealisation::ForceActuator))
     .with_golden_iterations(12);
     let (u, _) = search.optimise()?;
-    let gain = u.first().copied().context("one variable")?.exp();
+    let gain = u.first().copied().or_missing("one variable")?.exp();
     let mut sc = vsc;
     sc.controller.vsc.gain_delta = gain;
     sc.road.seed = 101;
@@ -240,7 +241,7 @@ fn vsc_demand(args: &Table2Args) -> Result<Demand> {
 
 /// Runs the sweep (on `threads` workers), given the table of the same settings (its
 /// passive cell is the baseline).
-pub fn compute(args: &Table2Args, table: &Table2) -> Result<Sweep> {
+pub fn compute(args: &Config, table: &Table2, progress: &dyn Progress) -> Result<Sweep> {
     let jobs: Vec<(System, f64)> = [System::Mrd, System::Fd]
         .iter()
         .flat_map(|s| SCALES.iter().map(move |k| (*s, *k)))
@@ -253,11 +254,10 @@ pub fn compute(args: &Table2Args, table: &Table2) -> Result<Sweep> {
     type Slot = std::sync::Mutex<Option<Result<Point>>>;
     let slots: Vec<Slot> = jobs.iter().map(|_| std::sync::Mutex::new(None)).collect();
     let demand_slot: std::sync::Mutex<Option<Result<Demand>>> = std::sync::Mutex::new(None);
-    let bar = crate::progress::Bar::new(
+    let bar = progress;
+    bar.stage(
         "capacity sweep: optimising each damper size",
         jobs.len() as u64 + 1,
-        "points",
-        args.json,
     );
     std::thread::scope(|scope| {
         for _ in 0..threads {
@@ -266,13 +266,13 @@ pub fn compute(args: &Table2Args, table: &Table2) -> Result<Sweep> {
                     let i = next.fetch_add(1, std::sync::atomic::Ordering::SeqCst);
                     if let Some(&(system, s)) = jobs.get(i) {
                         let r = point(args, table, system, s);
-                        bar.inc(1);
+                        bar.advance(1);
                         if let Ok(mut slot) = slots[i].lock() {
                             *slot = Some(r);
                         }
                     } else if i == jobs.len() {
                         let r = vsc_demand(args);
-                        bar.inc(1);
+                        bar.advance(1);
                         if let Ok(mut slot) = demand_slot.lock() {
                             *slot = Some(r);
                         }
@@ -283,32 +283,31 @@ pub fn compute(args: &Table2Args, table: &Table2) -> Result<Sweep> {
             });
         }
     });
-    bar.finish();
     let mut points = Vec::new();
     for slot in slots {
         points.push(
             slot.into_inner()
                 .ok()
                 .flatten()
-                .context("a point of the sweep was not computed")??,
+                .or_missing("a point of the sweep was not computed")??,
         );
     }
     let vsc_demand = demand_slot
         .into_inner()
         .ok()
         .flatten()
-        .context("the VSC's demand was not computed")??;
+        .or_missing("the VSC's demand was not computed")??;
     let paper = |system: System| -> Result<f64> {
         let of = |s: System| {
             PAPER
                 .iter()
                 .find(|p| p.0 == s && p.1 == SPEED_KMH && p.2 == ROAD)
                 .map(|p| p.3)
-                .context("a paper cell")
+                .or_missing("a paper cell")
         };
         Ok(of(system)? / of(System::Passive)?)
     };
-    let base = cell_sets(args.car, System::Mrd, SPEED_KMH, ROAD).scenario()?;
+    let base = cell_scenario(args.car, System::Mrd, SPEED_KMH, ROAD)?;
     let v_amp = std::f64::consts::TAU * BENCH_FREQUENCY_HZ * BENCH_STROKE_M;
     let ours = bingham_dissipative_force_n(&base.damper.mrd, 0.6, v_amp);
     let off = bingham_dissipative_force_n(&base.damper.mrd, 0.0, v_amp);
@@ -366,78 +365,13 @@ pub fn render(s: &Sweep) -> String {
     out
 }
 
-/// capacity.json, capacity.txt and capacity.svg (the comfort ratio against s, log axis).
-pub fn write(dir: &std::path::Path, s: &Sweep) -> Result<()> {
-    std::fs::create_dir_all(dir).with_context(|| format!("cannot create {}", dir.display()))?;
-    std::fs::write(
-        dir.join("capacity.json"),
-        serde_json::to_string_pretty(s)? + "\n",
-    )?;
-    std::fs::write(dir.join("capacity.txt"), render(s))?;
-    let series = |system: System, crisp: bool| -> Vec<(f64, f64)> {
-        s.points
-            .iter()
-            .filter(|p| p.damper == system)
-            .map(|p| {
-                (
-                    p.scale,
-                    if crisp {
-                        p.crisp_vsc_comfort_ratio
-                    } else {
-                        p.comfort_ratio
-                    },
-                )
-            })
-            .collect()
-    };
-    let flat = |y: f64| vec![(SCALES[0], y), (SCALES[SCALES.len() - 1], y)];
-    crate::plot::line_plot_log_x(
-        &dir.join("capacity.svg"),
-        &format!(
-            "Comfort ratio against damper capacity, {} km/h, {} road",
-            s.speed_kmh,
-            s.road.name()
-        ),
-        "capacity factor s of the damper's controllable force [-]",
-        "sigma(x1'') / passive [-]",
-        &[
-            crate::plot::Series {
-                label: "MRD, Table 2's law",
-                points: series(System::Mrd, false),
-            },
-            crate::plot::Series {
-                label: "FD, Table 2's law",
-                points: series(System::Fd, false),
-            },
-            crate::plot::Series {
-                label: "MRD, crisp VSC",
-                points: series(System::Mrd, true),
-            },
-            crate::plot::Series {
-                label: "FD, crisp VSC",
-                points: series(System::Fd, true),
-            },
-            crate::plot::Series {
-                label: "paper, MRD",
-                points: flat(s.paper_comfort_ratio.0),
-            },
-            crate::plot::Series {
-                label: "paper, FD",
-                points: flat(s.paper_comfort_ratio.1),
-            },
-        ],
-    )?;
-    Ok(())
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;
 
     #[test]
     fn scaling_the_capacity_scales_the_force_and_keeps_the_controller_calibrated() {
-        let mut sc = cell_sets(crate::table2::Car::Typical, System::Mrd, 50, Road::Poor)
-            .scenario()
+        let mut sc = cell_scenario(crate::table::Car::Typical, System::Mrd, 50, Road::Poor)
             .expect("params/");
         let range = |sc: &Scenario| {
             bingham_dissipative_force_n(&sc.damper.mrd, 1.0, 0.2)

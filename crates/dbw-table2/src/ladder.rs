@@ -20,13 +20,15 @@
 //! passive cell (optimised for the table's index) and a passive damper optimised for
 //! comfort alone.
 
-use anyhow::{Context, Result};
+use crate::{OrMissing, Table2Error};
+
+type Result<T, E = Table2Error> = std::result::Result<T, E>;
 use dbw_physics::idealised::Idealisation;
 use dbw_physics::params::{ControlLaw, DamperKind};
 use serde::Serialize;
 
-use crate::table2::{
-    Index, PAPER, Road, Runner, Search, System, Table2, Table2Args, Training, Variable, cell_sets,
+use crate::table::{
+    Config, Index, PAPER, Road, Runner, Search, System, Table2, Training, Variable, cell_scenario,
     optimise_and_measure,
 };
 
@@ -306,13 +308,13 @@ struct Place {
     held_out: Training,
 }
 
-fn run_job(args: &Table2Args, job: &Job, place: &Place) -> Result<Found> {
+fn run_job(args: &Config, job: &Job, place: &Place) -> Result<Found> {
     let system = match job.damper {
         DamperKind::Passive => System::Passive,
         DamperKind::Mrd => System::Mrd,
         DamperKind::Fd => System::Fd,
     };
-    let mut base = cell_sets(args.car, system, place.speed, place.road).scenario()?;
+    let mut base = cell_scenario(args.car, system, place.speed, place.road)?;
     let (keys, index) = match job.law {
         None => (vec![Variable::PassiveDamping], Index::Comfort),
         Some(law) => {
@@ -355,7 +357,7 @@ pub(crate) struct Work {
 impl Work {
     /// The roads of every speed and road of Table 2 (those of the table's cells) and the
     /// rows to optimise on them.
-    pub(crate) fn new(args: &Table2Args) -> Result<Work> {
+    pub(crate) fn new(args: &Config) -> Result<Work> {
         let passive: Vec<(u32, Road)> = PAPER
             .iter()
             .filter(|p| p.0 == System::Passive)
@@ -363,7 +365,7 @@ impl Work {
             .collect();
         let mut places = Vec::new();
         for &(speed, road) in &passive {
-            let base = cell_sets(args.car, System::Passive, speed, road).scenario()?;
+            let base = cell_scenario(args.car, System::Passive, speed, road)?;
             places.push(Place {
                 speed,
                 road,
@@ -395,8 +397,8 @@ impl Work {
     }
 
     /// Optimises and measures row `i`.
-    pub(crate) fn run(&self, args: &Table2Args, i: usize) -> Result<Found> {
-        let job = self.jobs.get(i).context("no such ladder row")?;
+    pub(crate) fn run(&self, args: &Config, i: usize) -> Result<Found> {
+        let job = self.jobs.get(i).or_missing("no such ladder row")?;
         run_job(args, job, &self.places[job.cell])
     }
 }
@@ -404,7 +406,7 @@ impl Work {
 /// The ladder from its rows (`found[i]` of `work`'s row i), Table 2's passive cells (the
 /// baseline of its index) and its fuzzy optima (rung 6).
 pub(crate) fn assemble(
-    args: &Table2Args,
+    args: &Config,
     table: &Table2,
     work: &Work,
     found: &[Found],
@@ -418,7 +420,10 @@ pub(crate) fn assemble(
                 .cells
                 .iter()
                 .find(|c| c.system == system && c.speed_kmh == place.speed && c.road == place.road)
-                .with_context(|| format!("Table 2 has no {system:?} cell at {} km/h", place.speed))
+                .or_missing(format!(
+                    "Table 2 has no {system:?} cell at {} km/h",
+                    place.speed
+                ))
         };
         let p = table_cell(System::Passive)?;
         let by_index = Baseline {
@@ -430,7 +435,7 @@ pub(crate) fn assemble(
         let ji = jobs
             .iter()
             .position(|j| j.cell == ci && j.law.is_none())
-            .context("the comfort baseline's job")?;
+            .or_missing("the comfort baseline's job")?;
         let fc = &found[ji];
         let by_comfort = Baseline {
             optimised_for: "comfort alone".into(),
@@ -499,7 +504,7 @@ pub(crate) fn assemble(
             let fuzzy = cell
                 .fuzzy_vsc
                 .as_ref()
-                .with_context(|| format!("Table 2's {system:?} cell has no fuzzy optimum"))?;
+                .or_missing(format!("Table 2's {system:?} cell has no fuzzy optimum"))?;
             let (comfort_ratio, road_holding_ratio) =
                 ratios(fuzzy.comfort_ms2, fuzzy.road_holding_mm);
             rungs.push(Row {
@@ -558,8 +563,7 @@ pub(crate) fn assemble(
             dampers,
         });
     }
-    let mix_crossover_hz = cell_sets(args.car, System::Mrd, 50, Road::Poor)
-        .scenario()?
+    let mix_crossover_hz = cell_scenario(args.car, System::Mrd, 50, Road::Poor)?
         .controller
         .classic
         .mix_crossover_hz;
@@ -600,7 +604,7 @@ fn paper_comfort_ratio(system: System, speed: u32, road: Road) -> Result<f64> {
             .iter()
             .find(|p| p.0 == s && p.1 == speed && p.2 == road)
             .map(|p| p.3)
-            .with_context(|| format!("the paper's {s:?} cell at {speed} km/h"))
+            .or_missing(format!("the paper's {s:?} cell at {speed} km/h"))
     };
     Ok(of(system)? / of(System::Passive)?)
 }
@@ -692,30 +696,26 @@ pub fn render(l: &Ladder) -> String {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::table2::Table2Settings;
+    use crate::table::Settings;
 
-    fn short() -> Table2Args {
-        Table2Args {
-            settings: Table2Settings {
+    fn short() -> Config {
+        Config {
+            settings: Settings {
                 seeds: 1,
                 train_seeds: 1,
                 train_duration_s: 4.0,
                 duration_s: 4.0,
             },
-            out: None,
-            json: true,
-            threads: None,
-            index: Index::Combined,
             ladder: true,
-            car: crate::table2::Car::Typical,
-            capacity: false,
+            ..Config::default()
         }
     }
 
     #[test]
     fn the_ladder_has_every_rung_and_reference_for_both_dampers_in_every_cell() {
         let args = short();
-        let (table, _) = crate::table2::compute(&args).expect("the short table runs");
+        let (table, _) = crate::table::compute(&args, &dbw_physics::progress::Quiet)
+            .expect("the short table runs");
         let l = table.ladder.as_ref().expect("the ladder was asked for");
         assert_eq!(l.cells.len(), 4);
         for c in &l.cells {
