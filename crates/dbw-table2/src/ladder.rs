@@ -97,7 +97,7 @@ pub struct Row {
     /// What the row changes from the row above (rungs), or which law it is (references).
     pub change: String,
     /// The control law, as `controller.law` spells it.
-    pub law: String,
+    pub law: ControlLaw,
     /// The actuator: `force_actuator`, `semi_active`, `force_limited`,
     /// `static_law_with_drive`, or `damper` (the damper block).
     pub actuator: String,
@@ -471,7 +471,7 @@ pub(crate) fn assemble(
                         }
                     ),
                 },
-                law: law.as_str().into(),
+                law,
                 actuator: job.actuator.name().into(),
                 damper: if job.actuator.shared() {
                     "any".into()
@@ -510,7 +510,7 @@ pub(crate) fn assemble(
             rungs.push(Row {
                 rung: Some(6),
                 change: change(6).into(),
-                law: ControlLaw::Fuzzy.as_str().into(),
+                law: ControlLaw::Fuzzy,
                 actuator: Actuator::Damper.name().into(),
                 damper: kind.as_str().into(),
                 parameters: fuzzy.parameters.clone(),
@@ -593,10 +593,6 @@ fn law_title(law: ControlLaw) -> &'static str {
     }
 }
 
-fn law_title_of(name: &str) -> &'static str {
-    ControlLaw::parse(name).map_or("?", law_title)
-}
-
 /// The paper's semi-active/passive comfort ratio of a cell.
 fn paper_comfort_ratio(system: System, speed: u32, road: Road) -> Result<f64> {
     let of = |s: System| {
@@ -664,7 +660,7 @@ pub fn render(l: &Ladder) -> String {
                 if a.damper == "any" {
                     a.change.clone()
                 } else {
-                    format!("{} on the damper (MRD | FD)", law_title_of(&a.law))
+                    format!("{} on the damper (MRD | FD)", law_title(a.law))
                 },
                 cols(a),
                 cols(b)
