@@ -17,7 +17,7 @@
 //! from several starts; the time-domain check on held-out seeds is Table 2's own
 //! (`damp-by-wire table2 --car calibrated`).
 
-use dbw_physics::linear::passive_variances;
+use dbw_physics::linear::{SpectralGrid, passive_variances_on};
 use dbw_physics::params::{RoadAParams, RoadKind, RoadParams, VehicleParams};
 use dbw_physics::road::{road_a_design_variance, road_a_psd, road_b_psd, speed_m_s};
 use serde::Serialize;
@@ -94,30 +94,30 @@ impl Default for Bounds {
     }
 }
 
-/// The spectral indices of the passive car with damping c on `road`: (σ(ẍ1) [m/s²],
-/// σ(x2 − z0) [mm]). Road A is integrated over its harmonics' band, road B over
-/// 10⁻³-500 Hz.
-pub fn spectral_passive_indices(vehicle: &VehicleParams, road: &RoadParams, c: f64) -> (f64, f64) {
+/// The quadrature grid of a road's PSD: road A over its harmonics' band, road B over
+/// 10⁻³-500 Hz, 1500 log-spaced nodes (within 0.1 % of 200 000, a test holds).
+pub fn road_grid(road: &RoadParams) -> SpectralGrid {
     const POINTS: usize = 1500;
     let v = speed_m_s(road.speed_kmh);
-    let (acc, tyre, _) = match road.profile {
-        RoadKind::A => passive_variances(
-            vehicle,
-            c,
+    match road.profile {
+        RoadKind::A => SpectralGrid::new(
             |f| road_a_psd(&road.road_a, v, f),
             v * road.road_a.min_wavenumber_cycles_per_m,
             v * road.road_a.max_wavenumber_cycles_per_m,
             POINTS,
         ),
-        _ => passive_variances(
-            vehicle,
-            c,
-            |f| road_b_psd(&road.road_b, v, f),
-            1e-3,
-            500.0,
-            POINTS,
-        ),
-    };
+        _ => SpectralGrid::new(|f| road_b_psd(&road.road_b, v, f), 1e-3, 500.0, POINTS),
+    }
+}
+
+/// The spectral indices of the passive car with damping c on the road of `grid`:
+/// (σ(ẍ1) [m/s²], σ(x2 − z0) [mm]).
+pub fn spectral_passive_indices(
+    vehicle: &VehicleParams,
+    grid: &SpectralGrid,
+    c: f64,
+) -> (f64, f64) {
+    let (acc, tyre, _) = passive_variances_on(vehicle, c, grid);
     (acc.sqrt(), 1e3 * tyre.sqrt())
 }
 
@@ -129,9 +129,10 @@ pub fn optimal_passive(
     reference_damping_n_s_per_m: f64,
     index: PassiveIndex,
 ) -> (f64, f64, f64) {
-    let (c0, h0) = spectral_passive_indices(vehicle, road, reference_damping_n_s_per_m);
+    let grid = road_grid(road);
+    let (c0, h0) = spectral_passive_indices(vehicle, &grid, reference_damping_n_s_per_m);
     let cost = |u: f64| {
-        let (c, h) = spectral_passive_indices(vehicle, road, u.exp());
+        let (c, h) = spectral_passive_indices(vehicle, &grid, u.exp());
         match index {
             PassiveIndex::Combined => c / c0 + h / h0,
             PassiveIndex::Comfort => c,
@@ -139,7 +140,7 @@ pub fn optimal_passive(
     };
     let (u, _) = golden_section(cost, 300f64.ln(), 8000f64.ln(), 24);
     let c = u.exp();
-    let (comfort, holding) = spectral_passive_indices(vehicle, road, c);
+    let (comfort, holding) = spectral_passive_indices(vehicle, &grid, c);
     (c, comfort, holding)
 }
 
@@ -413,7 +414,7 @@ mod tests {
         for profile in [RoadKind::A, RoadKind::B] {
             let mut road = sc.road.clone();
             road.profile = profile;
-            let (c, h) = spectral_passive_indices(&sc.vehicle, &road, 1500.0);
+            let (c, h) = spectral_passive_indices(&sc.vehicle, &road_grid(&road), 1500.0);
             let v = speed_m_s(road.speed_kmh);
             let (lo, hi) = match profile {
                 RoadKind::A => (
@@ -426,7 +427,8 @@ mod tests {
                 RoadKind::A => road_a_psd(&road.road_a, v, f),
                 _ => road_b_psd(&road.road_b, v, f),
             };
-            let (acc, tyre, _) = passive_variances(&sc.vehicle, 1500.0, psd, lo, hi, 200_000);
+            let (acc, tyre, _) =
+                dbw_physics::linear::passive_variances(&sc.vehicle, 1500.0, psd, lo, hi, 200_000);
             assert!(
                 (c / acc.sqrt() - 1.0).abs() < 1e-3,
                 "{profile:?}: {c} against {}",

@@ -55,14 +55,39 @@ pub fn passive_variances(
     f_hi: f64,
     points: usize,
 ) -> (f64, f64, f64) {
+    passive_variances_on(p, c, &SpectralGrid::new(psd, f_lo, f_hi, points))
+}
+
+/// The nodes of [`passive_variances`]' quadrature with the road's PSD at each, made once
+/// for the many dampers an optimiser tries on one road.
+#[derive(Debug, Clone, PartialEq)]
+pub struct SpectralGrid {
+    /// (f [Hz], G(f) [m²/Hz]) on a logarithmic grid.
+    nodes: Vec<(f64, f64)>,
+}
+
+impl SpectralGrid {
+    /// `points` nodes from `f_lo` to `f_hi` [Hz], logarithmically spaced, with `psd` at
+    /// each.
+    pub fn new(psd: impl Fn(f64) -> f64, f_lo: f64, f_hi: f64, points: usize) -> Self {
+        let ratio = (f_hi / f_lo).ln() / (points - 1) as f64;
+        let nodes = (0..points)
+            .map(|i| {
+                let f = f_lo * (ratio * i as f64).exp();
+                (f, psd(f))
+            })
+            .collect();
+        SpectralGrid { nodes }
+    }
+}
+
+/// [`passive_variances`] on a grid made earlier.
+pub fn passive_variances_on(p: &VehicleParams, c: f64, grid: &SpectralGrid) -> (f64, f64, f64) {
     let (mut acc, mut tyre, mut travel) = (0.0, 0.0, 0.0);
-    let ratio = (f_hi / f_lo).ln() / (points - 1) as f64;
     let mut prev: Option<(f64, [f64; 3])> = None;
-    for i in 0..points {
-        let f = f_lo * (ratio * i as f64).exp();
+    for &(f, g) in &grid.nodes {
         let (x1, x2) = passive_response(p, c, f);
         let w = std::f64::consts::TAU * f;
-        let g = psd(f);
         let vals = [
             w.powi(4) * x1.norm_sqr() * g,
             (x2 - 1.0).norm_sqr() * g,
