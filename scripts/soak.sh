@@ -1,8 +1,8 @@
 #!/usr/bin/env bash
 # The soak (a benchmark, not a test): one long graph run with the recorder, checked for
 # what a long run breaks.
-#   - every message is in the bag: in lockstep each of the five recorded topics holds one
-#     message per step (the clock, road, car state, command and damper state);
+#   - every message is in the bag: each recorded topic holds one message per step (the
+#     clock, road, car state, command and damper state; in real time there is no /clock);
 #   - the resident memory of every node (and the recorder) sampled every --sample-s
 #     seconds from /proc/PID/status: flat after the warm-up (the first --warmup-s
 #     seconds), judged as the growth from the end of the warm-up to the last tenth of the
@@ -68,7 +68,10 @@ indices = json.load(open(f"{out}/indices.json")) if rc == 0 else {}
 info = json.load(open(f"{out}/bag-info.json"))
 counts = {t["name"]: t["count"] for t in info["topics"]}
 steps = indices.get("steps", 0)
-complete = mode == "lockstep" and steps > 0 and all(c == steps for c in counts.values())
+# One message per step on every topic; real time publishes no /clock (the wall clock is
+# the clock).
+expected = {t: (0 if (t.endswith("/clock") and mode == "realtime") else steps) for t in counts}
+complete = steps > 0 and all(counts[t] == expected[t] for t in counts)
 samples = defaultdict(list)
 for row in csv.DictReader(open(f"{out}/rss.csv")):
     samples[row["node"]].append((float(row["t_s"]), int(row["rss_kib"])))
@@ -86,17 +89,17 @@ for node, s in sorted(samples.items()):
 finite = rc == 0 and all(math.isfinite(indices.get(k, float("nan")))
                          for k in ("comfort_ms2", "road_holding_mm"))
 summary = {"mode": mode, "duration_s": duration, "launcher_exit": rc, "steps": steps,
-           "bag_counts": counts, "bag_complete": complete if mode == "lockstep" else None,
+           "bag_counts": counts, "bag_complete": complete,
            "rss": growth, "rss_flat": flat, "indices_finite": finite,
            "comfort_ms2": indices.get("comfort_ms2")}
 json.dump(summary, open(f"{out}/summary.json", "w"), indent=1)
 print(f"soak: {mode}, {duration:.0f} s simulated, launcher exit {rc}, {steps} steps")
-print(f"bag: {counts}" + (f"; every message recorded: {complete}" if mode == "lockstep" else ""))
+print(f"bag: {counts}; every message recorded: {complete}")
 for node, g in growth.items():
     print(f"  {node:<16} RSS after warm-up {g['after_warmup_kib']/1024:7.1f} MiB, last tenth "
           f"{g['last_tenth_mean_kib']/1024:7.1f} MiB (growth {g['growth_kib']/1024:+.2f} MiB), "
           f"peak {g['peak_kib']/1024:.1f} MiB over {g['samples']} samples: {'flat' if g['flat'] else 'GROWS'}")
-ok = rc == 0 and finite and flat and (complete or mode != "lockstep")
+ok = rc == 0 and finite and flat and complete
 print("soak:", "passed" if ok else "FAILED")
 sys.exit(0 if ok else 1)
 PY

@@ -184,7 +184,8 @@ pub async fn run(args: Vec<String>) -> Result<()> {
             tick.set_missed_tick_behavior(tokio::time::MissedTickBehavior::Skip);
             let mut road: Option<RoadSample> = None;
             let mut damper: Option<DamperOutput> = None;
-            let mut latencies: Vec<f64> = Vec::with_capacity(n as usize);
+            // Fixed memory, however long the run (a soak found a sample per step growing).
+            let mut latencies = crate::latency::LatencyHistogram::new();
             let mut k = 0u64;
             // Ticks the timer skipped because a step overran its period: the car's sim
             // time falls behind the wall clock by one period for each.
@@ -206,7 +207,7 @@ pub async fn run(args: Vec<String>) -> Result<()> {
                 }
                 let now = wall_stamp();
                 while let Some(m) = dampers.try_next()? {
-                    latencies.push(seconds_between(&m.header.stamp, &now));
+                    latencies.add(seconds_between(&m.header.stamp, &now));
                     damper = Some(damper_from_wire(&m, h).context(ON_DAMPER_STATE)?);
                 }
                 let Some(r) = road else { continue };
@@ -238,7 +239,7 @@ pub async fn run(args: Vec<String>) -> Result<()> {
                 progress.step(&rt, k, n, h);
                 k += 1;
             }
-            report_latency(&rt, &cfg.graph, &mut latencies, skipped_ticks)?;
+            report_latency(&rt, &cfg.graph, &latencies, skipped_ticks)?;
         }
     }
     write_result(
@@ -295,12 +296,12 @@ fn interrupted(rt: &NodeRuntime, k: u64) -> Result<()> {
     Ok(())
 }
 
-/// Loop latency in real time: median and 99th percentile, logged and written to
-/// `<graph.result_dir>/latency.json`.
+/// Loop latency in real time: median and 99th percentile (from the histogram, to within
+/// 0.5 %) and the largest, logged and written to `<graph.result_dir>/latency.json`.
 fn report_latency(
     rt: &NodeRuntime,
     graph: &GraphParams,
-    latencies: &mut [f64],
+    latencies: &crate::latency::LatencyHistogram,
     skipped_ticks: u64,
 ) -> Result<()> {
     if skipped_ticks > 0 {
@@ -312,21 +313,22 @@ fn report_latency(
             ),
         );
     }
-    if latencies.is_empty() {
+    let (Some(p50), Some(p99), Some(max)) = (
+        latencies.quantile(0.5),
+        latencies.quantile(0.99),
+        latencies.max_s(),
+    ) else {
         rt.log(
             LogLevel::Warn,
             "no damper state arrived: no loop latency to report",
         );
         return Ok(());
-    }
-    latencies.sort_by(f64::total_cmp);
-    let pick = |q: f64| latencies[((latencies.len() - 1) as f64 * q).round() as usize];
-    let (p50, p99, max) = (pick(0.5), pick(0.99), latencies[latencies.len() - 1]);
+    };
     rt.log(
         LogLevel::Info,
         &format!(
             "loop latency (car state -> command -> damper state back at the plant) over {} samples: median {:.1} us, p99 {:.1} us, max {:.1} us",
-            latencies.len(),
+            latencies.samples(),
             p50 * 1e6,
             p99 * 1e6,
             max * 1e6
@@ -335,7 +337,7 @@ fn report_latency(
     if !graph.result_dir.is_empty() {
         let path = std::path::Path::new(&graph.result_dir).join("latency.json");
         let text = serde_json::json!({
-            "samples": latencies.len(),
+            "samples": latencies.samples(),
             "median_s": p50,
             "p99_s": p99,
             "max_s": max,
