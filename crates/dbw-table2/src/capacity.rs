@@ -133,22 +133,8 @@ fn point(args: &Config, table: &Table2, system: System, s: f64) -> Result<Point>
     let (cell, _) = run_cell_on(args, system, SPEED_KMH, ROAD, base.clone())?;
     let (comfort_ratio, road_holding_ratio) = ratio_of(table, &cell)?;
     // The crisp VSC, optimised as the ladder's rung 5.
-    let training = Training::new(
-        args.car,
-        &base,
-        SPEED_KMH,
-        ROAD,
-        1..=u64::from(args.settings.train_seeds),
-        args.settings.train_duration_s,
-    )?;
-    let held_out = Training::new(
-        args.car,
-        &base,
-        SPEED_KMH,
-        ROAD,
-        (101..).take(args.settings.seeds as usize),
-        args.settings.duration_s,
-    )?;
+    let training = Training::of_training_seeds(args, &base, SPEED_KMH, ROAD)?;
+    let held_out = Training::held_out(args, &base, SPEED_KMH, ROAD)?;
     let mut vsc = base.clone();
     vsc.controller.law = ControlLaw::Vsc;
     let mut search = Search::new(
@@ -191,14 +177,7 @@ fn point(args: &Config, table: &Table2, system: System, s: f64) -> Result<Point>
 /// What the crisp VSC asks for at its optimum on the ideal force actuator.
 fn vsc_demand(args: &Config) -> Result<Demand> {
     let base = cell_scenario(args.car, System::Mrd, SPEED_KMH, ROAD)?;
-    let training = Training::new(
-        args.car,
-        &base,
-        SPEED_KMH,
-        ROAD,
-        1..=u64::from(args.settings.train_seeds),
-        args.settings.train_duration_s,
-    )?;
+    let training = Training::of_training_seeds(args, &base, SPEED_KMH, ROAD)?;
     let mut vsc = base.clone();
     vsc.controller.law = ControlLaw::Vsc;
     let mut search = Search::new(
@@ -214,7 +193,7 @@ fn vsc_demand(args: &Config) -> Result<Demand> {
     let gain = u.first().copied().or_missing("one variable")?.exp();
     let mut sc = vsc;
     sc.controller.vsc.gain_delta = gain;
-    sc.road.seed = 101;
+    sc.road.seed = crate::table::HELD_OUT_FIRST_SEED;
     sc.simulation.duration_s = args.settings.duration_s;
     let road = road_samples(&sc);
     let settle = sc.simulation.settle_time_s;

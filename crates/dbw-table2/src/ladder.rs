@@ -369,22 +369,8 @@ impl Work {
             places.push(Place {
                 speed,
                 road,
-                training: Training::new(
-                    args.car,
-                    &base,
-                    speed,
-                    road,
-                    1..=u64::from(args.settings.train_seeds),
-                    args.settings.train_duration_s,
-                )?,
-                held_out: Training::new(
-                    args.car,
-                    &base,
-                    speed,
-                    road,
-                    (101..).take(args.settings.seeds as usize),
-                    args.settings.duration_s,
-                )?,
+                training: Training::of_training_seeds(args, &base, speed, road)?,
+                held_out: Training::held_out(args, &base, speed, road)?,
             });
         }
         let jobs = jobs(places.len());

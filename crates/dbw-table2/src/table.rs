@@ -498,6 +498,9 @@ fn constant_input(system: System) -> Option<Variable> {
     }
 }
 
+/// The first held-out seed (the training seeds are 1, 2, ...).
+pub const HELD_OUT_FIRST_SEED: u64 = 101;
+
 /// A cell's training roads and the reference passive damper's indices on them.
 pub(crate) struct Training {
     roads: Vec<(Scenario, Arc<[RoadSample]>)>,
@@ -506,6 +509,40 @@ pub(crate) struct Training {
 }
 
 impl Training {
+    /// The cell's training roads: seeds 1..=train_seeds of train_duration_s.
+    pub(crate) fn of_training_seeds(
+        args: &Config,
+        base: &Scenario,
+        speed: u32,
+        road: Road,
+    ) -> Result<Training> {
+        Self::new(
+            args.car,
+            base,
+            speed,
+            road,
+            1..=u64::from(args.settings.train_seeds),
+            args.settings.train_duration_s,
+        )
+    }
+
+    /// The cell's held-out roads: seeds from [`HELD_OUT_FIRST_SEED`], of duration_s.
+    pub(crate) fn held_out(
+        args: &Config,
+        base: &Scenario,
+        speed: u32,
+        road: Road,
+    ) -> Result<Training> {
+        Self::new(
+            args.car,
+            base,
+            speed,
+            road,
+            (HELD_OUT_FIRST_SEED..).take(args.settings.seeds as usize),
+            args.settings.duration_s,
+        )
+    }
+
     pub(crate) fn new(
         car: Car,
         base: &Scenario,
@@ -846,22 +883,8 @@ pub(crate) fn run_cell_on(
     base: Scenario,
 ) -> Result<(Cell, Scenario)> {
     let name = format!("{system:?} {speed} km/h {road:?} road").to_lowercase();
-    let training = Training::new(
-        args.car,
-        &base,
-        speed,
-        road,
-        1..=u64::from(args.settings.train_seeds),
-        args.settings.train_duration_s,
-    )?;
-    let held_out = Training::new(
-        args.car,
-        &base,
-        speed,
-        road,
-        (101..).take(args.settings.seeds as usize),
-        args.settings.duration_s,
-    )?;
+    let training = Training::of_training_seeds(args, &base, speed, road)?;
+    let held_out = Training::held_out(args, &base, speed, road)?;
     let mut own = Search::new(
         name.clone(),
         &training,
@@ -1104,7 +1127,7 @@ pub fn compute(args: &Config, progress: &dyn Progress) -> Result<(Table2, Vec<Sc
                 Index::Combined => "sigma(x1'')/sigma0(x1'') + sigma(x2-z0)/sigma0(x2-z0), sigma0 of the reference passive damper (params/damper.yaml) on the same road, the mean over the training seeds: the paper minimised 'the performance indices' for every system without saying how it combined them".into(),
             },
             training_seeds: (1..=u64::from(args.settings.train_seeds)).collect(),
-            held_out_seeds: (101..101 + u64::from(args.settings.seeds)).collect(),
+            held_out_seeds: (HELD_OUT_FIRST_SEED..HELD_OUT_FIRST_SEED + u64::from(args.settings.seeds)).collect(),
             training_duration_s: args.settings.train_duration_s,
             duration_s: args.settings.duration_s,
             checks,
