@@ -6,12 +6,13 @@ tests short; README gives the defaults."""
 
 from __future__ import annotations
 
+import json
 import os
 import re
 import signal
 import time
 
-from helpers.procs import is_alive, wait_until
+from helpers.procs import NODES, is_alive, wait_until
 from test_faults import wait_running
 
 
@@ -114,3 +115,72 @@ def test_a_diverging_plant_stops_at_once_as_simulate_does(launch):
         assert signal_name == "damper force", signal_name
         assert step - 1 <= int(refused.group(1)) <= step, (refused.group(0), step)
     assert took < 30.0, took
+
+
+def pause_in_turn(run, pids: dict[str, int], pause_s: float, gap_s: float) -> int:
+    """Stops each node for pause_s (SIGSTOP, then SIGCONT), in turn, gap_s apart, until the
+    launcher exits; returns how many pauses were made. Every stopped node is continued,
+    also on failure."""
+    pauses = 0
+    try:
+        while run.popen.poll() is None:
+            for node in NODES:
+                if run.popen.poll() is not None:
+                    break
+                pid = pids[node]
+                os.kill(pid, signal.SIGSTOP)
+                try:
+                    time.sleep(pause_s)
+                finally:
+                    os.kill(pid, signal.SIGCONT)
+                pauses += 1
+                time.sleep(gap_s)
+    finally:
+        for pid in pids.values():
+            if is_alive(pid):
+                os.kill(pid, signal.SIGCONT)
+    return pauses
+
+
+def test_pauses_shorter_than_the_step_timeout_never_kill_a_lockstep_graph(launch):
+    """Every node stopped for 0.3 s in turn, again and again: the run finishes and is
+    bit-identical to simulate. (Before nodes/src/os_shim.rs, RustDDS's event loop ended on
+    the EINTR that epoll returns after a stop and a continue: 3 of 4 such runs died.)"""
+    from test_namespaces import INDICES, in_process
+
+    duration_s = 15.0
+    run = launch(["--duration-s", repr(duration_s), "--json"])
+    pids = wait_running(run)
+    pauses = pause_in_turn(run, pids, 0.3, 0.6)
+    rc = run.wait(60.0)
+    print(f"{pauses} pauses; launcher exit {rc}")
+    assert rc == 0, run.diagnostics()
+    assert pauses >= 8, f"only {pauses} pauses: the run ended before the test could pause each node twice"
+    graph = json.loads(run.stdout())
+    ref = in_process(1, duration_s)
+    for key in INDICES:
+        assert graph[key] == ref[key], f"{key}: graph {graph[key]!r} != in-process {ref[key]!r}"
+
+
+def test_a_paused_real_time_plant_goes_on_exchanging(launch):
+    """In real time a paused node misses its ticks but its DDS traffic resumes: the plant
+    measures a loop latency for every step of the run, the ones after its pauses too."""
+    run = launch(["--duration-s", "8", "--mode", "realtime"])
+    pids = wait_running(run)
+    pauses = 0
+    try:
+        for _ in range(3):
+            time.sleep(1.0)
+            os.kill(pids["quarter_car"], signal.SIGSTOP)
+            time.sleep(0.3)
+            os.kill(pids["quarter_car"], signal.SIGCONT)
+            pauses += 1
+    finally:
+        if is_alive(pids["quarter_car"]):
+            os.kill(pids["quarter_car"], signal.SIGCONT)
+    rc = run.wait(60.0)
+    assert pauses == 3
+    assert rc == 0, run.diagnostics()
+    latency = json.loads((run.run_dir / "latency.json").read_text())
+    print(f"launcher exit {rc}; latency {latency}")
+    assert latency["samples"] == 8000, latency

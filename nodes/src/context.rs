@@ -4,6 +4,8 @@
 //! ros2-client reads neither. Unlike ROS 2, whose default range is SUBNET, an unset range
 //! means LOCALHOST here: the participant binds and discovers on 127.0.0.1 only, so nothing
 //! leaves the machine unless a user asks for SUBNET (or SYSTEM_DEFAULT) explicitly.
+//! RustDDS itself binds its sockets to 0.0.0.0 whatever networks it is given;
+//! [`crate::os_shim`] binds them to the loopback in LOCALHOST mode.
 
 use std::net::{IpAddr, Ipv4Addr};
 
@@ -69,6 +71,10 @@ pub fn from_environment() -> Result<(u16, DiscoveryRange), ContextError> {
 /// A ros2-client context on its own participant, for the environment's domain and range.
 pub fn make_context() -> Result<(Context, u16, DiscoveryRange), ContextError> {
     let (domain, range) = from_environment()?;
+    crate::os_shim::install();
+    if range == DiscoveryRange::Localhost {
+        crate::os_shim::restrict_to_loopback();
+    }
     let builder = DomainParticipantBuilder::new(domain);
     let builder = match range {
         DiscoveryRange::Localhost => builder.with_only_networks([IpAddr::V4(Ipv4Addr::LOCALHOST)]),

@@ -14,6 +14,7 @@ pub mod controller_node;
 pub mod damper_node;
 pub mod latency;
 pub mod lockstep;
+pub mod os_shim;
 pub mod plant_node;
 pub mod player_node;
 pub mod recorder_node;
