@@ -159,6 +159,10 @@ node_args() {
       [ -n "$speed" ] && a+=(-p "speed_kmh:=$speed")
       [ -n "$seed" ] && a+=(-p "seed:=$seed") ;;
     damper) [ -n "$damper" ] && a+=(-p "damper_type:=$damper") ;;
+    # The plant bounds the forces it accepts by the damper's capacity: it reads the
+    # damper's parameters, with the damper's overrides qualified by its name (ROS's
+    # `-p NODE:key:=value`, which applies to that node only).
+    quarter_car) [ -n "$damper" ] && a+=(-p "damper:damper_type:=$damper") ;;
     controller)
       [ -n "$damper" ] && a+=(-p "actuator:=$damper")
       [ -n "$controller" ] && a+=(-p "law:=$controller") ;;
@@ -172,7 +176,8 @@ node_args() {
     target="${s%%.*}"; rest="${s#*.}"
     if [ "$target" = simulation ]; then a+=(-p "$rest")
     elif [ "$target" = graph ]; then a+=(-p "$s")
-    elif [ "$target" = "$node" ]; then a+=(-p "$rest"); fi
+    elif [ "$target" = "$node" ]; then a+=(-p "$rest")
+    elif [ "$target" = damper ] && [ "$node" = quarter_car ]; then a+=(-p "damper:$rest"); fi
   done
   # A graph in a namespace has its own clock, NS/clock: two graphs on one domain must not
   # pace on each other's /clock (the remap ROS setups with several simulated graphs use).

@@ -26,6 +26,19 @@
       state_readers: 2
       # Road samples published ahead of the plant (the profile is fixed in advance).
       road_lead_steps: 100
+      # The largest damper force the plant accepts, as a multiple of the damper's capacity:
+      # its force at its largest input (2 A; the supply pressure) at the plant's suspension
+      # velocity, or at 1 m/s if slower [-]. The plant reads the damper's parameters from
+      # the same files (and `-p damper:key:=value` overrides, which the launcher passes).
+      damper_force_bound_multiple: 4.0
+      # Lockstep: the plant publishes /clock every this many steps (1: every step; at most
+      # road_lead_steps, since the road paces on it). 10 spares the graph a message per step
+      # and gives ROS tools a 100 Hz sim clock (scripts/bench-graph.sh measures both).
+      clock_period_steps: 1
+      # Lockstep: steps in the middle of the run that every node stamps on the monotonic
+      # clock (receipts and publishes) into RESULT_DIR/NODE.trace.csv, for the step
+      # breakdown of scripts/bench-graph.sh (0: none).
+      trace_steps: 0
       # Where the plant writes indices.json (and in real time latency.json) at the end of a
       # run (empty: nowhere).
       result_dir: ""

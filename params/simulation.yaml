@@ -10,3 +10,9 @@
     settle_time_s: 3.0
     # Simulated time of a run [s] (the CLI's --duration-s and the launcher's set it).
     duration_s: 60.0
+    # Steps from the car state a command is computed from to the step the damper applies
+    # it: 0, the same step (the paper's controller, sampled without delay; Table 2's); 1, a
+    # sampled controller with one period of computation delay (the drive holds a zero
+    # demand over step 0). The lockstep graph's step is then plant -> damper -> plant,
+    # with the controller off the critical path.
+    command_delay_steps: 0

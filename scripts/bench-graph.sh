@@ -3,12 +3,16 @@
 #   1. a bare ros2-client ping-pong round trip between two processes (pingpong), and a
 #      three-hop relay chain (the shape of one lockstep step);
 #   2. the lockstep graph's steps per second (default scenario), and its ratio to the
-#      round trip: how many round trips one step costs;
-#   3. the same run with the recorder: messages recorded per second, and a check that
-#      every message is in the bag;
+#      round trip: how many round trips one step costs; then where a step's time goes
+#      (scripts/step-breakdown.py on a traced run: every hop, publish and computation)
+#      and each process's CPU time per step;
+#   2b. the same with simulation.command_delay_steps:=1 (the controller's command acts
+#      from the next step, off the critical path), checked bit-identical to simulate;
+#   3. the same run with the recorder: messages recorded per second, a check that every
+#      message is in the bag, and its breakdown and CPU beside the run without;
 #   4. the recorder's write path against the mcap crate writing the same messages directly;
 #   5. the real-time mode's loop latency (car state -> command -> force back at the plant).
-# Uses the release build (cargo build --release --workspace). Domain ids 60-64.
+# Uses the release build (cargo build --release --workspace). Domain ids 59-69.
 set -euo pipefail
 ROOT="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
 cd "$ROOT"
@@ -35,12 +39,44 @@ launch-scripts/sim.sh --bin-dir "$BIN" --duration-s 30 --domain-id 62 --run-dir 
 step_us=$(sed -n 's/.*finished [0-9]* steps in .* (\([0-9]*\) steps\/s, \([0-9.]*\) us per step).*/\2/p' "$out/lockstep/quarter_car.log")
 steps_s=$(sed -n 's/.*finished [0-9]* steps in .* (\([0-9]*\) steps\/s, \([0-9.]*\) us per step).*/\1/p' "$out/lockstep/quarter_car.log")
 
+# A traced run (5000 steps in the middle stamped by every node) with each process's CPU.
+traced() {
+  local name="$1" domain="$2"; shift 2
+  launch-scripts/sim.sh --bin-dir "$BIN" --duration-s 30 --domain-id "$domain" --run-dir "$out/$name" \
+    --set graph.trace_steps:=5000 --json "$@" >"$out/$name.json" 2>/dev/null &
+  local launcher=$!
+  python3 scripts/cpu-of-run.py "$out/$name" "$launcher" 30000 "$out/$name.cpu.json"
+  wait "$launcher"
+}
+echo "== where the time goes: a traced lockstep run"
+traced traced 65
+python3 scripts/step-breakdown.py "$out/traced" --cpu "$out/traced.cpu.json" --json "$out/traced.breakdown.json" | tee "$out/traced.breakdown.txt"
+
+echo "== lockstep with the command applied from the next step (simulation.command_delay_steps:=1)"
+launch-scripts/sim.sh --bin-dir "$BIN" --duration-s 30 --domain-id 66 --run-dir "$out/delayed" \
+  --set simulation.command_delay_steps:=1 --json >"$out/delayed.json" 2>/dev/null
+"$BIN/damp-by-wire" simulate --duration-s 30 --set simulation.command_delay_steps:=1 --json >"$out/delayed-in-process.json"
+delayed_steps_s=$(sed -n 's/.*finished [0-9]* steps in .* (\([0-9]*\) steps\/s.*/\1/p' "$out/delayed/quarter_car.log")
+delayed_step_us=$(sed -n 's/.*finished [0-9]* steps in .* (\([0-9]*\) steps\/s, \([0-9.]*\) us per step).*/\2/p' "$out/delayed/quarter_car.log")
+traced delayed-traced 67 --set simulation.command_delay_steps:=1
+python3 scripts/step-breakdown.py "$out/delayed-traced" --delay-steps 1 --cpu "$out/delayed-traced.cpu.json" --json "$out/delayed-traced.breakdown.json" | tee "$out/delayed-traced.breakdown.txt"
+
+echo "== and with /clock every 10 steps (graph.clock_period_steps:=10): one message less per step"
+FAST=(--set simulation.command_delay_steps:=1 --set graph.clock_period_steps:=10)
+launch-scripts/sim.sh --bin-dir "$BIN" --duration-s 30 --domain-id 69 --run-dir "$out/fast" "${FAST[@]}" --json >"$out/fast.json" 2>/dev/null
+fast_step_us=$(sed -n 's/.*finished [0-9]* steps in .* (\([0-9]*\) steps\/s, \([0-9.]*\) us per step).*/\2/p' "$out/fast/quarter_car.log")
+traced fast-traced 59 "${FAST[@]}"
+python3 scripts/step-breakdown.py "$out/fast-traced" --delay-steps 1 --cpu "$out/fast-traced.cpu.json" --json "$out/fast-traced.breakdown.json" | tee "$out/fast-traced.breakdown.txt"
+
 echo "== lockstep graph with the recorder, 30 s simulated"
 t0=$(date +%s.%N)
 launch-scripts/sim.sh --bin-dir "$BIN" --duration-s 30 --domain-id 63 --run-dir "$out/recorded" --record "$out/bag" --json >"$out/recorded.json" 2>/dev/null
 t1=$(date +%s.%N)
 rec_steps_s=$(sed -n 's/.*finished [0-9]* steps in .* (\([0-9]*\) steps\/s.*/\1/p' "$out/recorded/quarter_car.log")
 "$BIN/damp-by-wire" bag-info "$out/bag" --json >"$out/bag-info.json"
+echo "== where the recorder's cost goes: a traced lockstep run with the recorder"
+traced recorded-traced 68 --record "$out/bag-traced"
+python3 scripts/step-breakdown.py "$out/recorded-traced" --cpu "$out/recorded-traced.cpu.json" --json "$out/recorded-traced.breakdown.json" | tee "$out/recorded-traced.breakdown.txt"
 
 echo "== recorder write path against the mcap crate"
 "$BIN/bench_recorder" 300000 >"$out/bench_recorder.json"
@@ -48,9 +84,18 @@ echo "== recorder write path against the mcap crate"
 echo "== real time, 10 s"
 launch-scripts/sim.sh --bin-dir "$BIN" --duration-s 10 --mode realtime --domain-id 64 --run-dir "$out/realtime" >/dev/null 2>&1
 
-python3 - "$out" "$step_us" "$steps_s" "$rec_steps_s" "$t0" "$t1" <<'PY'
+python3 - "$out" "$step_us" "$steps_s" "$rec_steps_s" "$t0" "$t1" "$delayed_step_us" "$delayed_steps_s" "$fast_step_us" <<'PY'
 import json, sys
 out, step_us, steps_s, rec_steps_s, t0, t1 = sys.argv[1], float(sys.argv[2]), float(sys.argv[3]), float(sys.argv[4]), float(sys.argv[5]), float(sys.argv[6])
+delayed_step_us, delayed_steps_s, fast_step_us = float(sys.argv[7]), float(sys.argv[8]), float(sys.argv[9])
+graph_f = json.load(open(f"{out}/fast.json"))
+graph_d = json.load(open(f"{out}/delayed.json"))
+sim_d = json.load(open(f"{out}/delayed-in-process.json"))
+keys = ("comfort_ms2", "road_holding_mm", "travel_mm", "power_w", "steps")
+delayed_identical = all(graph_d[k] == sim_d[k] for k in keys)
+fast_identical = all(graph_f[k] == sim_d[k] for k in keys)
+cpu = {name: json.load(open(f"{out}/{name}.cpu.json")) for name in ("traced", "recorded-traced")}
+cpu_us = {name: {p: s / c["steps"] * 1e6 for p, s in c["cpu_s"].items()} for name, c in cpu.items()}
 pp = json.load(open(f"{out}/pingpong.json"))
 ch = json.load(open(f"{out}/chain.json"))
 info = json.load(open(f"{out}/bag-info.json"))
@@ -65,7 +110,11 @@ rows = [
     ("three-hop relay chain, median", f"{ch['median_s']*1e6:.1f} us ({ch['median_s']*1e6/rtt:.2f} round trips)"),
     ("lockstep step (default scenario)", f"{step_us:.1f} us, {steps_s:.0f} steps/s"),
     ("one lockstep step in round trips", f"{step_us/rtt:.2f} (target <= 1.5)"),
+    ("with command_delay_steps 1", f"{delayed_step_us:.1f} us, {delayed_steps_s:.0f} steps/s, {delayed_step_us/rtt:.2f} round trips; bit-identical to simulate: {delayed_identical}"),
+    ("and /clock every 10 steps", f"{fast_step_us:.1f} us, {1e6/fast_step_us:.0f} steps/s, {fast_step_us/rtt:.2f} round trips; bit-identical to simulate: {fast_identical}"),
+    ("graph CPU per step (all processes)", f"{sum(cpu_us['traced'].values()):.0f} us on 2 cores: a step takes at least {sum(cpu_us['traced'].values())/2:.0f} us"),
     ("lockstep with the recorder", f"{rec_steps_s:.0f} steps/s, {5*steps/(t1-t0):.0f} messages/s over the whole run incl. start-up"),
+    ("recorder's CPU per step", f"{cpu_us['recorded-traced'].get('recorder', float('nan')):.0f} us; the others' grows {sum(v for k, v in cpu_us['recorded-traced'].items() if k != 'recorder') - sum(cpu_us['traced'].values()):+.0f} us"),
     ("bag complete", f"{lossless}: {counts}"),
     ("recorder write path", f"{br['recorder_msgs_per_s']:.0f} msg/s, {br['recorder_mb_per_s']:.1f} MB/s"),
     ("mcap crate direct", f"{br['direct_msgs_per_s']:.0f} msg/s, {br['direct_mb_per_s']:.1f} MB/s"),
@@ -75,6 +124,9 @@ rows = [
 for k, v in rows:
     print(f"{k:<36} {v}")
 json.dump({"rtt_us": rtt, "chain_us": ch["median_s"]*1e6, "step_us": step_us, "steps_per_s": steps_s,
-           "step_in_round_trips": step_us/rtt, "recorded_steps_per_s": rec_steps_s, "bag_complete": lossless,
+           "step_in_round_trips": step_us/rtt, "delayed_step_us": delayed_step_us,
+           "delayed_step_in_round_trips": delayed_step_us/rtt, "delayed_bit_identical": delayed_identical,
+           "fast_step_us": fast_step_us, "fast_step_in_round_trips": fast_step_us/rtt, "fast_bit_identical": fast_identical,
+           "cpu_us_per_step": cpu_us, "recorded_steps_per_s": rec_steps_s, "bag_complete": lossless,
            "recorder": br, "realtime_latency": lat}, open(f"{out}/summary.json", "w"), indent=1)
 PY

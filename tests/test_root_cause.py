@@ -87,12 +87,15 @@ def test_readme_timeouts_are_the_parameter_files():
 
 def test_a_diverging_plant_stops_at_once_as_simulate_does(launch):
     """A diverging parameter stops the graph within a step of where simulate stops, naming
-    the step and the signal (not a run to the end that fails on its JSON). simulate stops
-    on the first non-finite signal; the graph's wire check also refuses a finite force
-    beyond its bound (1 MN), so it may stop one step earlier, on the same signal."""
+    the step and the signal (not a run to the end that fails on its JSON). Both stop on
+    the first signal that is non-finite or beyond its physical bound (the same check);
+    the graph's wire check on the damper force may stop it one step earlier. A tyre of
+    2.6e10 N/m makes the plant's own integration unstable (simulate: step 10, unsprung
+    acceleration). The 1e8 N/m this test used before diverged only in the damper's
+    hysteresis, whose sub-steps now follow the stroke."""
     from helpers.bags import damp_by_wire
 
-    diverging = ["--set", "quarter_car.tyre_stiffness_n_per_m:=1e8", "--duration-s", "5"]
+    diverging = ["--set", "quarter_car.tyre_stiffness_n_per_m:=2.6e10", "--duration-s", "5"]
     sim = damp_by_wire("simulate", *diverging)
     assert sim.returncode != 0, sim.stdout
     want = re.search(r"diverged at step (\d+) \(t = [0-9.e+-]+ s\): ([a-z ]+) is", sim.stderr)

@@ -1,6 +1,8 @@
 """Values from the wire are checked by their receiver: an outside damper that sends a
-force of NaN (or 1e12 N) at step 50 stops the plant at that step, with an error that names
-the topic, the step, the field and the value, and the launcher shows it as the cause."""
+force of NaN (or 1e12 N, or 20 kN: over four times what the passive damper of 1500 N s/m
+gives at the 1 m/s floor of its capacity, graph.damper_force_bound_multiple) at step 50
+stops the plant at that step, with an error that names the topic, the step, the field and
+the value, and the launcher shows it as the cause."""
 
 from __future__ import annotations
 
@@ -14,7 +16,8 @@ from helpers.rosprobe import deep_qos
 BAD_STEP = 50
 
 
-@pytest.mark.parametrize("bad,shown", [(math.nan, "NaN"), (1e12, "1000000000000")], ids=["nan", "1e12"])
+@pytest.mark.parametrize("bad,shown", [(math.nan, "NaN"), (1e12, "1000000000000"), (2e4, "20000")],
+                         ids=["nan", "1e12", "beyond_capacity"])
 def test_a_bad_force_on_the_wire_stops_the_plant_naming_it(ros, launch, bad, shown):
     from suspension_msgs.msg import CarState, DamperState
 
@@ -47,5 +50,7 @@ def test_a_bad_force_on_the_wire_stops_the_plant_naming_it(ros, launch, bad, sho
     assert "node quarter_car" in err, err
     for needle in ("damper_state", f"step {BAD_STEP}", "`force_n`", f"is {shown};"):
         assert needle in err, f"{needle!r} not in:\n{err}"
+    if bad == 2e4:
+        assert "expected a magnitude of at most 6000.0 N (graph.damper_force_bound_multiple 4 x the damper's capacity 1500.0 N" in err, err
     # No indices were written for a run that did not finish.
     assert not (run.run_dir / "indices.json").exists()

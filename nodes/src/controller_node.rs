@@ -4,6 +4,7 @@
 
 use anyhow::{Context, Result};
 
+use crate::step_trace::{Event, StepTrace};
 use crate::topics::ON_CAR_STATE;
 use dbw_msgs as msg;
 use dbw_physics::controller::Controller;
@@ -44,6 +45,8 @@ pub async fn run(args: Vec<String>) -> Result<()> {
     rt.wait_for_writers(&states, 1, t).await?;
     match cfg.graph.mode {
         Mode::Lockstep => {
+            let mut trace =
+                StepTrace::new(rt.name(), n, cfg.graph.trace_steps, &cfg.graph.result_dir);
             for k in 0..n {
                 let state = expect_run_step(
                     &states,
@@ -55,13 +58,17 @@ pub async fn run(args: Vec<String>) -> Result<()> {
                     |m| m.step,
                 )
                 .await?;
+                trace.mark(k, Event::StateReceived);
                 if let Some(new) = rt.take_changed::<ControllerParams>() {
                     controller = Controller::new(&new.own);
                     rt.log(LogLevel::Info, &format!("parameters changed at step {k}"));
                 }
                 let cmd = controller.command(&state_from_wire(&state, h).context(ON_CAR_STATE)?);
+                trace.mark(k, Event::PublishBegin);
                 out.publish(command_to_wire(&cmd, state.header.stamp))?;
+                trace.mark(k, Event::PublishEnd);
             }
+            trace.write().context("writing the step trace")?;
         }
         Mode::Realtime => {
             let mut tick = tokio::time::interval(std::time::Duration::from_secs_f64(h));

@@ -5,6 +5,7 @@
 
 use anyhow::{Context, Result};
 
+use crate::step_trace::{Event, StepTrace};
 use crate::topics::{ON_CAR_STATE, ON_COMMAND};
 use dbw_msgs as msg;
 use dbw_physics::damper::Damper;
@@ -49,24 +50,42 @@ pub async fn run(args: Vec<String>) -> Result<()> {
     let mut warned = false;
     match cfg.graph.mode {
         Mode::Lockstep => {
+            let delay_steps = cfg.shared.command_delay_steps;
+            let mut trace =
+                StepTrace::new(rt.name(), n, cfg.graph.trace_steps, &cfg.graph.result_dir);
             for k in 0..n {
                 let timeout = cfg.graph.input_timeout_s(k);
                 let state =
                     expect_run_step(&states, k, n, timeout, &mut shutdown, &stall, |m| m.step)
                         .await?;
-                let command =
-                    expect_run_step(&commands, k, n, timeout, &mut shutdown, &stall, |m| m.step)
+                trace.mark(k, Event::StateReceived);
+                // The command applied over step k: the one of state k, or with a computation
+                // delay of one step the one of state k-1 (idle over step 0), as
+                // dbw_physics::signals::CommandDelay gives it in process.
+                let cmd = if delay_steps == 0 || k > 0 {
+                    let of = k - u64::from(delay_steps);
+                    let command =
+                        expect_run_step(&commands, of, n, timeout, &mut shutdown, &stall, |m| {
+                            m.step
+                        })
                         .await?;
+                    command_from_wire(&command, h).context(ON_COMMAND)?
+                } else {
+                    DamperCommand::idle_for(cfg.own.damper_type)
+                };
+                trace.mark(k, Event::CommandReceived);
                 if let Some(new) = rt.take_changed::<DamperParams>() {
                     damper.retune(&new.own);
                     rt.log(LogLevel::Info, &format!("parameters changed at step {k}"));
                 }
-                let cmd = command_from_wire(&command, h).context(ON_COMMAND)?;
                 let record =
                     damper.step(&state_from_wire(&state, h).context(ON_CAR_STATE)?, &cmd, h);
                 warn_mismatch(&rt, &damper, &mut warned);
+                trace.mark(k, Event::PublishBegin);
                 out.publish(damper_to_wire(&record, state.header.stamp))?;
+                trace.mark(k, Event::PublishEnd);
             }
+            trace.write().context("writing the step trace")?;
         }
         Mode::Realtime => {
             let mut tick = tokio::time::interval(std::time::Duration::from_secs_f64(h));

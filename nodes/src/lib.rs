@@ -20,4 +20,5 @@ pub mod player_node;
 pub mod recorder_node;
 pub mod road_node;
 pub mod runtime;
+pub mod step_trace;
 pub mod topics;

@@ -10,10 +10,11 @@
 
 use anyhow::{Context, Result};
 
+use crate::step_trace::{Event, StepTrace};
 use crate::topics::{ON_DAMPER_STATE, ON_ROAD};
 use dbw_msgs as msg;
 use dbw_physics::indices::{IndexAccumulator, Indices};
-use dbw_physics::params::VehicleParams;
+use dbw_physics::params::{DamperParams, VehicleParams};
 use dbw_physics::quarter_car::QuarterCar;
 use dbw_physics::signals::{DamperOutput, RoadSample};
 use ros2_client::log::LogLevel;
@@ -23,7 +24,7 @@ use crate::lockstep::{Shutdown, expect_run_step, linger, seconds_between, wall_s
 use crate::runtime::{
     GraphParams, Mode, NodeError, NodeRuntime, clock_writer_qos, data_qos, is_run_constant,
 };
-use dbw_msgs::convert::{damper_from_wire, road_from_wire, state_to_wire};
+use dbw_msgs::convert::{DamperForceBound, damper_from_wire, road_from_wire, state_to_wire};
 
 fn live(key: &str) -> bool {
     // An effect sets up state at the start of the run (a delay line's memory, the static
@@ -110,6 +111,12 @@ pub async fn run(args: Vec<String>) -> Result<()> {
     }
     let h = cfg.shared.control_period_s;
     let n = cfg.shared.steps();
+    // The damper's capacity bounds the forces the plant accepts; its parameters come from
+    // the same files and the launcher's `-p damper:key:=value` overrides.
+    let force_bound = DamperForceBound {
+        damper: rt.params_of::<DamperParams>("damper")?,
+        multiple: cfg.graph.damper_force_bound_multiple,
+    };
     let clock = rt.publisher::<msg::Clock>("/clock", &clock_writer_qos())?;
     let out = rt.publisher::<msg::CarState>("car_state", &data_qos())?;
     let roads = rt.subscription::<msg::RoadProfile>("road_profile", &data_qos())?;
@@ -147,12 +154,16 @@ pub async fn run(args: Vec<String>) -> Result<()> {
             // Best effort promises no delivery; what the plant can vouch for is that it
             // published one tick per step, and it says so in its log.
             let mut clock_published = 0u64;
+            let clock_period = u64::from(cfg.graph.clock_period_steps);
+            let mut trace =
+                StepTrace::new(rt.name(), n, cfg.graph.trace_steps, &cfg.graph.result_dir);
             for k in 0..n {
                 let timeout = cfg.graph.input_timeout_s(k);
                 let stamp = msg::Time::from_seconds(k as f64 * h);
                 let road_msg =
                     expect_run_step(&roads, k, n, timeout, &mut shutdown, &stall, |m| m.step)
                         .await?;
+                trace.mark(k, Event::RoadReceived);
                 let road = road_from_wire(&road_msg, h).context(ON_ROAD)?;
                 let car = plant.get_or_insert_with(|| QuarterCar::at_rest_on(&cfg.own, &road));
                 if let Some(new) = rt.take_changed::<VehicleParams>() {
@@ -162,22 +173,38 @@ pub async fn run(args: Vec<String>) -> Result<()> {
                 let state = car.output(&road);
                 // A diverging state stops the plant at once, as it stops simulate.
                 dbw_physics::runner::check_step_finite(&state, None)?;
+                trace.mark(k, Event::PublishBegin);
                 out.publish(state_to_wire(&state, stamp))?;
+                trace.mark(k, Event::PublishEnd);
                 // After the car state, so that it is off the step's critical path.
-                clock.publish(msg::Clock { clock: stamp })?;
-                clock_published += 1;
+                if k % clock_period == 0 {
+                    clock.publish(msg::Clock { clock: stamp })?;
+                    trace.mark(k, Event::ClockPublished);
+                    clock_published += 1;
+                }
                 let damper_msg =
                     expect_run_step(&dampers, k, n, timeout, &mut shutdown, &stall, |m| m.step)
                         .await?;
+                trace.mark(k, Event::DamperReceived);
                 let damper = damper_from_wire(&damper_msg, h).context(ON_DAMPER_STATE)?;
+                force_bound
+                    .check(&damper, state.suspension_velocity_m_s)
+                    .context(ON_DAMPER_STATE)?;
                 acc.add(&state, &damper);
                 car.advance(&road, &damper, h);
                 progress.step(&rt, k, n, h);
             }
             rt.log(
                 LogLevel::Info,
-                &format!("published {clock_published} /clock samples, one per step"),
+                &if clock_period == 1 {
+                    format!("published {clock_published} /clock samples, one per step")
+                } else {
+                    format!(
+                        "published {clock_published} /clock samples, one every {clock_period} steps"
+                    )
+                },
             );
+            trace.write().context("writing the step trace")?;
         }
         Mode::Realtime => {
             let mut tick = tokio::time::interval(std::time::Duration::from_secs_f64(h));
@@ -191,6 +218,8 @@ pub async fn run(args: Vec<String>) -> Result<()> {
             // time falls behind the wall clock by one period for each.
             let mut skipped_ticks = 0u64;
             let mut last_tick: Option<tokio::time::Instant> = None;
+            // The stroke velocity of the last state published: the damper's forces answer it.
+            let mut stroke_velocity = 0.0;
             while k < n {
                 tokio::select! {
                     at = tick.tick() => {
@@ -208,7 +237,11 @@ pub async fn run(args: Vec<String>) -> Result<()> {
                 let now = wall_stamp();
                 while let Some(m) = dampers.try_next()? {
                     latencies.add(seconds_between(&m.header.stamp, &now));
-                    damper = Some(damper_from_wire(&m, h).context(ON_DAMPER_STATE)?);
+                    let d = damper_from_wire(&m, h).context(ON_DAMPER_STATE)?;
+                    force_bound
+                        .check(&d, stroke_velocity)
+                        .context(ON_DAMPER_STATE)?;
+                    damper = Some(d);
                 }
                 let Some(r) = road else { continue };
                 // The plant's clock is its own step count; the road's sample is the latest.
@@ -224,6 +257,7 @@ pub async fn run(args: Vec<String>) -> Result<()> {
                 let state = car.output(&here);
                 dbw_physics::runner::check_step_finite(&state, None)?;
                 out.publish(state_to_wire(&state, wall_stamp()))?;
+                stroke_velocity = state.suspension_velocity_m_s;
                 acc.add_values(
                     state.time_s,
                     state.sprung_acceleration_m_s2,

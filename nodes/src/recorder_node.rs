@@ -188,6 +188,10 @@ pub async fn run(args: Vec<String>) -> Result<()> {
     // subscribes to every data topic, recorded or not: it is an observer of the graph
     // (`graph.observers`), and every publisher counts it as one of its readers.
     let data_topics = topics.iter().any(|t| *t != GraphTopic::Clock);
+    // The steps the plant publishes /clock at (graph.clock_period_steps).
+    let clock_period = u64::from(cfg.graph.clock_period_steps);
+    let on_clock_grid =
+        |stamp_ns: u64| (stamp_ns as f64 / (h * 1e9)).round() as u64 % clock_period == 0;
     let synthesise_clock =
         cfg.graph.mode == Mode::Lockstep && data_topics && topics.contains(&GraphTopic::Clock);
     let wants = |t: GraphTopic| {
@@ -308,12 +312,18 @@ pub async fn run(args: Vec<String>) -> Result<()> {
             Mode::Lockstep => {
                 pending.insert((r.stamp_ns, r.topic), r.data);
                 if synthesise_clock {
-                    let clock = msg::Clock {
-                        clock: msg::Time::from_nanos(i64::try_from(r.stamp_ns).unwrap_or(i64::MAX)),
-                    };
-                    pending
-                        .entry((r.stamp_ns, GraphTopic::Clock))
-                        .or_insert(cdr::encode(&clock).context("cannot serialise /clock")?);
+                    if on_clock_grid(r.stamp_ns) {
+                        let clock = msg::Clock {
+                            clock: msg::Time::from_nanos(
+                                i64::try_from(r.stamp_ns).unwrap_or(i64::MAX),
+                            ),
+                        };
+                        pending
+                            .entry((r.stamp_ns, GraphTopic::Clock))
+                            .or_insert(cdr::encode(&clock).context("cannot serialise /clock")?);
+                    }
+                    // The clock is known up to this step either way: no tick can come
+                    // between two steps.
                     if let Some(p) = state_of.get_mut(&GraphTopic::Clock) {
                         p.last_stamp_ns =
                             Some(p.last_stamp_ns.map_or(r.stamp_ns, |s| s.max(r.stamp_ns)));

@@ -6,7 +6,9 @@
 //! samples are fixed in advance, so leading the plant costs nothing and keeps the road off
 //! the step's critical path. Real time: one sample per period on a wall-clock timer.
 
-use anyhow::Result;
+use anyhow::{Context, Result};
+
+use crate::step_trace::{Event, StepTrace};
 use dbw_msgs as msg;
 use dbw_physics::params::RoadParams;
 use dbw_physics::road::RoadGenerator;
@@ -50,6 +52,8 @@ pub async fn run(args: Vec<String>) -> Result<()> {
             rt.wait_for_writers(&clock, 1, cfg.graph.start_timeout_s)
                 .await?;
             let lead = u64::from(cfg.graph.road_lead_steps);
+            let mut trace =
+                StepTrace::new(rt.name(), n, cfg.graph.trace_steps, &cfg.graph.result_dir);
             let mut published = 0u64;
             let mut publish_until = |limit: u64, published: &mut u64| -> Result<()> {
                 while *published < limit.min(n) {
@@ -72,7 +76,9 @@ pub async fn run(args: Vec<String>) -> Result<()> {
                         last = tokio::time::Instant::now();
                         ticked = true;
                         let step = (m?.clock.as_seconds() / h).round() as u64;
+                        trace.mark(step, Event::ClockReceived);
                         publish_until(step + 1 + lead, &mut published)?;
+                        trace.mark(step, Event::PublishEnd);
                     }
                     _ = shutdown.recv() => {
                         return Err(crate::runtime::NodeError::StoppedMidRun { step: published, steps: n }.into());
@@ -88,6 +94,7 @@ pub async fn run(args: Vec<String>) -> Result<()> {
                     }
                 }
             }
+            trace.write().context("writing the step trace")?;
         }
         Mode::Realtime => {
             let mut tick = tokio::time::interval(std::time::Duration::from_secs_f64(h));

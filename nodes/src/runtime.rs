@@ -62,9 +62,27 @@ pub struct GraphParams {
     pub state_readers: u32,
     /// How many samples the road generator may publish ahead of the plant.
     pub road_lead_steps: u32,
+    /// The largest damper force the plant accepts, as a multiple of what the damper can
+    /// give at the stroke velocity [-]: its force at its largest input (2 A, the supply
+    /// pressure) at the plant's suspension velocity, or at 1 m/s if slower. A force beyond
+    /// it stops the plant with the step, the value and the bound.
+    pub damper_force_bound_multiple: f64,
+    /// Lockstep: the plant publishes `/clock` at every this many steps (t_k for k a
+    /// multiple of it) [steps]. 1: every step. The road paces on it, so it must not exceed
+    /// `road_lead_steps`; a larger period spares the graph a message per step.
+    #[serde(default = "one")]
+    pub clock_period_steps: u32,
+    /// Lockstep: how many steps in the middle of the run each node stamps for the step
+    /// breakdown (`RESULT_DIR/NODE.trace.csv`, [`crate::step_trace`]); 0: none.
+    #[serde(default)]
+    pub trace_steps: u32,
     /// Where the plant writes `indices.json` (and in real time `latency.json`) at the end
     /// of a run (empty: nowhere).
     pub result_dir: String,
+}
+
+fn one() -> u32 {
+    1
 }
 
 impl GraphParams {
@@ -96,7 +114,51 @@ impl Validate for GraphParams {
         c.count_within("clock_readers", self.clock_readers.into(), 0, 64);
         c.count_within("state_readers", self.state_readers.into(), 0, 64);
         c.count_within("road_lead_steps", self.road_lead_steps.into(), 1, 100_000);
+        c.that(
+            "clock_period_steps",
+            self.clock_period_steps >= 1 && self.clock_period_steps <= self.road_lead_steps,
+            self.clock_period_steps,
+            "a period of 1 up to graph.road_lead_steps steps (the road paces on /clock)",
+        );
+        c.within(
+            "damper_force_bound_multiple",
+            self.damper_force_bound_multiple,
+            1.0,
+            1e3,
+        );
     }
+}
+
+/// The parameter set of the node `name` from the command line `ros`: the files in order,
+/// then the overrides that apply to it. As in ROS 2, `-p key:=value` applies to the node
+/// the command line starts (`started`: `name` is that node) and `-p NODE:key:=value` only
+/// to the node called NODE.
+pub fn node_param_set(
+    name: &str,
+    namespace: &str,
+    ros: &RosArgs,
+    started: bool,
+) -> Result<ParamSet, ParamError> {
+    let mut set = ParamSet::with_namespace(name, namespace);
+    for file in &ros.params_files {
+        set.add_file(file)?;
+    }
+    for o in &ros.overrides {
+        match qualified_override(o) {
+            Some((node, rest)) if node == name => set.apply_override(rest)?,
+            Some(_) => {}
+            None if started => set.apply_override(o)?,
+            None => {}
+        }
+    }
+    Ok(set)
+}
+
+/// `NODE:key:=value` as (NODE, `key:=value`); `None` for an override of no node.
+fn qualified_override(text: &str) -> Option<(&str, &str)> {
+    let (key, _) = text.split_once(":=")?;
+    let (node, _) = key.split_once(':')?;
+    Some((node, &text[node.len() + 1..]))
 }
 
 /// Everything one node's parameters hold, typed.
@@ -297,6 +359,8 @@ pub struct NodeRuntime {
     name: String,
     namespace: String,
     remaps: Vec<(String, String)>,
+    /// The command line the node was started with (its files and overrides).
+    args: RosArgs,
     params: Arc<Mutex<ParamSet>>,
     changed: Arc<AtomicBool>,
     signalled: Arc<AtomicBool>,
@@ -326,13 +390,7 @@ impl NodeRuntime {
             .clone()
             .unwrap_or_else(|| default_name.to_string());
         let namespace = ros.namespace.clone().unwrap_or_else(|| "/".to_string());
-        let mut set = ParamSet::with_namespace(&name, &namespace);
-        for file in &ros.params_files {
-            set.add_file(file)?;
-        }
-        for o in &ros.overrides {
-            set.apply_override(o)?;
-        }
+        let set = node_param_set(&name, &namespace, &ros, true)?;
         let config: Config<T> = extract_config(&set)?;
         // SIGINT and SIGTERM are watched from the start, so that a node still waiting for
         // the graph stops at once (the step loops listen for them themselves too: every
@@ -423,7 +481,8 @@ impl NodeRuntime {
                 node,
                 name,
                 namespace,
-                remaps: ros.remaps,
+                remaps: ros.remaps.clone(),
+                args: ros,
                 params,
                 changed,
                 signalled,
@@ -434,6 +493,15 @@ impl NodeRuntime {
             },
             config,
         ))
+    }
+
+    /// The parameters another node of the graph is given by the same files and by the
+    /// node-qualified overrides (`-p OTHER:key:=value`) of this node's command line: what
+    /// a node must know of a neighbour's model (the plant: the damper's capacity, to bound
+    /// the forces it accepts).
+    pub fn params_of<U: DeserializeOwned + Validate>(&self, other: &str) -> Result<U, NodeError> {
+        let set = node_param_set(other, &self.namespace, &self.args, false)?;
+        Ok(extract_own(&set)?)
     }
 
     /// The ros2-client node.
@@ -868,6 +936,36 @@ mod tests {
     use super::*;
 
     #[test]
+    fn a_node_qualified_override_applies_to_that_node_only() {
+        assert_eq!(
+            qualified_override("damper:damper_type:=fd"),
+            Some(("damper", "damper_type:=fd"))
+        );
+        assert_eq!(qualified_override("graph.mode:=lockstep"), None);
+        // A colon in the value is not a qualifier.
+        assert_eq!(qualified_override("profile:=a:b"), None);
+        let ros = RosArgs {
+            overrides: vec![
+                "seed:=3".into(),
+                "damper:damper_type:=fd".into(),
+                "controller:law:=passive".into(),
+            ],
+            ..RosArgs::default()
+        };
+        let started = node_param_set("damper", "/", &ros, true).unwrap();
+        assert_eq!(started.get("damper_type"), Some(&Value::from("fd")));
+        assert_eq!(started.get("seed"), Some(&Value::from(3)));
+        assert_eq!(started.get("law"), None);
+        // Another node's set, as the plant reads the damper's: its qualified overrides only.
+        let neighbour = node_param_set("damper", "/", &ros, false).unwrap();
+        assert_eq!(neighbour.get("damper_type"), Some(&Value::from("fd")));
+        assert_eq!(neighbour.get("seed"), None);
+        let plant = node_param_set("quarter_car", "/", &ros, true).unwrap();
+        assert_eq!(plant.get("damper_type"), None);
+        assert_eq!(plant.get("seed"), Some(&Value::from(3)));
+    }
+
+    #[test]
     fn step_zero_waits_as_long_as_the_start_and_later_steps_the_step_timeout() {
         let mut g = GraphParams {
             mode: Mode::Lockstep,
@@ -878,6 +976,9 @@ mod tests {
             clock_readers: 1,
             state_readers: 2,
             road_lead_steps: 100,
+            damper_force_bound_multiple: 4.0,
+            trace_steps: 0,
+            clock_period_steps: 1,
             result_dir: String::new(),
         };
         assert_eq!(g.input_timeout_s(0), 30.0);

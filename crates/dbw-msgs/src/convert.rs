@@ -38,22 +38,64 @@ pub enum WireError {
         /// The field's unit.
         unit: &'static str,
     },
+    /// A damper force beyond the receiver's multiple of the damper's capacity
+    /// ([`DamperForceBound`]).
+    #[error(
+        "DamperState of step {step}: field `force_n` is {value}; expected a magnitude of at most {bound_n:.1} N \
+         (graph.damper_force_bound_multiple {multiple} x the damper's capacity {capacity_n:.1} N at a stroke velocity of {velocity_m_s:.3} m/s)"
+    )]
+    BeyondCapacity {
+        /// Its step.
+        step: u64,
+        /// The force received [N].
+        value: f64,
+        /// The bound [N].
+        bound_n: f64,
+        /// The multiple of the capacity [-].
+        multiple: f64,
+        /// The damper's capacity at the stroke velocity [N].
+        capacity_n: f64,
+        /// The stroke velocity it was taken at [m/s].
+        velocity_m_s: f64,
+    },
 }
 
-/// The largest magnitude a received field may have, by the unit of its name: far beyond
-/// anything a car or a bench reaches (a quarter car's damper force is a few kN, its
-/// accelerations tens of m/s²), so that only a broken or hostile sender trips them.
-pub const WIRE_BOUNDS: [(&str, f64); 8] = [
-    ("m", 10.0),
-    // A rough ISO 8608 H road at 120 km/h has a profile rate of about 24 m/s r.m.s.
-    ("m/s", 1e3),
-    ("m/s^2", 1e4),
-    ("N", 1e6),
-    ("A", 1e3),
-    ("Pa", 1e10),
-    ("W", 1e7),
-    ("-", 1e3),
-];
+/// A receiver's bound on the damper force: `multiple` times the damper's capacity at the
+/// stroke velocity ([`dbw_physics::idealised::capacity_n`]). A force beyond it comes from
+/// a broken sender or a diverging damper, not from the damper the graph runs.
+#[derive(Debug, Clone)]
+pub struct DamperForceBound {
+    /// The damper whose capacity bounds the force.
+    pub damper: dbw_physics::params::DamperParams,
+    /// How many times its capacity a force may reach [-].
+    pub multiple: f64,
+}
+
+impl DamperForceBound {
+    /// `Ok` if the force of `d`, received while the stroke velocity is `v` [m/s], is within
+    /// the bound.
+    pub fn check(&self, d: &model::DamperOutput, v_m_s: f64) -> Result<(), WireError> {
+        let capacity_n = dbw_physics::idealised::capacity_n(&self.damper, v_m_s);
+        let bound_n = self.multiple * capacity_n;
+        if d.force_n.abs() <= bound_n {
+            Ok(())
+        } else {
+            Err(WireError::BeyondCapacity {
+                step: d.step,
+                value: d.force_n,
+                bound_n,
+                multiple: self.multiple,
+                capacity_n,
+                velocity_m_s: v_m_s,
+            })
+        }
+    }
+}
+
+/// The largest magnitude a received field may have, by the unit of its name: the physical
+/// bounds of the model's signals ([`dbw_physics::signals::PHYSICAL_BOUNDS`]), which the
+/// in-process runner's divergence check applies too.
+pub use dbw_physics::signals::PHYSICAL_BOUNDS as WIRE_BOUNDS;
 
 /// `value` if finite and within the bound of `unit`.
 fn checked(
@@ -63,10 +105,7 @@ fn checked(
     unit: &'static str,
     value: f64,
 ) -> Result<f64, WireError> {
-    let bound = WIRE_BOUNDS
-        .iter()
-        .find(|(u, _)| *u == unit)
-        .map_or(f64::INFINITY, |(_, b)| *b);
+    let bound = dbw_physics::signals::physical_bound(unit);
     if value.is_finite() && value.abs() <= bound {
         Ok(value)
     } else {
@@ -271,6 +310,51 @@ pub fn damper_from_wire(m: &msg::DamperState, h_s: f64) -> Result<model::DamperO
 mod tests {
     use super::*;
     use proptest::prelude::*;
+
+    #[test]
+    fn a_force_beyond_the_multiple_of_the_passive_capacity_is_refused_with_its_figures() {
+        let mut damper =
+            dbw_physics::runner::Scenario::load(&dbw_physics::params::default_param_files(), &[])
+                .expect("the project's parameters")
+                .damper;
+        damper.damper_type = DamperKind::Passive;
+        damper.passive.damping_n_s_per_m = 1000.0;
+        let bound = DamperForceBound {
+            damper,
+            multiple: 4.0,
+        };
+        let force = |f: f64| model::DamperOutput {
+            step: 7,
+            time_s: 0.007,
+            kind: DamperKind::Passive,
+            force_n: f,
+            static_force_n: f,
+            hysteresis_z: f64::NAN,
+            current_a: 0.0,
+            spool_position_m: 0.0,
+            actuator_pressure_pa: 0.0,
+            supply_pressure_pa: 0.0,
+            drive_power_w: 0.0,
+        };
+        // Capacity at 0.5 m/s is taken at the 1 m/s floor: 1000 N, so the bound is 4 kN;
+        // at 2 m/s it is 2000 N and 8 kN.
+        assert!(bound.check(&force(-4000.0), 0.5).is_ok());
+        let e = bound.check(&force(-4000.5), 0.5).unwrap_err();
+        assert_eq!(
+            e,
+            WireError::BeyondCapacity {
+                step: 7,
+                value: -4000.5,
+                bound_n: 4000.0,
+                multiple: 4.0,
+                capacity_n: 1000.0,
+                velocity_m_s: 0.5
+            }
+        );
+        assert!(e.to_string().contains("field `force_n` is -4000.5;"), "{e}");
+        assert!(bound.check(&force(7999.0), -2.0).is_ok());
+        assert!(bound.check(&force(8001.0), -2.0).is_err());
+    }
 
     proptest! {
         // Over the values the wire accepts (every field's bound is at least 10 in its unit);

@@ -971,6 +971,21 @@ impl DamperModel {
         (stiffness_n_per_m + k.abs() + alpha.abs() * fade * shape_slope) / c_min.max(1e-9)
     }
 
+    /// The bound on |∂ż/∂z| of the hysteresis (Bouc-Wen) per metre of stroke, at the state
+    /// `s` with stroke velocities from `v0` to `v1` [1/m] (0 for the passive damper): ż
+    /// relaxes at this times |v|, the stiffest rate an explicit integrator of the damper
+    /// must resolve.
+    pub fn hysteresis_stiffness_per_m(&self, s: &DamperState, v0: f64, v1: f64) -> f64 {
+        let bw = match &self.law {
+            DamperLaw::Mrd(m) => m.bouc_wen_at(s.current_a),
+            DamperLaw::Fd(fd) => fd.bouc_wen_at(s.actuator_pressure_pa),
+            DamperLaw::Passive { .. } => return 0.0,
+        };
+        bw.stroke_stiffness(s.z, v0)
+            .max(bw.stroke_stiffness(s.z, v1))
+            .max(bw.a_per_m())
+    }
+
     /// The output fields that describe the state `s` (force and power are the caller's).
     fn describe(&self, s: &DamperState) -> (f64, f64, f64, f64, f64) {
         match &self.law {
@@ -1240,6 +1255,12 @@ impl DelayLine {
     }
 }
 
+/// The largest h·λ the damper block lets a sub-step take on the hysteresis's fast mode:
+/// inside RK4's real-axis stability bound (2.78), where a mode is still damped (by a
+/// factor 0.65 per sub-step at 2.5). Only a stroke faster than the configured sub-steps
+/// can follow reaches it; below, the block integrates as configured.
+pub const HYSTERESIS_STEP_STIFFNESS: f64 = 2.5;
+
 /// The damper block: a model, its state, and how finely it integrates a step.
 #[derive(Debug, Clone)]
 pub struct Damper {
@@ -1355,7 +1376,9 @@ impl Damper {
                 _ => None,
             },
         };
-        let substeps = self.substeps_for(&start, h_s, reach);
+        let substeps = self
+            .substeps_for(&start, h_s, reach)
+            .max(self.hysteresis_substeps(&start, stroke, h_s));
         let advanced = match self.model.command_delay_s {
             None => self.model.advance(
                 &start,
@@ -1395,6 +1418,23 @@ impl Damper {
             advanced.force_integral / h_s,
             advanced.power_integral / h_s,
         )
+    }
+
+    /// The sub-steps the hysteresis needs to stay inside RK4's stability bound over a step
+    /// of `h_s` on `stroke` (h·λ ≤ [`HYSTERESIS_STEP_STIFFNESS`], λ the Bouc-Wen rate at
+    /// the step's faster stroke velocity). At the configured 10 sub-steps of 0.1 ms it asks
+    /// for more only above about 1.2 m/s (the MRD's shape), where the configured number
+    /// diverged: a real-time run held a stale force for seconds, the stroke reached 4 m/s
+    /// and z grew to 4e9 (a force of 3.9e10 N, which the plant refused).
+    fn hysteresis_substeps<S: StrokeSource>(
+        &self,
+        state: &DamperState,
+        stroke: &S,
+        h_s: f64,
+    ) -> u32 {
+        let (v0, v1) = (stroke.at(0.0).1, stroke.at(h_s).1);
+        let rate = self.model.hysteresis_stiffness_per_m(state, v0, v1) * v0.abs().max(v1.abs());
+        ((h_s * rate / HYSTERESIS_STEP_STIFFNESS).ceil().min(4000.0) as u32).max(1)
     }
 
     /// The sub-steps for a step of `h_s` from `state`: the configured number, more when a

@@ -32,7 +32,7 @@ use crate::numerics::sign_or_zero;
 use crate::params::{ControlLaw, DamperKind, DamperParams};
 use crate::quarter_car::QuarterCar;
 use crate::runner::{RunSummary, Scenario, SimError, check_step_finite};
-use crate::signals::{CarState, DamperCommand, DamperOutput, RoadSample};
+use crate::signals::{CarState, CommandDelay, DamperCommand, DamperOutput, RoadSample};
 
 /// How far an actuator is from a perfect force actuator (see the module's notes).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord, Hash)]
@@ -85,6 +85,19 @@ pub fn force_range_n(p: &DamperParams, v_m_s: f64) -> (f64, f64) {
             (f, f)
         }
     }
+}
+
+/// The stroke velocity below which [`capacity_n`] is taken at this one instead [m/s]: the
+/// top of the usual damper-dyno range, so that a damper near rest still has a capacity.
+pub const CAPACITY_FLOOR_VELOCITY_M_S: f64 = 1.0;
+
+/// The damper's capacity at stroke velocity v [N]: the magnitude of its force at its
+/// largest input (the MRD at its maximum current, the FD at the supply pressure; the
+/// passive damper's own force) at |v|, or at [`CAPACITY_FLOOR_VELOCITY_M_S`] if slower.
+pub fn capacity_n(p: &DamperParams, v_m_s: f64) -> f64 {
+    force_range_n(p, v_m_s.abs().max(CAPACITY_FLOOR_VELOCITY_M_S))
+        .1
+        .abs()
 }
 
 /// The force of `stage` for the force `asked` [N] at stroke velocity `v` [m/s] (stages 1-3;
@@ -231,10 +244,14 @@ pub fn run_idealised_with(
         scenario.simulation.settle_time_s,
         scenario.simulation.control_period_s,
     );
+    let mut command_delay = CommandDelay::new(
+        scenario.simulation.command_delay_steps,
+        scenario.damper.damper_type,
+    );
     for road in samples.iter().take(steps as usize) {
         let state = plant.output(road);
         let command = controller.command(&state);
-        let out = actuator.step(&state, &command, h);
+        let out = actuator.step(&state, &command_delay.apply(command), h);
         check_step_finite(&state, Some(out.force_n))?;
         plant.advance(road, &out, h);
         acc.add(&state, &out);
@@ -259,6 +276,27 @@ mod tests {
 
     fn mrd() -> DamperParams {
         project().damper
+    }
+
+    #[test]
+    fn the_capacity_is_the_largest_input_s_force_and_never_below_the_floor_velocity_s() {
+        let p = mrd();
+        let m = &p.mrd;
+        let i = m.max_current_a;
+        // Bingham at the maximum current: alpha(i) + c0(i) |v|.
+        let at = |v: f64| {
+            m.hysteretic_force_n_at_0a
+                + m.hysteretic_force_n_per_a * i
+                + (m.viscous_damping_n_s_per_m_at_0a + m.viscous_damping_n_s_per_m_per_a * i) * v
+        };
+        assert!((capacity_n(&p, 2.0) - at(2.0)).abs() < 1e-9);
+        assert!((capacity_n(&p, -2.0) - at(2.0)).abs() < 1e-9);
+        assert!((capacity_n(&p, 0.01) - at(1.0)).abs() < 1e-9);
+        let mut passive = p.clone();
+        passive.damper_type = DamperKind::Passive;
+        passive.passive.damping_n_s_per_m = 1500.0;
+        assert_eq!(capacity_n(&passive, 0.2), 1500.0);
+        assert_eq!(capacity_n(&passive, -3.0), 4500.0);
     }
 
     #[test]

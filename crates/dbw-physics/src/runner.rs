@@ -28,7 +28,7 @@ use crate::params::{
 };
 use crate::quarter_car::{QuarterCar, car_state, mean_accelerations};
 use crate::road::RoadGenerator;
-use crate::signals::{CarState, DamperCommand, DamperOutput, RoadSample};
+use crate::signals::{CarState, CommandDelay, DamperCommand, DamperOutput, RoadSample};
 
 /// Why a run could not start or went wrong.
 #[derive(Debug, thiserror::Error)]
@@ -39,8 +39,10 @@ pub enum SimError {
     /// The scenario combines blocks that do not fit together.
     #[error("inconsistent scenario: {0}")]
     Inconsistent(String),
-    /// A state became NaN or infinite.
-    #[error("the simulation diverged at step {step} (t = {time_s} s): {what} is {value}")]
+    /// A signal became NaN, infinite or larger than its physical bound.
+    #[error(
+        "the simulation diverged at step {step} (t = {time_s} s): {what} is {value}; expected a finite number of magnitude at most {bound} {unit}"
+    )]
     Diverged {
         /// The step.
         step: u64,
@@ -50,6 +52,10 @@ pub enum SimError {
         what: &'static str,
         /// Its value.
         value: f64,
+        /// Its physical bound.
+        bound: f64,
+        /// Its unit.
+        unit: &'static str,
     },
 }
 
@@ -289,6 +295,7 @@ pub struct BlockSet {
     road: RoadFeed,
     plant: QuarterCar,
     controller: Controller,
+    command_delay: CommandDelay,
     damper: Damper,
     pending_road: RoadSample,
     h: f64,
@@ -320,6 +327,10 @@ impl BlockSet {
         BlockSet {
             plant: QuarterCar::at_rest_on(&scenario.vehicle, &first),
             controller: Controller::new(&scenario.controller),
+            command_delay: CommandDelay::new(
+                scenario.simulation.command_delay_steps,
+                scenario.damper.damper_type,
+            ),
             damper: Damper::new(&scenario.damper),
             road,
             pending_road: first,
@@ -341,16 +352,20 @@ impl BlockSet {
             state = m.state(&state);
         }
         let command = self.controller.command(&state);
+        // What the damper applies over this step (the command of an earlier step with a
+        // computation delay); the record keeps the command computed at this step, as the
+        // graph's damper_command topic carries it.
+        let applied = self.command_delay.apply(command);
         let damper = if self.exchange_substeps > 1 {
-            self.exchange_finely(&road, &command)
+            self.exchange_finely(&road, &applied)
         } else if self.sensed_differs {
             let d = self
                 .damper
-                .step(&self.plant.true_output(&road), &command, self.h);
+                .step(&self.plant.true_output(&road), &applied, self.h);
             self.plant.advance(&road, &d, self.h);
             d
         } else {
-            let d = self.damper.step(&state, &command, self.h);
+            let d = self.damper.step(&state, &applied, self.h);
             self.plant.advance(&road, &d, self.h);
             d
         };
@@ -484,21 +499,41 @@ fn check_finite(rec: &StepRecord) -> Result<(), SimError> {
 }
 
 /// The divergence check of one exchange step, the in-process runner's and the plant
-/// node's alike: the first of the car state's sprung acceleration and suspension
-/// deflection, then (when known) the damper force, that is NaN or infinite.
+/// node's alike: the first signal of the car state (in its fields' order), then (when
+/// known) the damper force, that is NaN, infinite, or beyond its physical bound
+/// ([`crate::signals::PHYSICAL_BOUNDS`], the bounds the graph's receivers apply to the
+/// same values on the wire).
 pub fn check_step_finite(state: &CarState, damper_force_n: Option<f64>) -> Result<(), SimError> {
     let checks = [
-        ("sprung acceleration", state.sprung_acceleration_m_s2),
-        ("suspension deflection", state.suspension_deflection_m),
-        ("damper force", damper_force_n.unwrap_or(0.0)),
+        ("sprung displacement", "m", state.sprung_displacement_m),
+        ("sprung velocity", "m/s", state.sprung_velocity_m_s),
+        ("unsprung displacement", "m", state.unsprung_displacement_m),
+        ("unsprung velocity", "m/s", state.unsprung_velocity_m_s),
+        (
+            "sprung acceleration",
+            "m/s^2",
+            state.sprung_acceleration_m_s2,
+        ),
+        (
+            "unsprung acceleration",
+            "m/s^2",
+            state.unsprung_acceleration_m_s2,
+        ),
+        ("suspension deflection", "m", state.suspension_deflection_m),
+        ("suspension velocity", "m/s", state.suspension_velocity_m_s),
+        ("tyre deflection", "m", state.tyre_deflection_m),
+        ("damper force", "N", damper_force_n.unwrap_or(0.0)),
     ];
-    for (what, value) in checks {
-        if !value.is_finite() {
+    for (what, unit, value) in checks {
+        let bound = crate::signals::physical_bound(unit);
+        if !(value.is_finite() && value.abs() <= bound) {
             return Err(SimError::Diverged {
                 step: state.step,
                 time_s: state.time_s,
                 what,
                 value,
+                bound,
+                unit,
             });
         }
     }
@@ -548,12 +583,16 @@ pub fn run_monolithic(
     // The accelerations are reported as the plant block reports them: the mean over the
     // step that ended at t_k (instantaneous at rest before the first step).
     let mut accel = plant.accelerations(&plant_state, 0.0, road.z0_m, road.z0_rate_m_s);
+    let mut command_delay = CommandDelay::new(
+        scenario.simulation.command_delay_steps,
+        scenario.damper.damper_type,
+    );
     const P: usize = 4;
     const N: usize = P + STATES + 2;
     for _ in 0..steps {
         let y_damper = damper_state;
         let state = car_state(&road, &plant_state, accel.0, accel.1);
-        let command = controller.command(&state);
+        let command = command_delay.apply(controller.command(&state));
         let demand = model.demand(&command);
         if demand.mismatched {
             mismatched += 1;

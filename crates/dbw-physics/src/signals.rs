@@ -65,6 +65,31 @@ pub enum CommandKind {
     Pressure,
 }
 
+/// The largest magnitude a signal may have, by the unit of its name: far beyond
+/// anything a car or a bench reaches (a quarter car's damper force is a few kN, its
+/// accelerations tens of m/s²), so that only a diverging model or a broken or hostile sender trips them. The
+/// receivers of the graph's messages check them (`dbw_msgs::convert`), and the runners'
+/// divergence check ([`crate::runner::check_step_finite`]) as well.
+pub const PHYSICAL_BOUNDS: [(&str, f64); 8] = [
+    ("m", 10.0),
+    // A rough ISO 8608 H road at 120 km/h has a profile rate of about 24 m/s r.m.s.
+    ("m/s", 1e3),
+    ("m/s^2", 1e4),
+    ("N", 1e6),
+    ("A", 1e3),
+    ("Pa", 1e10),
+    ("W", 1e7),
+    ("-", 1e3),
+];
+
+/// The bound of [`PHYSICAL_BOUNDS`] for `unit` (infinite for a unit it does not list).
+pub fn physical_bound(unit: &str) -> f64 {
+    PHYSICAL_BOUNDS
+        .iter()
+        .find(|(u, _)| *u == unit)
+        .map_or(f64::INFINITY, |(_, b)| *b)
+}
+
 /// The controller's command at step k (controller → damper).
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
 pub struct DamperCommand {
@@ -94,6 +119,43 @@ impl DamperCommand {
             },
             desired_force_n: f64::NAN,
             ..Default::default()
+        }
+    }
+}
+
+/// The command the damper applies over each step, `delay` steps after the state it was
+/// computed from (`simulation.command_delay_steps`, 0 or 1): one model of the timing for
+/// the in-process runners and the graph's damper node alike.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct CommandDelay {
+    delay: u32,
+    held: DamperCommand,
+}
+
+impl CommandDelay {
+    /// A delay of `delay` steps (0 or 1; more is refused by the parameters' validation)
+    /// before a command reaches a damper of kind `damper`, which holds its idle command
+    /// until then.
+    pub fn new(delay: u32, damper: DamperKind) -> Self {
+        CommandDelay {
+            delay,
+            held: DamperCommand::idle_for(damper),
+        }
+    }
+
+    /// The steps of delay.
+    pub fn steps(&self) -> u32 {
+        self.delay
+    }
+
+    /// Takes the command computed at step k and returns the one the damper applies over
+    /// step k: the same one without delay, the one computed at step k-1 with (the idle
+    /// command at step 0).
+    pub fn apply(&mut self, computed: DamperCommand) -> DamperCommand {
+        if self.delay == 0 {
+            computed
+        } else {
+            std::mem::replace(&mut self.held, computed)
         }
     }
 }
@@ -129,5 +191,35 @@ impl DamperOutput {
     /// The force the plant applies: the mean force less the static part [N].
     pub fn dynamic_force_n(&self) -> f64 {
         self.force_n - self.static_force_n
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn computed_at(k: u64) -> DamperCommand {
+        DamperCommand {
+            step: k,
+            time_s: k as f64 * 0.001,
+            kind: CommandKind::Current,
+            current_demand_a: 0.1 * k as f64,
+            ..Default::default()
+        }
+    }
+
+    #[test]
+    fn without_delay_a_command_acts_at_once_and_with_one_step_a_step_later() {
+        let mut none = CommandDelay::new(0, DamperKind::Mrd);
+        let mut one = CommandDelay::new(1, DamperKind::Mrd);
+        assert_eq!(none.apply(computed_at(0)), computed_at(0));
+        // Step 0 holds the idle demand: zero current.
+        let first = one.apply(computed_at(0));
+        assert_eq!(first.kind, CommandKind::Current);
+        assert_eq!(first.current_demand_a, 0.0);
+        for k in 1..5 {
+            assert_eq!(none.apply(computed_at(k)), computed_at(k));
+            assert_eq!(one.apply(computed_at(k)), computed_at(k - 1));
+        }
     }
 }

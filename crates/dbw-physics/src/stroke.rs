@@ -93,15 +93,10 @@ fn bouc_wen_substeps(
     h: f64,
     max_step: f64,
 ) -> u32 {
-    let bw = match model.law() {
-        DamperLaw::Mrd(m) => m.bouc_wen_at(s.current_a),
-        DamperLaw::Fd(fd) => fd.bouc_wen_at(s.actuator_pressure_pa),
-        DamperLaw::Passive { .. } => return 1,
-    };
-    let bound = bw
-        .stroke_stiffness(s.z, v0)
-        .max(bw.stroke_stiffness(s.z, v1))
-        .max(bw.a_per_m());
+    if matches!(model.law(), DamperLaw::Passive { .. }) {
+        return 1;
+    }
+    let bound = model.hysteresis_stiffness_per_m(s, v0, v1);
     let stroke = 0.5 * (v0.abs() + v1.abs()) * h;
     ((bound * stroke / max_step).ceil() as u32).clamp(1, MAX_SUBSTEPS)
 }

@@ -451,3 +451,95 @@ fn fd_drive_fidelity_is_selectable() {
         FdDriveFidelity::Nonlinear
     );
 }
+
+/// Regression: a stroke faster than the configured sub-steps can follow (4 m/s; RK4 at
+/// 0.1 ms is stable on the MRD's hysteresis to about 1.3 m/s) diverged in a real-time soak
+/// (z 4e9, a force of 3.9e10 N). The block now sub-steps as the stroke needs: z stays within
+/// its bound and the force is the Bingham force at the coil's current, alpha(i) + c0(i) v,
+/// plus the accumulator.
+#[test]
+fn a_fast_stroke_keeps_the_mrd_hysteresis_bounded() {
+    let sc = scenario_with("mrd", "passive", &[], 1.0);
+    let m = &sc.damper.mrd;
+    let mut damper = Damper::new(&sc.damper);
+    let h = 1e-3;
+    let v = 4.0;
+    let mut last = None;
+    for k in 0..20u64 {
+        let stroke = StrokeExtrapolation {
+            x_m: -0.04 + v * k as f64 * h,
+            v_m_s: v,
+            a_m_s2: 0.0,
+        };
+        let out = damper.step_on_stroke(
+            k,
+            k as f64 * h,
+            &stroke,
+            &command(CommandKind::Current, 0.0),
+            h,
+        );
+        assert!(
+            out.hysteresis_z.abs() <= 1.0 + 1e-9,
+            "step {k}: z {}",
+            out.hysteresis_z
+        );
+        assert!(out.force_n.is_finite());
+        last = Some((out, stroke));
+    }
+    let (out, stroke) = last.unwrap();
+    // At 0 A after 20 ms of stroke z has saturated at 1: the force over the last step is
+    // the Bingham force plus the accumulator's spring and preload at mid-step.
+    let x_mid = stroke.x_m + 0.5 * v * h;
+    let bingham = m.hysteretic_force_n_at_0a + m.viscous_damping_n_s_per_m_at_0a * v;
+    let expected = bingham + m.stiffness_n_per_m_at_0a * x_mid + m.gas_force_n;
+    assert!(
+        (out.force_n - expected).abs() < 0.01 * expected.abs(),
+        "force {} expected {expected}",
+        out.force_n
+    );
+}
+
+/// The divergence check of the runners and the plant node: the first car-state signal in
+/// field order, then the damper force, that is non-finite or beyond its physical bound.
+#[test]
+fn the_divergence_check_names_the_first_signal_beyond_its_bound() {
+    use dbw_physics::runner::{SimError, check_step_finite};
+    use dbw_physics::signals::CarState;
+    let state = CarState {
+        step: 10,
+        time_s: 0.01,
+        unsprung_acceleration_m_s2: -2e4,
+        suspension_deflection_m: f64::NAN,
+        ..Default::default()
+    };
+    match check_step_finite(&state, Some(1.0)) {
+        Err(SimError::Diverged {
+            step: 10,
+            what,
+            value,
+            bound,
+            unit,
+            ..
+        }) => {
+            assert_eq!(
+                (what, value, bound, unit),
+                ("unsprung acceleration", -2e4, 1e4, "m/s^2")
+            );
+        }
+        other => panic!("{other:?}"),
+    }
+    let calm = CarState {
+        step: 3,
+        sprung_acceleration_m_s2: 9999.0,
+        ..Default::default()
+    };
+    assert!(check_step_finite(&calm, Some(-1e6)).is_ok());
+    match check_step_finite(&calm, Some(f64::INFINITY)) {
+        Err(SimError::Diverged {
+            what: "damper force",
+            unit: "N",
+            ..
+        }) => {}
+        other => panic!("{other:?}"),
+    }
+}

@@ -56,7 +56,12 @@ pub fn default_param_files() -> Vec<std::path::PathBuf> {
 
 /// The keys of [`SimulationParams`]: every node's parameter set holds them (they come
 /// from the `/**` section), and a node's own struct is extracted without them.
-pub const SHARED_KEYS: [&str; 3] = ["control_period_s", "settle_time_s", "duration_s"];
+pub const SHARED_KEYS: [&str; 4] = [
+    "control_period_s",
+    "settle_time_s",
+    "duration_s",
+    "command_delay_steps",
+];
 
 /// Keys under this prefix belong to the ROS graph's runtime (`graph.mode`, timeouts, ...),
 /// which the physics does not read; they are set in the `/**` section too.
@@ -73,6 +78,14 @@ pub struct SimulationParams {
     pub settle_time_s: f64,
     /// Simulated time of a run [s].
     pub duration_s: f64,
+    /// Exchange steps from the car state a command is computed from to the step over
+    /// which the damper applies it [steps]. 0: the command of state k acts over step k
+    /// (the paper's continuous controller, sampled without delay; Table 2's). 1: a sampled
+    /// controller with one period of computation delay: it acts over step k+1, and the
+    /// drive holds a zero demand over step 0. In the lockstep graph 1 takes the controller
+    /// off the step's critical path (plant, damper, plant).
+    #[serde(default)]
+    pub command_delay_steps: u32,
 }
 
 impl SimulationParams {
@@ -86,6 +99,7 @@ impl Validate for SimulationParams {
     fn validate(&self, c: &mut Check) {
         c.within("control_period_s", self.control_period_s, 1e-5, 0.1);
         c.non_negative("settle_time_s", self.settle_time_s);
+        c.count_within("command_delay_steps", self.command_delay_steps.into(), 0, 1);
         c.that(
             "duration_s",
             self.duration_s.is_finite() && self.duration_s >= self.control_period_s,
