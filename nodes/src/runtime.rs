@@ -358,8 +358,7 @@ pub struct NodeRuntime {
     node: Node,
     name: String,
     namespace: String,
-    remaps: Vec<(String, String)>,
-    /// The command line the node was started with (its files and overrides).
+    /// The command line the node was started with (its files, overrides and remaps).
     args: RosArgs,
     params: Arc<Mutex<ParamSet>>,
     changed: Arc<AtomicBool>,
@@ -481,7 +480,6 @@ impl NodeRuntime {
                 node,
                 name,
                 namespace,
-                remaps: ros.remaps.clone(),
                 args: ros,
                 params,
                 changed,
@@ -537,7 +535,7 @@ impl NodeRuntime {
 
     /// The fully resolved name of topic `name`.
     pub fn topic_name(&self, name: &str) -> String {
-        resolve_topic(name, &self.namespace, &self.remaps)
+        resolve_topic(name, &self.namespace, &self.args.remaps)
     }
 
     fn topic<M: RosMessage>(
