@@ -32,7 +32,7 @@ pub async fn run(args: Vec<String>) -> Result<()> {
     let mut shutdown = Shutdown::new()?;
     rt.report_stalls_in(&cfg.graph.result_dir);
     let stall = rt.stall();
-    let mut damper = Damper::new(&cfg.own);
+    let mut damper = Damper::new(&cfg.own)?;
     rt.log(
         LogLevel::Info,
         &format!(
@@ -75,8 +75,7 @@ pub async fn run(args: Vec<String>) -> Result<()> {
                 };
                 trace.mark(k, Event::CommandReceived);
                 if let Some(new) = rt.take_changed::<DamperParams>() {
-                    damper.retune(&new.own);
-                    rt.log(LogLevel::Info, &format!("parameters changed at step {k}"));
+                    retune(&rt, &mut damper, &new.own, k);
                 }
                 let record =
                     damper.step(&state_from_wire(&state, h).context(ON_CAR_STATE)?, &cmd, h);
@@ -106,7 +105,7 @@ pub async fn run(args: Vec<String>) -> Result<()> {
                 }
                 let Some(s) = &state else { continue };
                 if let Some(new) = rt.take_changed::<DamperParams>() {
-                    damper.retune(&new.own);
+                    retune(&rt, &mut damper, &new.own, k);
                 }
                 let (cmd, stamp) = match &command {
                     Some(c) => (command_from_wire(c, h).context(ON_COMMAND)?, c.header.stamp),
@@ -124,6 +123,16 @@ pub async fn run(args: Vec<String>) -> Result<()> {
     rt.log(LogLevel::Info, &format!("finished {n} steps"));
     linger(&mut shutdown, cfg.graph.linger_s).await;
     Ok(())
+}
+
+fn retune(rt: &NodeRuntime, damper: &mut Damper, p: &DamperParams, k: u64) {
+    match damper.retune(p) {
+        Ok(_) => rt.log(LogLevel::Info, &format!("parameters changed at step {k}")),
+        Err(e) => rt.log(
+            LogLevel::Warn,
+            &format!("parameters not applied at step {k}: {e}"),
+        ),
+    }
 }
 
 fn warn_mismatch(rt: &NodeRuntime, damper: &Damper, warned: &mut bool) {

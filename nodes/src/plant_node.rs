@@ -399,9 +399,9 @@ mod tests {
     fn the_graph_refuses_a_state_delay_and_runs_the_other_sensor_effects() {
         let mut p = defaults();
         assert_eq!(graph_refusal(&p), None);
-        p.effects.accel_bias = Some(AccelBias { bias_m_s2: 0.1 });
+        p.effects.accel_bias = Some(AccelBias::new(0.1));
         assert_eq!(graph_refusal(&p), None);
-        p.effects.state_delay = Some(StateDelay { delay_s: 0.004 });
+        p.effects.state_delay = Some(StateDelay::new(0.004));
         let why = graph_refusal(&p).expect("refused");
         assert!(
             why.contains("state_delay") && why.contains("0.004"),

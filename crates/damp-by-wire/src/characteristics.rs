@@ -87,7 +87,7 @@ pub fn run(args: &CharacteristicsArgs) -> Result<()> {
         samples_per_cycle: 2000,
         command,
     };
-    let samples = run_bench(&params, &spec);
+    let samples = run_bench(&params, &spec)?;
     std::fs::create_dir_all(&args.out)
         .with_context(|| format!("cannot create {}", args.out.display()))?;
     let csv_path = args.out.join("characteristics.csv");

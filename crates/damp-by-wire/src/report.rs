@@ -11,6 +11,7 @@ use clap::Args;
 use dbw_physics::characteristics::{
     BenchSample, BenchSpec, bingham_force_n, coulomb_force_n, dissipated_energy_j, run_bench,
 };
+use dbw_physics::damper::DamperError;
 use dbw_physics::drives::{frequency_response, step_response};
 use dbw_physics::params::{DamperKind, DamperParams};
 use dbw_physics::signals::{CommandKind, DamperCommand};
@@ -136,13 +137,18 @@ fn characteristics(out: &std::path::Path, text: &mut String) -> Result<()> {
             samples_per_cycle: 2000,
             command,
         };
-        let samples: Vec<BenchSample> = run_bench(params, &spec);
-        // The drive has settled: its state at the end is what the simple model uses.
+        let samples: Vec<BenchSample> = run_bench(params, &spec)?;
+        // The drive has settled: its state at the end is what the simple model uses (the
+        // FD's settled pressure computed once, not per sample).
+        let pressure = match name {
+            "mrd" => 0.0,
+            _ => settled_pressure(params)?,
+        };
         let simple: Vec<f64> = samples
             .iter()
             .map(|s| match name {
                 "mrd" => bingham_force_n(&params.mrd, 0.6, s.displacement_m, s.velocity_m_s),
-                _ => coulomb_force_n(&params.fd, settled_pressure(params), s.velocity_m_s),
+                _ => coulomb_force_n(&params.fd, pressure, s.velocity_m_s),
             })
             .collect();
         let simple_name = if name == "mrd" { "Bingham" } else { "Coulomb" };
@@ -195,9 +201,9 @@ fn characteristics(out: &std::path::Path, text: &mut String) -> Result<()> {
 }
 
 /// The actuator pressure the FD's drive settles to under a full-supply demand.
-fn settled_pressure(params: &DamperParams) -> f64 {
-    let samples = step_response(params, params.fd.supply.pressure_pa, 0.5, 1e-3);
-    samples.last().map_or(0.0, |s| s.output)
+fn settled_pressure(params: &DamperParams) -> Result<f64, DamperError> {
+    let samples = step_response(params, params.fd.supply.pressure_pa, 0.5, 1e-3)?;
+    Ok(samples.last().map_or(0.0, |s| s.output))
 }
 
 /// Step and frequency responses of the drives.
@@ -206,10 +212,10 @@ fn drives(out: &std::path::Path, text: &mut String) -> Result<()> {
     let mrd = damper_params(DamperKind::Mrd, &[])?;
     let fd_lin = damper_params(DamperKind::Fd, &["damper.fd.drive:=linearised"])?;
     let fd_nl = damper_params(DamperKind::Fd, &["damper.fd.drive:=nonlinear"])?;
-    let coil = step_response(&mrd, 1.0, 0.06, 2e-4);
+    let coil = step_response(&mrd, 1.0, 0.06, 2e-4)?;
     let ps = fd_lin.fd.supply.pressure_pa;
-    let lin = step_response(&fd_lin, 0.5 * ps, 0.2, 2e-4);
-    let nl = step_response(&fd_nl, 0.5 * ps, 0.2, 2e-4);
+    let lin = step_response(&fd_lin, 0.5 * ps, 0.2, 2e-4)?;
+    let nl = step_response(&fd_nl, 0.5 * ps, 0.2, 2e-4)?;
     line_plot(
         &out.join("drive-step-mrd.svg"),
         "MRD coil: step of 1 A (first order, 10 ms)",
@@ -237,9 +243,9 @@ fn drives(out: &std::path::Path, text: &mut String) -> Result<()> {
         ],
     )?;
     let freqs: Vec<f64> = (0..=24).map(|i| 10f64.powf(i as f64 / 12.0)).collect();
-    let coil_f = frequency_response(&mrd, 1.0, 0.2, &freqs);
-    let lin_f = frequency_response(&fd_lin, 0.5 * ps, 0.05 * ps, &freqs);
-    let nl_f = frequency_response(&fd_nl, 0.5 * ps, 0.05 * ps, &freqs);
+    let coil_f = frequency_response(&mrd, 1.0, 0.2, &freqs)?;
+    let lin_f = frequency_response(&fd_lin, 0.5 * ps, 0.05 * ps, &freqs)?;
+    let nl_f = frequency_response(&fd_nl, 0.5 * ps, 0.05 * ps, &freqs)?;
     // On a logarithmic axis in Hz: the responses are read per decade, and the ticks
     // must name frequencies, not their logarithms.
     let curve = |pts: &[dbw_physics::drives::FrequencyPoint], y: fn(f64, f64) -> f64| {

@@ -20,7 +20,7 @@ use dbw_ident::metrics::{Side, TestMetrics, measure, residual_pattern};
 use dbw_ident::model::ForceModel;
 use dbw_ident::mrd::MrdIdent;
 use dbw_ident::{IdentError, damper_template, reference_drive, rules};
-use dbw_physics::effects::{Block, CATALOGUE, EffectInfo, EffectSetting, Library};
+use dbw_physics::effects::{Block, CATALOGUE, EffectInfo, EffectSetting};
 use dbw_physics::params::{DamperKind, DamperParams};
 use dbw_physics::progress::{Progress, Quiet};
 use serde::Serialize;
@@ -167,7 +167,7 @@ pub fn bench_library(
     };
     CATALOGUE
         .iter()
-        .filter(|e| matches!(e.library, Library::Both | Library::Bench))
+        .filter(|e| e.library.for_bench())
         .filter(|e| e.dampers.contains(&kind))
         .filter(|e| allowed.is_none_or(|a| a.iter().any(|x| x.name == e.name)))
         .collect()

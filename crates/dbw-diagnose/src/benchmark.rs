@@ -15,7 +15,7 @@ use rand::{Rng, RngExt, SeedableRng};
 use rand_chacha::ChaCha20Rng;
 use serde::Serialize;
 
-use dbw_physics::effects::{Block, EffectSetting, effect};
+use dbw_physics::effects::{Block, CATALOGUE, Draw, EffectInfo, EffectSetting, Mirror, effect};
 use dbw_physics::measurement::SensorNoise;
 use dbw_physics::params::{DamperKind, default_param_files};
 use dbw_physics::runner::Scenario;
@@ -112,76 +112,57 @@ pub struct Scores {
     pub wall_s: f64,
 }
 
-/// The benchmark range of each effect's parameters: (parameter, low, high, log scale).
-fn size_range(name: &str) -> &'static [(f64, f64, bool)] {
-    match name {
-        "command_delay" => &[(0.002, 0.02, true)],
-        "coil_lag" => &[(0.005, 0.05, true)],
-        "coil_slew_limit" => &[(20.0, 100.0, true)],
-        "magnetic_saturation" => &[(0.5, 2.0, true)],
-        "mount_compliance" => &[(5e4, 1e6, true)],
-        "seal_friction" => &[(15.0, 80.0, true)],
-        "asymmetric_damping" => &[(1.3, 2.5, false)],
-        "thermal_fade" => &[(2e3, 4e4, true)],
-        "payload" => &[(20.0, 150.0, false)],
-        "bump_stop" => &[(0.008, 0.025, false), (5e4, 5e5, true)],
-        "tyre_damping" => &[(600.0, 1500.0, false)],
-        "accel_lowpass" => &[(3.0, 30.0, true)],
-        "accel_bias" => &[(0.1, 0.5, false)],
-        "state_delay" => &[(0.002, 0.02, true)],
-        "progressive_spring" => &[(1e7, 3e7, true)],
-        "tyre_stiffness" => &[(150e3, 200e3, false)],
-        _ => &[],
-    }
-}
-
-/// The library effects a benchmark draws for a damper.
+/// The library effects a benchmark draws for a damper: those that act on every damper
+/// first, then those of this damper, each in catalogue order (so that a seed draws the same
+/// shared effect whatever the damper).
 fn drawable(kind: DamperKind) -> Vec<&'static str> {
-    let mut v = vec![
-        "mount_compliance",
-        "seal_friction",
-        "thermal_fade",
-        "payload",
-        "bump_stop",
-        "tyre_lift_off",
-        "tyre_damping",
-        "accel_lowpass",
-        "accel_bias",
-        "state_delay",
-    ];
-    match kind {
-        DamperKind::Mrd => v.extend([
-            "command_delay",
-            "coil_lag",
-            "coil_slew_limit",
-            "magnetic_saturation",
-            "asymmetric_damping",
-        ]),
-        DamperKind::Fd => v.extend(["command_delay", "nonlinear_hydraulics"]),
-        DamperKind::Passive => v.push("asymmetric_damping"),
-    }
-    v
+    let drawn = || {
+        CATALOGUE
+            .iter()
+            .filter(move |e| e.drawn && e.library.for_vehicle() && e.acts_on_damper(kind))
+    };
+    let shared = |e: &&EffectInfo| e.dampers.len() == DamperKind::ALL.len();
+    drawn()
+        .filter(shared)
+        .chain(drawn().filter(|e| !shared(e)))
+        .map(|e| e.name)
+        .collect()
 }
 
+/// Draws a size for each parameter of `name` in its benchmark range (uniformly, or in the
+/// logarithm), then mirrors the values its declaration says may come either way.
 fn draw_setting(name: &str, rng: &mut impl Rng) -> Option<EffectSetting> {
     let info = effect(name)?;
+    let draws: Vec<Draw> = info
+        .parameters
+        .iter()
+        .map(|p| p.bench)
+        .collect::<Option<_>>()?;
     let mut values = Vec::new();
-    for &(lo, hi, log) in size_range(name) {
+    for d in &draws {
         let u: f64 = rng.random();
-        values.push(if log {
-            lo * (hi / lo).powf(u)
+        values.push(if d.log_scale {
+            d.lo * (d.hi / d.lo).powf(u)
         } else {
-            lo + u * (hi - lo)
+            d.lo + u * (d.hi - d.lo)
         });
     }
-    // Asymmetry and a bias either way.
-    if name == "asymmetric_damping" && rng.random::<f64>() < 0.4 {
-        values[0] = 1.0 / values[0];
+    for (v, d) in values.iter_mut().zip(&draws) {
+        match d.mirror {
+            Mirror::None => {}
+            Mirror::Negate(p) => {
+                if rng.random::<f64>() < p {
+                    *v = -*v;
+                }
+            }
+            Mirror::Reciprocal(p) => {
+                if rng.random::<f64>() < p {
+                    *v = 1.0 / *v;
+                }
+            }
+        }
     }
-    if name == "accel_bias" && rng.random::<f64>() < 0.5 {
-        values[0] = -values[0];
-    }
-    (values.len() == info.parameters.len()).then_some(EffectSetting { info, values })
+    EffectSetting::new(info, values).ok()
 }
 
 /// What a run is made of, before it runs.
@@ -551,5 +532,70 @@ pub fn scores(runs: &[RunResult], wall_s: f64) -> Scores {
         kinds,
         median_wall_s: median(runs.iter().map(|r| r.wall_s).collect()),
         wall_s,
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The pools the benchmark's figures in README were drawn from (before the effect
+    /// registry made them from the declarations): a seed must keep drawing the same run.
+    #[test]
+    fn the_draw_pools_are_the_ones_the_benchmark_was_scored_on() {
+        let shared = [
+            "mount_compliance",
+            "seal_friction",
+            "thermal_fade",
+            "payload",
+            "bump_stop",
+            "tyre_lift_off",
+            "tyre_damping",
+            "accel_lowpass",
+            "accel_bias",
+            "state_delay",
+        ];
+        let with = |extra: &[&'static str]| -> Vec<&'static str> {
+            shared
+                .iter()
+                .copied()
+                .chain(extra.iter().copied())
+                .collect()
+        };
+        assert_eq!(
+            drawable(DamperKind::Mrd),
+            with(&[
+                "command_delay",
+                "coil_lag",
+                "coil_slew_limit",
+                "magnetic_saturation",
+                "asymmetric_damping"
+            ])
+        );
+        assert_eq!(
+            drawable(DamperKind::Fd),
+            with(&["command_delay", "nonlinear_hydraulics"])
+        );
+        assert_eq!(drawable(DamperKind::Passive), with(&["asymmetric_damping"]));
+    }
+
+    #[test]
+    fn a_draw_lies_in_its_benchmark_range_and_mirrors_as_declared() {
+        let mut rng = ChaCha20Rng::seed_from_u64(7);
+        let (mut inverted, mut negated) = (0, 0);
+        for _ in 0..400 {
+            let a = draw_setting("asymmetric_damping", &mut rng).expect("drawn");
+            let r = a.values[0];
+            assert!((1.3..=2.5).contains(&r) || (1.0 / 2.5..=1.0 / 1.3).contains(&r));
+            inverted += usize::from(r < 1.0);
+            let b = draw_setting("accel_bias", &mut rng).expect("drawn");
+            assert!((0.1..=0.5).contains(&b.values[0].abs()));
+            negated += usize::from(b.values[0] < 0.0);
+        }
+        // 0.4 and 0.5 of 400, within five standard deviations.
+        assert!((160i32 - inverted as i32).abs() < 50, "{inverted}");
+        assert!((200i32 - negated as i32).abs() < 50, "{negated}");
+        // An effect without a benchmark range is never drawn.
+        assert!(draw_setting("yield_saturation", &mut rng).is_none());
     }
 }

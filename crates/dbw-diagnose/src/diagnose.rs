@@ -26,7 +26,7 @@ use std::ops::Range;
 use std::time::Instant;
 
 use dbw_ident::optim::{LmConfig, jacobian, levenberg_marquardt, par_map};
-use dbw_physics::effects::{Block, CATALOGUE, EffectInfo, EffectSetting, Library};
+use dbw_physics::effects::{Block, CATALOGUE, EffectInfo, EffectSetting};
 use dbw_physics::params::{ControllerParams, DamperKind};
 use dbw_physics::runner::Scenario;
 use serde::Serialize;
@@ -745,7 +745,7 @@ pub fn vehicle_library(
 ) -> Vec<&'static EffectInfo> {
     CATALOGUE
         .iter()
-        .filter(|e| matches!(e.library, Library::Both | Library::Vehicle))
+        .filter(|e| e.library.for_vehicle())
         .filter(|e| e.dampers.contains(&kind))
         .filter(|e| allowed.is_none_or(|a| a.iter().any(|x| x.name == e.name)))
         .collect()

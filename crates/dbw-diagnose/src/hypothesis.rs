@@ -2,7 +2,7 @@
 //! given sizes, and the block replays it predicts.
 
 use dbw_physics::damper::DamperModel;
-use dbw_physics::effects::{Block, EffectInfo, EffectSetting};
+use dbw_physics::effects::{Block, EffectInfo, EffectSectionsMut, EffectSetting};
 use dbw_physics::params::VehicleParams;
 use dbw_physics::runner::Scenario;
 
@@ -49,16 +49,17 @@ impl Hypothesis {
     fn rebuild(&mut self, base: &Scenario) {
         let mut sc = base.clone();
         for e in &self.effects {
-            if !e.apply_to_damper(&mut sc.damper.effects) {
-                e.apply_to_plant(&mut sc.vehicle.effects);
-            }
+            e.apply(&mut EffectSectionsMut {
+                damper: &mut sc.damper.effects,
+                plant: &mut sc.vehicle.effects,
+            });
         }
         self.scenario = sc;
     }
 
     /// The damper model (None for a combination of effects the model cannot build).
     pub fn damper_model(&self) -> Option<DamperModel> {
-        DamperModel::try_new(&self.scenario.damper).ok()
+        DamperModel::new(&self.scenario.damper).ok()
     }
 
     /// The damper's RK4 sub-steps per exchange step.
@@ -121,39 +122,13 @@ impl Hypothesis {
 
 /// Switches the effect `info` off in `sc`.
 fn clear(sc: &mut Scenario, info: &EffectInfo) {
-    let d = &mut sc.damper.effects;
-    let v = &mut sc.vehicle.effects;
-    match info.name {
-        "command_delay" => d.command_delay = None,
-        "coil_lag" => d.coil_lag = None,
-        "coil_slew_limit" => d.coil_slew_limit = None,
-        "nonlinear_hydraulics" => d.nonlinear_hydraulics = None,
-        "magnetic_saturation" => d.magnetic_saturation = None,
-        "mount_compliance" => d.mount_compliance = None,
-        "seal_friction" => d.seal_friction = None,
-        "asymmetric_damping" => d.asymmetric_damping = None,
-        "thermal_fade" => d.thermal_fade = None,
-        "yield_saturation" => d.yield_saturation = None,
-        "bouc_wen_current" => d.bouc_wen_current = None,
-        "stribeck" => d.stribeck = None,
-        "presliding_stiffness" => d.presliding_stiffness = None,
-        "payload" => v.payload = None,
-        "bump_stop" => v.bump_stop = None,
-        "tyre_lift_off" => v.tyre_lift_off = None,
-        "tyre_damping" => v.tyre_damping = None,
-        "accel_lowpass" => v.accel_lowpass = None,
-        "accel_bias" => v.accel_bias = None,
-        "state_delay" => v.state_delay = None,
-        _ => {}
-    }
+    info.clear_in(&mut EffectSectionsMut {
+        damper: &mut sc.damper.effects,
+        plant: &mut sc.vehicle.effects,
+    });
 }
 
-/// The blocks whose replays an effect changes: its own, and for a sensor delay the two
-/// that read the car state's stroke and state (the damper and the plant).
+/// The blocks whose replays an effect changes (its declaration's footprint).
 pub fn footprint(info: &EffectInfo) -> Vec<Block> {
-    match (info.block, info.name) {
-        (Block::Sensors, "state_delay") => vec![Block::Damper, Block::Plant],
-        (Block::Sensors, _) => vec![Block::Plant],
-        (b, _) => vec![b],
-    }
+    info.footprint.to_vec()
 }

@@ -66,7 +66,9 @@ pub fn make_measured(
     truth: &Scenario,
     opts: &MeasuredOptions,
 ) -> Result<Vec<StepRecord>, MeasuredError> {
-    let mut blocks = BlockSet::new(truth).with_exchange_substeps(opts.exchanges);
+    let mut blocks = BlockSet::new(truth)
+        .map_err(Box::new)?
+        .with_exchange_substeps(opts.exchanges);
     if opts.noise_in_loop {
         // The car state's noise (and quantisation) in the loop; the other channels' noise
         // from its own stream.

@@ -161,11 +161,7 @@ impl ForceModel for FdIdent {
         // With α = gain·T + offset the force is linear in both as long as z does not
         // depend on α: true of a pressure-dependent shape (it depends on T), a Stribeck
         // factor (on the velocity) and seal friction (added apart); not of a bush or fade.
-        let separable = self
-            .effects
-            .iter()
-            .all(|e| ["presliding_stiffness", "seal_friction", "stribeck"].contains(&e.name));
-        if separable {
+        if self.effects.iter().all(|e| e.separable) {
             vec![GAIN, OFFSET]
         } else {
             Vec::new()
@@ -176,7 +172,6 @@ impl ForceModel for FdIdent {
         if self.linear_params().is_empty() {
             return None;
         }
-        let fx = self.damper_effects(p);
         let out = self.run(p, test, end)?;
         let n = out.len();
         // The drive level at each sample: the test's constant one, or its trace as the run
@@ -185,32 +180,14 @@ impl ForceModel for FdIdent {
             Some(_) => out.iter().map(|o| o.actuator_pressure_pa).collect(),
             None => vec![test.tension_n()?; n],
         };
-        let v = &test.velocity_m_s[..n];
-        let stribeck = |u: f64| match fx.stribeck.as_ref() {
-            None => 1.0,
-            Some(e) => {
-                let q = u / e.velocity_m_s;
-                1.0 + (e.static_ratio - 1.0) * (-q * q).exp()
-            }
-        };
-        let zs: Vec<f64> = out
-            .iter()
-            .zip(v)
-            .map(|(o, &vk)| o.z * stribeck(vk))
-            .collect();
-        let rest = match fx.seal_friction.as_ref() {
-            None => vec![0.0; n],
-            Some(e) => v
-                .iter()
-                .map(|&vk| {
-                    e.force_n * (vk / dbw_physics::effects::SEAL_FRICTION_VELOCITY_M_S).tanh()
-                })
-                .collect(),
-        };
-        Some(Basis {
-            columns: vec![zs.iter().zip(&level).map(|(zk, t)| t * zk).collect(), zs],
-            rest,
-        })
+        let z: Vec<f64> = out.iter().map(|o| o.z).collect();
+        Basis::of_model(
+            &self.damper_model(p)?,
+            &test.displacement_m[..n],
+            &test.velocity_m_s[..n],
+            &z,
+            &level,
+        )
     }
 
     fn derived(&self, p: &[f64]) -> Vec<(String, String, f64)> {

@@ -7,6 +7,7 @@
 //! parameters, another `simulate`. The optional separable structure ([`ForceModel::basis`])
 //! only speeds the search up; a model without it is searched over all its parameters.
 
+use dbw_physics::damper::DamperModel;
 use dbw_physics::effects::{DamperEffects, EffectInfo, EffectSetting};
 use dbw_physics::params::BoucWenParams;
 use dbw_physics::stroke::StrokeSample;
@@ -92,6 +93,35 @@ pub struct Basis {
     pub columns: Vec<Vec<f64>>,
     /// The part of the force that depends on no linear parameter.
     pub rest: Vec<f64>,
+}
+
+impl Basis {
+    /// The basis of `model`'s force over a run's samples: at each, the physics' own split
+    /// of the force into its linear coefficients' multipliers and the rest
+    /// ([`DamperModel::linear_terms`]), at stroke `x`, `v`, the run's Bouc-Wen `z` and drive
+    /// output `drive`. None where the force is not linear in them.
+    pub fn of_model(
+        model: &DamperModel,
+        x: &[f64],
+        v: &[f64],
+        z: &[f64],
+        drive: &[f64],
+    ) -> Option<Basis> {
+        let n = x.len().min(v.len()).min(z.len()).min(drive.len());
+        let mut columns: Vec<Vec<f64>> = Vec::new();
+        let mut rest = Vec::with_capacity(n);
+        for k in 0..n {
+            let t = model.linear_terms(x[k], v[k], z[k], drive[k])?;
+            if columns.is_empty() {
+                columns = vec![Vec::with_capacity(n); t.columns().len()];
+            }
+            for (c, value) in columns.iter_mut().zip(t.columns()) {
+                c.push(*value);
+            }
+            rest.push(t.rest);
+        }
+        Some(Basis { columns, rest })
+    }
 }
 
 /// One entry of a parameter file: a dotted key below the damper node, its value and a

@@ -47,19 +47,6 @@ pub const N: usize = 9;
 /// The number of nominal parameters; the effects' follow.
 pub const NOMINAL: usize = 10;
 
-/// The effects whose force stays linear in α0 ... f0 once the shape and the effects'
-/// own parameters are fixed (so that the search can solve those by least squares).
-const SEPARABLE: &[&str] = &[
-    "command_delay",
-    "coil_lag",
-    "coil_slew_limit",
-    "magnetic_saturation",
-    "yield_saturation",
-    "bouc_wen_current",
-    "asymmetric_damping",
-    "seal_friction",
-];
-
 /// The MRD of eq 1-2 with linear current dependence, and optional effects.
 #[derive(Debug, Clone)]
 pub struct MrdIdent {
@@ -237,7 +224,7 @@ impl ForceModel for MrdIdent {
     }
 
     fn linear_params(&self) -> Vec<usize> {
-        if self.effects.iter().all(|e| SEPARABLE.contains(&e.name)) {
+        if self.effects.iter().all(|e| e.separable) {
             vec![ALPHA0, ALPHA1, C00, C01, K00, K01, F0]
         } else {
             Vec::new()
@@ -248,53 +235,20 @@ impl ForceModel for MrdIdent {
         if self.linear_params().is_empty() {
             return None;
         }
-        // Eq 1 term by term, as the physics evaluates it (a test checks the two agree), on
-        // the z and current the damper ran with: z depends on the shape and the stroke
-        // only, the current on the drive, neither on α ... f0.
+        // Eq 1 term by term, as the physics splits it, on the z and current the damper
+        // ran with: z depends on the shape and the stroke only, the current on the drive,
+        // neither on α ... f0.
         let out = self.run(p, test, end)?;
-        let fx = self.damper_effects(p);
         let n = out.len();
-        let x = &test.displacement_m[..n];
-        let v = &test.velocity_m_s[..n];
-        let sat = |i: f64, e: Option<f64>| match e {
-            None => i,
-            Some(is) => is * (i / is).tanh(),
-        };
-        let mag = fx
-            .magnetic_saturation
-            .as_ref()
-            .map(|e| e.saturation_current_a);
-        let yld = fx.yield_saturation.as_ref().map(|e| e.saturation_current_a);
-        let ratio = fx.asymmetric_damping.as_ref().map(|e| e.rebound_ratio);
-        let i_mag: Vec<f64> = out.iter().map(|o| sat(o.current_a, mag)).collect();
-        let i_alpha: Vec<f64> = i_mag.iter().map(|&i| sat(i, yld)).collect();
-        let v_eff: Vec<f64> = v
-            .iter()
-            .map(|&vk| match ratio {
-                Some(r) if vk > 0.0 => r * vk,
-                _ => vk,
-            })
-            .collect();
         let z: Vec<f64> = out.iter().map(|o| o.z).collect();
-        let columns = vec![
-            z.clone(),
-            z.iter().zip(&i_alpha).map(|(zk, i)| i * zk).collect(),
-            v_eff.clone(),
-            v_eff.iter().zip(&i_mag).map(|(vk, i)| i * vk).collect(),
-            x.to_vec(),
-            x.iter().zip(&out).map(|(xk, o)| o.current_a * xk).collect(),
-            vec![1.0; n],
-        ];
-        let rest = match fx.seal_friction.as_ref() {
-            None => vec![0.0; n],
-            Some(e) => v
-                .iter()
-                .map(|&vk| {
-                    e.force_n * (vk / dbw_physics::effects::SEAL_FRICTION_VELOCITY_M_S).tanh()
-                })
-                .collect(),
-        };
-        Some(Basis { columns, rest })
+        let current: Vec<f64> = out.iter().map(|o| o.current_a).collect();
+        Basis::of_model(
+            &self.damper_model(p)?,
+            &test.displacement_m[..n],
+            &test.velocity_m_s[..n],
+            &z,
+            &current,
+        )
     }
 
     fn derived(&self, p: &[f64]) -> Vec<(String, String, f64)> {

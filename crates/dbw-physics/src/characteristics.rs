@@ -33,8 +33,11 @@ pub struct BenchSample {
 }
 
 /// Runs the bench test and returns the last cycle.
-pub fn run_bench(params: &DamperParams, spec: &BenchSpec) -> Vec<BenchSample> {
-    let mut damper = Damper::new(params);
+pub fn run_bench(
+    params: &DamperParams,
+    spec: &BenchSpec,
+) -> Result<Vec<BenchSample>, crate::damper::DamperError> {
+    let mut damper = Damper::new(params)?;
     let period = 1.0 / spec.frequency_hz;
     let n = spec.samples_per_cycle.max(8);
     let h = period / f64::from(n);
@@ -68,7 +71,7 @@ pub fn run_bench(params: &DamperParams, spec: &BenchSpec) -> Vec<BenchSample> {
         };
         damper.step_on_stroke(k, t, &stroke, &spec.command, h);
     }
-    out
+    Ok(out)
 }
 
 /// Energy dissipated over the recorded samples, ∮ F dx [J] (trapezoidal in time on F·ẋ).

@@ -522,6 +522,22 @@ pub struct Evaluation {
     pub own_velocity_m_s: f64,
 }
 
+/// See [`DamperModel::linear_terms`].
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct LinearTerms {
+    columns: [f64; 7],
+    count: usize,
+    /// The part of the force not multiplied by a linear coefficient [N].
+    pub rest: f64,
+}
+
+impl LinearTerms {
+    /// The multiplier of each linear coefficient, in the law's order.
+    pub fn columns(&self) -> &[f64] {
+        &self.columns[..self.count]
+    }
+}
+
 /// A piece of a step over which the drive's demand is constant.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Segment {
@@ -561,33 +577,10 @@ fn seal(force_n: Option<f64>, u: f64) -> f64 {
 }
 
 impl DamperModel {
-    /// The model selected by `damper_type`, with the effects of `p.effects`. Parameters
-    /// that passed validation always give one (validation refuses the combinations
-    /// [`DamperModel::try_new`] cannot build); otherwise the effects are dropped.
-    pub fn new(p: &DamperParams) -> Self {
-        Self::try_new(p).unwrap_or_else(|_| {
-            let mut q = p.clone();
-            q.effects = DamperEffects::default();
-            let law = match q.damper_type {
-                DamperKind::Passive => DamperLaw::Passive {
-                    damping_n_s_per_m: q.passive.damping_n_s_per_m,
-                },
-                DamperKind::Mrd => DamperLaw::Mrd(MrdModel::new(&q.mrd)),
-                DamperKind::Fd => DamperLaw::Fd(FdModel::new(&q.fd)),
-            };
-            DamperModel {
-                law,
-                mount: Mount::Rigid,
-                seal_friction_n: None,
-                rebound_ratio: None,
-                fade_energy_j: None,
-                command_delay_s: None,
-            }
-        })
-    }
-
-    /// The model, or why its effects cannot be combined.
-    pub fn try_new(p: &DamperParams) -> Result<Self, DamperError> {
+    /// The model selected by `damper_type`, with the effects of `p.effects`, or why those
+    /// effects cannot be combined (parameters that passed validation always give one:
+    /// validation asks this function).
+    pub fn new(p: &DamperParams) -> Result<Self, DamperError> {
         let fx = &p.effects;
         let law = match p.damper_type {
             DamperKind::Passive => DamperLaw::Passive {
@@ -937,6 +930,50 @@ impl DamperModel {
         }
     }
 
+    /// The damper's force at one instant split into the coefficients of its law that it is
+    /// linear in, and the rest: F = Σ θ_j·columns[j] + rest, at stroke x [m], stroke
+    /// velocity v [m/s], Bouc-Wen z and drive output `drive` (MRD current [A], FD actuator
+    /// pressure [Pa] or whatever its α is linear in). θ is, for the MRD, (α0, α1, c00, c01,
+    /// k00, k01, f0); for the FD, (gain, offset) of α = gain·P + offset. None where the
+    /// force is not linear in them (a series bush, a fade, the passive damper).
+    ///
+    /// The same equations as [`DamperModel::evaluate`]'s rigid mount, term by term (a test
+    /// checks that the two agree): a fit solves θ by least squares from these.
+    pub fn linear_terms(&self, x: f64, v: f64, z: f64, drive: f64) -> Option<LinearTerms> {
+        if !matches!(self.mount, Mount::Rigid) || self.fade_energy_j.is_some() {
+            return None;
+        }
+        let rest = seal(self.seal_friction_n, v);
+        match &self.law {
+            DamperLaw::Passive { .. } => None,
+            DamperLaw::Mrd(m) => {
+                let i = drive;
+                let i_mag = match m.saturation_current_a {
+                    None => i,
+                    Some(is) => is * (i / is).tanh(),
+                };
+                let i_alpha = match m.yield_saturation_current_a {
+                    None => i_mag,
+                    Some(is) => is * (i_mag / is).tanh(),
+                };
+                let v_eff = viscous(1.0, self.rebound_ratio, v);
+                Some(LinearTerms {
+                    columns: [z, i_alpha * z, v_eff, i_mag * v_eff, x, i * x, 1.0],
+                    count: 7,
+                    rest,
+                })
+            }
+            DamperLaw::Fd(fd) => {
+                let zs = z * fd.stribeck_factor(v);
+                Some(LinearTerms {
+                    columns: [drive.max(0.0) * zs, zs, 0.0, 0.0, 0.0, 0.0, 0.0],
+                    count: 2,
+                    rest,
+                })
+            }
+        }
+    }
+
     /// The largest rate of the bush's deflection dynamics at state `s` [1/s] (0 without a
     /// viscous bush): (k_b + k0 + α·Φ_max)/c, which an explicit integrator must resolve.
     pub fn mount_stiffness_rate(&self, s: &DamperState) -> f64 {
@@ -1272,9 +1309,12 @@ pub struct Damper {
 }
 
 impl Damper {
-    /// The damper at rest.
-    pub fn new(p: &DamperParams) -> Self {
-        Self::from_model(DamperModel::new(p), p.integration_substeps)
+    /// The damper at rest, or why its effects cannot be combined.
+    pub fn new(p: &DamperParams) -> Result<Self, DamperError> {
+        Ok(Self::from_model(
+            DamperModel::new(p)?,
+            p.integration_substeps,
+        ))
     }
 
     /// The damper at rest with a model built elsewhere.
@@ -1289,15 +1329,16 @@ impl Damper {
     }
 
     /// Applies new parameters of the same damper type, keeping the state (a parameter set
-    /// while the graph runs). Returns false, changing nothing, for another damper type.
-    pub fn retune(&mut self, p: &DamperParams) -> bool {
-        let model = DamperModel::new(p);
+    /// while the graph runs). Returns false, changing nothing, for another damper type;
+    /// an error, changing nothing, for effects that cannot be combined.
+    pub fn retune(&mut self, p: &DamperParams) -> Result<bool, DamperError> {
+        let model = DamperModel::new(p)?;
         if model.kind() != self.model.kind() {
-            return false;
+            return Ok(false);
         }
         self.model = model;
         self.substeps = p.integration_substeps;
-        true
+        Ok(true)
     }
 
     /// The model.

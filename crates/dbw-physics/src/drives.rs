@@ -2,7 +2,7 @@
 //! electro-hydraulic drive (spool and hydraulics), from the damper block itself with the
 //! stroke held still, so that they show what the simulation runs.
 
-use crate::damper::{Damper, StrokeExtrapolation};
+use crate::damper::{Damper, DamperError, StrokeExtrapolation};
 use crate::params::{DamperKind, DamperParams};
 use crate::signals::{CommandKind, DamperCommand, DamperOutput};
 
@@ -64,9 +64,9 @@ pub fn drive_response(
     demand: impl Fn(f64) -> f64,
     duration_s: f64,
     h_s: f64,
-) -> Vec<DriveSample> {
+) -> Result<Vec<DriveSample>, DamperError> {
     let kind = params.damper_type;
-    let mut damper = Damper::new(params);
+    let mut damper = Damper::new(params)?;
     let n = (duration_s / h_s).round() as u64;
     let mut out = Vec::with_capacity(n as usize);
     for k in 0..n {
@@ -80,7 +80,7 @@ pub fn drive_response(
             spool_m: rec.spool_position_m,
         });
     }
-    out
+    Ok(out)
 }
 
 /// The response to a step of `amplitude` at t = 0.
@@ -89,7 +89,7 @@ pub fn step_response(
     amplitude: f64,
     duration_s: f64,
     h_s: f64,
-) -> Vec<DriveSample> {
+) -> Result<Vec<DriveSample>, DamperError> {
     drive_response(params, |_| amplitude, duration_s, h_s)
 }
 
@@ -103,7 +103,7 @@ pub fn frequency_response(
     mean: f64,
     amplitude: f64,
     frequencies_hz: &[f64],
-) -> Vec<FrequencyPoint> {
+) -> Result<Vec<FrequencyPoint>, DamperError> {
     frequencies_hz
         .iter()
         .map(|&f| {
@@ -113,7 +113,8 @@ pub fn frequency_response(
             let h = (period / 200.0).min(1e-3);
             let duration = settle + cycles * period;
             let w = std::f64::consts::TAU * f;
-            let samples = drive_response(params, |t| mean + amplitude * (w * t).sin(), duration, h);
+            let samples =
+                drive_response(params, |t| mean + amplitude * (w * t).sin(), duration, h)?;
             // Project output on sin and cos over the whole cycles after settling.
             let (mut s, mut c, mut count) = (0.0, 0.0, 0.0);
             for p in samples.iter().filter(|p| p.time_s >= settle) {
@@ -122,11 +123,11 @@ pub fn frequency_response(
                 count += 1.0;
             }
             let (a_sin, a_cos) = (2.0 * s / count, 2.0 * c / count);
-            FrequencyPoint {
+            Ok(FrequencyPoint {
                 frequency_hz: f,
                 gain: (a_sin * a_sin + a_cos * a_cos).sqrt() / amplitude,
                 phase_deg: a_cos.atan2(a_sin).to_degrees(),
-            }
+            })
         })
         .collect()
 }
@@ -150,7 +151,7 @@ mod tests {
         };
         p.integration_substeps = 10;
         let tau = p.mrd.coil_time_constant_s;
-        for point in frequency_response(&p, 1.0, 0.5, &[1.0, 16.0, 50.0]) {
+        for point in frequency_response(&p, 1.0, 0.5, &[1.0, 16.0, 50.0]).expect("no effects") {
             let f = point.frequency_hz;
             let h = (1.0 / f / 200.0).min(1e-3);
             let (g, ph) = first_order(tau, f);

@@ -26,7 +26,7 @@ use std::sync::Arc;
 
 use crate::characteristics::{bingham_dissipative_force_n, coulomb_force_n};
 use crate::controller::Controller;
-use crate::damper::{Damper, StrokeExtrapolation};
+use crate::damper::{Damper, DamperError, StrokeExtrapolation};
 use crate::indices::IndexAccumulator;
 use crate::numerics::sign_or_zero;
 use crate::params::{ControlLaw, DamperKind, DamperParams};
@@ -130,13 +130,14 @@ pub struct IdealisedActuator {
 }
 
 impl IdealisedActuator {
-    /// The actuator of `stage` for the damper of `p` (its force range and drive).
-    pub fn new(stage: Idealisation, p: &DamperParams) -> Self {
-        IdealisedActuator {
+    /// The actuator of `stage` for the damper of `p` (its force range and drive), or why
+    /// the damper's effects cannot be combined.
+    pub fn new(stage: Idealisation, p: &DamperParams) -> Result<Self, DamperError> {
+        Ok(IdealisedActuator {
             stage,
             params: p.clone(),
-            drive: Damper::new(p),
-        }
+            drive: Damper::new(p)?,
+        })
     }
 
     /// The stage.
@@ -239,7 +240,7 @@ pub fn run_idealised_with(
     let h = scenario.period_s();
     let mut plant = QuarterCar::at_rest_on(&scenario.vehicle, &samples[0]);
     let controller = Controller::new(&scenario.controller);
-    let mut actuator = IdealisedActuator::new(stage, &scenario.damper);
+    let mut actuator = IdealisedActuator::new(stage, &scenario.damper)?;
     let mut acc = IndexAccumulator::new(
         scenario.simulation.settle_time_s,
         scenario.simulation.control_period_s,
@@ -372,7 +373,7 @@ mod tests {
         // A held current demand: after ten coil time constants the force of stage 4 is
         // the Bingham force at that current (e^-10 of the step left).
         let p = mrd();
-        let mut a = IdealisedActuator::new(Idealisation::StaticLawWithDrive, &p);
+        let mut a = IdealisedActuator::new(Idealisation::StaticLawWithDrive, &p).expect("valid");
         let state = CarState {
             step: 0,
             time_s: 0.0,

@@ -39,6 +39,9 @@ pub enum SimError {
     /// The scenario combines blocks that do not fit together.
     #[error("inconsistent scenario: {0}")]
     Inconsistent(String),
+    /// The damper's effects cannot be combined.
+    #[error("the damper cannot be built: {0}")]
+    Damper(#[from] crate::damper::DamperError),
     /// A signal became NaN, infinite or larger than its physical bound.
     #[error(
         "the simulation diverged at step {step} (t = {time_s} s): {what} is {value}; expected a finite number of magnitude at most {bound} {unit}"
@@ -306,7 +309,7 @@ pub struct BlockSet {
 
 impl BlockSet {
     /// The blocks of `scenario`, at rest at t = 0.
-    pub fn new(scenario: &Scenario) -> Self {
+    pub fn new(scenario: &Scenario) -> Result<Self, SimError> {
         let mut road = RoadGenerator::new(&scenario.road, scenario.period_s());
         let first = road.next_sample();
         Self::assemble(scenario, RoadFeed::Generator(road), first)
@@ -314,31 +317,32 @@ impl BlockSet {
 
     /// The blocks of `scenario` on road samples made earlier (`samples[k]` is step k),
     /// in place of the road block; None if there is no sample.
-    pub fn on_road(scenario: &Scenario, samples: std::sync::Arc<[RoadSample]>) -> Option<Self> {
-        let first = *samples.first()?;
-        Some(Self::assemble(
-            scenario,
-            RoadFeed::Samples(samples, 1),
-            first,
-        ))
+    pub fn on_road(
+        scenario: &Scenario,
+        samples: std::sync::Arc<[RoadSample]>,
+    ) -> Result<Self, SimError> {
+        let first = *samples
+            .first()
+            .ok_or_else(|| SimError::Inconsistent("no road samples".into()))?;
+        Self::assemble(scenario, RoadFeed::Samples(samples, 1), first)
     }
 
-    fn assemble(scenario: &Scenario, road: RoadFeed, first: RoadSample) -> Self {
-        BlockSet {
+    fn assemble(scenario: &Scenario, road: RoadFeed, first: RoadSample) -> Result<Self, SimError> {
+        Ok(BlockSet {
             plant: QuarterCar::at_rest_on(&scenario.vehicle, &first),
             controller: Controller::new(&scenario.controller),
             command_delay: CommandDelay::new(
                 scenario.simulation.command_delay_steps,
                 scenario.damper.damper_type,
             ),
-            damper: Damper::new(&scenario.damper),
+            damper: Damper::new(&scenario.damper)?,
             road,
             pending_road: first,
             h: scenario.period_s(),
             sensed_differs: scenario.vehicle.effects.any_sensor_effect(),
             loop_noise: None,
             exchange_substeps: 1,
-        }
+        })
     }
 
     /// Runs exchange step k (the next one) and returns its record, or None when the road
@@ -442,7 +446,7 @@ pub fn run_blocks(
     observer: impl FnMut(&StepRecord),
 ) -> Result<RunSummary, SimError> {
     scenario.check()?;
-    run_block_set(scenario, BlockSet::new(scenario), observer)
+    run_block_set(scenario, BlockSet::new(scenario)?, observer)
 }
 
 /// [`run_blocks`] on road samples made earlier (see [`road_samples`]); they must cover
@@ -461,8 +465,7 @@ pub fn run_blocks_on_road(
             scenario.steps()
         )));
     }
-    let blocks = BlockSet::on_road(scenario, samples)
-        .ok_or_else(|| SimError::Inconsistent("no road samples".into()))?;
+    let blocks = BlockSet::on_road(scenario, samples)?;
     run_block_set(scenario, blocks, observer)
 }
 
@@ -568,7 +571,7 @@ pub fn run_monolithic(
                 .join(", ")
         )));
     }
-    let model = DamperModel::new(&scenario.damper);
+    let model = DamperModel::new(&scenario.damper)?;
     let static_force = model.static_force_n();
     let mut plant_state = *plant.state();
     let mut damper_state = model.rest_state();

@@ -223,7 +223,7 @@ fn mrd_coil_follows_a_first_order_lag_of_10_ms() {
     let sc = scenario_with("mrd", "passive", &[], 1.0);
     let tau = sc.damper.mrd.coil_time_constant_s;
     assert_eq!(tau, 0.010, "the paper's 10 ms");
-    let mut damper = Damper::new(&sc.damper);
+    let mut damper = Damper::new(&sc.damper).expect("valid parameters");
     let h = 1e-3;
     let demand = 1.5;
     for k in 0..60u64 {
@@ -260,7 +260,7 @@ fn fd_spool_follows_the_105_hz_second_order() {
     let wd = wn * (1.0 - zeta * zeta).sqrt();
     let u = valve.underlap_m;
     let ps = sc.damper.fd.supply.pressure_pa;
-    let mut damper = Damper::new(&sc.damper);
+    let mut damper = Damper::new(&sc.damper).expect("valid parameters");
     let pressure = 0.7 * ps;
     let target = hydraulics::spool_for_pressure(pressure, u, ps);
     let start = -u;
@@ -290,7 +290,7 @@ fn fd_linearised_hydraulics_follow_a_first_order_lag_of_40_ms() {
     let ps = sc.damper.fd.supply.pressure_pa;
     let pressure = 0.4 * ps;
     let spool = hydraulics::spool_for_pressure(pressure, u, ps);
-    let mut damper = Damper::new(&sc.damper);
+    let mut damper = Damper::new(&sc.damper).expect("valid parameters");
     // The spool already at its demand and at rest: the pressure alone moves.
     damper.set_state(DamperState {
         spool_m: spool,
@@ -363,7 +363,7 @@ fn fd_force_tends_to_alpha_times_the_sign_of_velocity() {
     let pa = hydraulics::static_pressure(spool, model.underlap_m(), ps);
     let alpha = model.alpha(pa);
     for v in [0.5_f64, -0.5, 2.0, -2.0] {
-        let mut damper = Damper::new(&sc.damper);
+        let mut damper = Damper::new(&sc.damper).expect("valid parameters");
         damper.set_state(DamperState {
             spool_m: spool,
             actuator_pressure_pa: pa,
@@ -461,7 +461,7 @@ fn fd_drive_fidelity_is_selectable() {
 fn a_fast_stroke_keeps_the_mrd_hysteresis_bounded() {
     let sc = scenario_with("mrd", "passive", &[], 1.0);
     let m = &sc.damper.mrd;
-    let mut damper = Damper::new(&sc.damper);
+    let mut damper = Damper::new(&sc.damper).expect("valid parameters");
     let h = 1e-3;
     let v = 4.0;
     let mut last = None;

@@ -37,7 +37,7 @@ fn current(a: f64) -> DamperCommand {
 /// The coil current of an MRD at rest after a step of the demand to `amp` at t = 0,
 /// sampled at the start of every step of `h`.
 fn coil_step(p: &DamperParams, amp: f64, h: f64, steps: u64) -> Vec<f64> {
-    let mut d = Damper::new(p);
+    let mut d = Damper::new(p).expect("valid parameters");
     (0..steps)
         .map(|k| {
             d.step_on_stroke(k, k as f64 * h, &STILL, &current(amp), h)
@@ -149,7 +149,7 @@ fn magnetic_saturation_evaluates_alpha_and_c0_at_the_saturated_current() {
         )],
     );
     let m = &p.mrd;
-    let d = Damper::new(&p);
+    let d = Damper::new(&p).expect("valid parameters");
     for (i, z, x, v) in [(0.3, 0.7, 0.01, 0.2), (1.7, -0.4, -0.02, -0.5)] {
         let s = DamperState {
             z,
@@ -169,7 +169,7 @@ fn magnetic_saturation_evaluates_alpha_and_c0_at_the_saturated_current() {
 /// The amplitude and phase (against the stroke velocity) of the force of `p` on a
 /// sinusoidal stroke of amplitude `x` [m] at `f` [Hz], from the last of 12 cycles.
 fn force_response(p: &DamperParams, x: f64, f: f64) -> (f64, f64) {
-    let mut d = Damper::new(p);
+    let mut d = Damper::new(p).expect("valid parameters");
     let w = TAU * f;
     let n = 400u64;
     let h = 1.0 / f / n as f64;
@@ -257,7 +257,7 @@ fn a_bush_in_series_with_the_friction_damper_softens_its_pre_sliding_stiffness()
     // and k_b·αA/(k_b + αA) with the bush in series.
     let pa = 0.5 * base.fd.supply.pressure_pa;
     let slope = |p: &DamperParams| {
-        let mut d = Damper::new(p);
+        let mut d = Damper::new(p).expect("valid parameters");
         let mut s = *d.state();
         s.actuator_pressure_pa = pa;
         s.spool_m = dbw_physics::hydraulics::spool_for_pressure(
@@ -307,7 +307,7 @@ fn seal_friction_adds_a_smoothed_coulomb_force_and_asymmetry_scales_rebound() {
             ),
         ],
     );
-    let d = Damper::new(&p);
+    let d = Damper::new(&p).expect("valid parameters");
     let s = DamperState::default();
     for v in [-0.3, -0.004, 0.004, 0.3] {
         let viscous = if v > 0.0 { c * ratio * v } else { c * v };
@@ -332,7 +332,7 @@ fn thermal_fade_at_constant_velocity_follows_its_closed_form() {
             ),
         ],
     );
-    let mut d = Damper::new(&p);
+    let mut d = Damper::new(&p).expect("valid parameters");
     let h = 1e-3;
     let none = DamperCommand::default();
     for k in 0..3000u64 {
@@ -662,4 +662,104 @@ fn effects_on_a_part_the_damper_lacks_and_clashing_effects_are_refused() {
     )])
     .expect_err("a misspelt effect");
     assert!(err.to_string().contains("mount_complience"), "{err}");
+}
+
+/// The force split into its linear coefficients (what a bench fit solves by least squares)
+/// is the force the damper block evaluates, for each damper with every effect the registry
+/// declares separable, at states across the stroke; and it is refused where a non-separable
+/// effect is on.
+#[test]
+fn the_linear_split_of_the_force_is_the_evaluated_force_for_every_separable_effect() {
+    use dbw_physics::damper::DamperModel;
+    use dbw_physics::effects::CATALOGUE;
+    for kind in ["mrd", "fd"] {
+        for e in CATALOGUE {
+            let base = damper_params(kind, &[]);
+            if !e.acts_on_damper(base.damper_type) {
+                continue;
+            }
+            let values: Vec<String> = e
+                .parameters
+                .iter()
+                .map(|p| {
+                    let v = if p.log_scale {
+                        (p.fit_lo * p.fit_hi).sqrt()
+                    } else {
+                        0.5 * (p.fit_lo + p.fit_hi)
+                    };
+                    format!("{v:?}")
+                })
+                .collect();
+            let keys: Vec<(String, String)> = if e.parameters.is_empty() {
+                vec![(format!("effects.{}.enabled:=true", e.name), String::new())]
+            } else {
+                e.parameters
+                    .iter()
+                    .zip(&values)
+                    .map(|(p, v)| (format!("effects.{}.{}:={v}", e.name, p.name), String::new()))
+                    .collect()
+            };
+            let extra: Vec<(&str, &str)> =
+                keys.iter().map(|(k, _)| ("damper", k.as_str())).collect();
+            if e.node != "damper" {
+                continue;
+            }
+            let p = damper_params(kind, &extra);
+            let model = DamperModel::new(&p).expect("one effect builds");
+            for (x, v, z, drive) in [
+                (0.01, 0.2, 0.7, 0.8),
+                (-0.02, -0.35, -0.9, 1.6),
+                (0.0, 0.004, 0.1, 0.1),
+                (0.005, -0.01, 0.95, 0.0),
+            ] {
+                // The drive output as the block holds it: MRD current [A], FD pressure [Pa].
+                let drive = if kind == "fd" { drive * 5e5 } else { drive };
+                let mut s = model.rest_state();
+                s.z = z;
+                s.current_a = drive;
+                s.actuator_pressure_pa = drive;
+                let evaluated = model.evaluate(&s, x, v, 0.0, Some((drive, 0.0))).force_n;
+                match model.linear_terms(x, v, z, drive) {
+                    Some(t) => {
+                        assert!(
+                            e.separable,
+                            "{kind} {}: split but not declared separable",
+                            e.name
+                        );
+                        let theta: Vec<f64> = match kind {
+                            "mrd" => {
+                                let m = &p.mrd;
+                                vec![
+                                    m.hysteretic_force_n_at_0a,
+                                    m.hysteretic_force_n_per_a,
+                                    m.viscous_damping_n_s_per_m_at_0a,
+                                    m.viscous_damping_n_s_per_m_per_a,
+                                    m.stiffness_n_per_m_at_0a,
+                                    m.stiffness_n_per_m_per_a,
+                                    m.gas_force_n,
+                                ]
+                            }
+                            _ => vec![p.fd.force_per_pa(), 0.0],
+                        };
+                        let split: f64 = t.rest
+                            + theta
+                                .iter()
+                                .zip(t.columns())
+                                .map(|(a, b)| a * b)
+                                .sum::<f64>();
+                        assert!(
+                            (split - evaluated).abs() <= 1e-9 * evaluated.abs().max(1.0),
+                            "{kind} {}: split {split} against evaluated {evaluated}",
+                            e.name
+                        );
+                    }
+                    None => assert!(
+                        !e.separable,
+                        "{kind} {}: declared separable but the physics does not split it",
+                        e.name
+                    ),
+                }
+            }
+        }
+    }
 }

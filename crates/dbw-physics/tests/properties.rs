@@ -73,7 +73,7 @@ proptest! {
             samples_per_cycle: 800,
             command,
         };
-        let energy = dissipated_energy_j(&run_bench(&sc.damper, &spec));
+        let energy = dissipated_energy_j(&run_bench(&sc.damper, &spec).expect("valid"));
         prop_assert!(energy > 0.0, "energy per cycle {energy} J");
     }
 

@@ -470,6 +470,9 @@ pub enum DamperKind {
 }
 
 impl DamperKind {
+    /// Every damper.
+    pub const ALL: [DamperKind; 3] = [DamperKind::Passive, DamperKind::Mrd, DamperKind::Fd];
+
     /// Parses `passive`, `mrd` or `fd` (case-insensitive).
     pub fn parse(text: &str) -> Option<DamperKind> {
         match text.to_ascii_lowercase().as_str() {
@@ -792,7 +795,7 @@ impl Validate for DamperParams {
         c.nested("effects", |c| {
             self.effects.validate_for(self.damper_type, c)
         });
-        if let Err(e) = crate::damper::DamperModel::try_new(self) {
+        if let Err(e) = crate::damper::DamperModel::new(self) {
             c.that(
                 "effects",
                 false,
