@@ -225,10 +225,10 @@ if [ -n "$play" ]; then
   [ "${pace#/}" = clock ] && clock_readers=$((clock_readers + 1))
 fi
 
-# Readers of car_state: the controller and the damper, or their outside replacements;
-# recorded commands played in place of the controller read no car state.
-state_readers=2
-[[ ",${play_topics}," == *",damper_command,"* || ",${play_topics}," == *",/damper_command,"* ]] && state_readers=1
+# Readers of car_state: the controller, or its outside replacement; recorded commands
+# played in place of the controller read no car state. (The damper reads damper_stroke.)
+state_readers=1
+[[ ",${play_topics}," == *",damper_command,"* || ",${play_topics}," == *",/damper_command,"* ]] && state_readers=0
 
 export ROS_DOMAIN_ID="$domain" ROS_AUTOMATIC_DISCOVERY_RANGE="$range"
 
@@ -276,7 +276,7 @@ publisher_of() {
   if [[ ",${play_topics}," == *",$t,"* || ",${play_topics}," == *",/$t,"* ]]; then echo player; return; fi
   case "$t" in
     road_profile) echo road_generator ;;
-    car_state|clock) echo quarter_car ;;
+    car_state|damper_stroke|clock) echo quarter_car ;;
     damper_command) echo controller ;;
     damper_state) echo damper ;;
   esac
@@ -285,7 +285,8 @@ publisher_of() {
 readers_of() {
   case "${1##*/}" in
     road_profile|damper_state) echo quarter_car ;;
-    car_state) echo controller damper ;;
+    car_state) echo controller ;;
+    damper_stroke) echo damper ;;
     damper_command) echo damper ;;
     clock) echo road_generator ;;
   esac
@@ -310,8 +311,8 @@ published_upto() {
   line_tail="$( { cat "$run_dir/$1.waiting" 2>/dev/null; grep -a -m 1 -E 'FATAL|ERROR' "$run_dir/$1.log" 2>/dev/null; } | head -n 1)"
   [ "$kind" = data ] || return 0
   case "$1:${2##*/}:${topic##*/}" in
-    quarter_car:car_state:damper_state|quarter_car:clock:damper_state) echo "$step" ;;
-    quarter_car:car_state:road_profile|quarter_car:clock:road_profile) echo "$((step - 1))" ;;
+    quarter_car:car_state:damper_state|quarter_car:damper_stroke:damper_state|quarter_car:clock:damper_state) echo "$step" ;;
+    quarter_car:car_state:road_profile|quarter_car:damper_stroke:road_profile|quarter_car:clock:road_profile) echo "$((step - 1))" ;;
     controller:damper_command:*|damper:damper_state:*) echo "$((step - 1))" ;;
     road_generator:road_profile:*) [[ "$line_tail" =~ after\ ([0-9]+)\ road ]] && echo "$((BASH_REMATCH[1] - 1))" ;;
   esac

@@ -31,13 +31,15 @@
         </plot>
        </DockArea>
       </DockSplitter>
-      <!-- The force-velocity loop: an XY curve pairs the two series sample by sample,
-           which PlotJuggler accepts only when both have the same time stamps (car_state
-           and damper_state carry one message per exchange step, stamped t_k). -->
+      <!-- The force-velocity loop: the damper's force against the velocity it strokes at
+           (damper_stroke, the car's true motion; car_state is what the sensors give). An
+           XY curve pairs the two series sample by sample, which PlotJuggler accepts only
+           when both have the same time stamps (damper_stroke and damper_state carry one
+           message per exchange step, stamped t_k). -->
       <DockArea name="damper force [N] vs relative velocity [m/s]">
        <plot style="Lines" flip_x="false" flip_y="false" mode="XYPlot">
         <limitY/>
-        <curve name="force_n vs suspension_velocity_m_s" color="#9467bd" curve_x="/car_state/suspension_velocity_m_s" curve_y="/damper_state/force_n"/>
+        <curve name="force_n vs suspension_velocity_m_s" color="#9467bd" curve_x="/damper_stroke/suspension_velocity_m_s" curve_y="/damper_state/force_n"/>
        </plot>
       </DockArea>
       <DockSplitter orientation="-" count="2" sizes="0.5;0.5">

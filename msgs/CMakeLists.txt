@@ -10,6 +10,7 @@ rosidl_generate_interfaces(${PROJECT_NAME}
   "msg/CarState.msg"
   "msg/DamperCommand.msg"
   "msg/DamperState.msg"
+  "msg/DamperStroke.msg"
   DEPENDENCIES std_msgs
 )
 

@@ -21,9 +21,10 @@
       # road generator; a player pacing on /clock). The launcher sets it from the graph it
       # starts; an outside road that does not read /clock needs 0.
       clock_readers: 1
-      # Readers of car_state the plant waits for before step 0: the controller and the
-      # damper (the launcher sets 1 when recorded commands stand in for the controller).
-      state_readers: 2
+      # Readers of car_state the plant waits for before step 0: the controller (the launcher
+      # sets 0 when recorded commands stand in for it). The damper reads damper_stroke, the
+      # car's true motion, which the plant waits for one reader of.
+      state_readers: 1
       # Road samples published ahead of the plant (the profile is fixed in advance).
       road_lead_steps: 100
       # The largest damper force the plant accepts, as a multiple of the damper's capacity:

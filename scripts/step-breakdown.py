@@ -5,7 +5,8 @@
 Usage: scripts/step-breakdown.py RUN_DIR [--delay-steps 0|1] [--cpu CPU_JSON] [--json OUT]
 
 Prints the median of every segment of a step over the traced steps: the plant's publish
-of car_state, the hop to each reader, each node's computation and publish, the hop back,
+of damper_stroke and car_state, the hop to each reader (the damper reads damper_stroke,
+the controller car_state), each node's computation and publish, the hop back,
 the plant's own work until the next car state, and /clock to the road. With CPU_JSON
 (from scripts/cpu-of-run.py: the run's steps and each process's CPU seconds) it adds each
 process's CPU time per step."""
@@ -59,13 +60,14 @@ def main() -> None:
         # With the delay, step k's command is awaited at step k + 1: this is then the slack.
         ("  damper_command reaches the damper" + (" (a step later)" if delayed else ""),
          median_us(c["publish_end"], d["command_received"], a.delay_steps), "ctrl"),
-        ("car_state reaches the damper", median_us(p["publish_end"], d["state_received"]), "path"),
-        ("damper waits for the command after the state", median_us(d["state_received"], d["command_received"]), "path"),
+        ("damper_stroke reaches the damper", median_us(p["publish_end"], d["stroke_received"]), "path"),
+        ("damper waits for the command after the stroke", median_us(d["stroke_received"], d["command_received"]), "path"),
         ("damper computes", median_us(d["command_received"], d["publish_begin"]), "path"),
         ("damper publishes damper_state", median_us(d["publish_begin"], d["publish_end"]), "path"),
-        ("damper_state reaches the plant", median_us(d["publish_end"], p["damper_received"]), "path"),
-        ("plant: damper_state to the next car_state", median_us(p["damper_received"], p["publish_begin"], 1), "path"),
-        ("  of which waiting for the road sample", median_us(p["damper_received"], p["road_received"], 1), "sub"),
+        # The plant reads step k's damper state at step k + 1 (after the road sample, which
+        # leads the plant and is there already), advances and publishes car state k + 1.
+        ("damper_state reaches the plant", median_us(d["publish_end"], p["damper_received"], 1), "path"),
+        ("plant: damper_state to the next car_state", median_us(p["damper_received"], p["publish_begin"]), "path"),
         ("plant publishes /clock (after car_state)", median_us(p["publish_end"], p["clock_published"]), "side"),
         ("  /clock reaches the road", median_us(p["clock_published"], r["clock_received"]), "side"),
         ("  road publishes its sample", median_us(r["clock_received"], r["publish_end"]), "side"),

@@ -45,7 +45,7 @@ from helpers.rosprobe import Recorder, best_effort_qos
 
 H = 0.001
 INDICES = ("comfort_ms2", "road_holding_mm", "travel_mm", "power_w")
-TOPIC_ORDER = ("/road_profile", "/car_state", "/damper_command", "/damper_state", "/clock")
+TOPIC_ORDER = ("/road_profile", "/car_state", "/damper_stroke", "/damper_command", "/damper_state", "/clock")
 MCAP_MAGIC = b"\x89MCAP0\r\n"
 
 
@@ -103,12 +103,12 @@ def _recorder_log(run) -> str:
 
 def test_bag_read_by_rosbags_and_mcap_equals_what_the_graph_published(ros, launch, tmp_path):
     from rosgraph_msgs.msg import Clock
-    from suspension_msgs.msg import CarState, DamperCommand, DamperState, RoadProfile
+    from suspension_msgs.msg import CarState, DamperCommand, DamperState, DamperStroke, RoadProfile
 
     h = _h()
     duration_s, seed = 5, 4
     n = round(duration_s / h)
-    types = {"/road_profile": RoadProfile, "/car_state": CarState,
+    types = {"/road_profile": RoadProfile, "/car_state": CarState, "/damper_stroke": DamperStroke,
              "/damper_command": DamperCommand, "/damper_state": DamperState}
 
     # The probe subscribes before the launcher starts: with graph.observers:=2 every
@@ -134,11 +134,12 @@ def test_bag_read_by_rosbags_and_mcap_equals_what_the_graph_published(ros, launc
     assert out["steps"] == n and out["seed"] == seed
 
     # sim.sh gives every node `-p graph.observers:=1` for --record, then the user's --set
-    # (later -p wins): the plant must have waited for its 2 readers + 2 observers.
+    # (later -p wins): the plant must have waited for its reader of each topic (the
+    # controller of car_state, the damper of damper_stroke) + 2 observers.
     plant_log = run.log("quarter_car")
-    assert f"waiting for {2 + 2} readers of /car_state" in plant_log, (
+    assert f"waiting for {1 + 2} readers of /car_state and {1 + 2} of /damper_stroke" in plant_log, (
         "--set graph.observers:=2 after --record did not reach the plant:\n" + plant_log)
-    assert f"{n * 4 + n} messages" in _recorder_log(run) and "0 missing" in _recorder_log(run), \
+    assert f"{n * 5 + n} messages" in _recorder_log(run) and "0 missing" in _recorder_log(run), \
         _recorder_log(run)
 
     # The probe has every data message of the run.
@@ -165,7 +166,7 @@ def test_bag_read_by_rosbags_and_mcap_equals_what_the_graph_published(ros, launc
         q = by_topic[t]["topic_metadata"]["offered_qos_profiles"]
         assert len(q) == 1 and {k: q[0][k] for k in _data_qos_expected()} == _data_qos_expected(), \
             f"{t}: offered QoS {q}"
-    total = 5 * n
+    total = 6 * n
     assert meta["message_count"] == total
     assert sum(t["message_count"] for t in meta["topics_with_message_count"]) == total
     assert meta["starting_time"]["nanoseconds_since_epoch"] == 0
@@ -336,7 +337,7 @@ def test_bag_info_agrees_with_the_launcher_and_metadata(launch, tmp_path):
          "count": t["message_count"]} for t in meta["topics_with_message_count"]]
     assert {t["name"]: t["type"] for t in info["topics"]} == GRAPH_TYPES
     assert all(t["count"] == n for t in info["topics"]), info["topics"]
-    assert info["message_count"] == meta["message_count"] == 5 * n
+    assert info["message_count"] == meta["message_count"] == 6 * n
     assert info["duration_s"] == meta["duration"]["nanoseconds"] * 1e-9
     assert meta["duration"]["nanoseconds"] == (n - 1) * 1_000_000
     assert info["custom_data"] == meta["custom_data"]
@@ -645,14 +646,14 @@ def test_full_disk_stops_the_recorder_and_the_graph(launch, tmp_path):
 REPLAYS = {
     "road": ["--without", "road_generator", "--topics", "road_profile"],
     "commands": ["--without", "controller", "--topics", "damper_command"],
-    # The player stands in for the plant. The road generator goes too: nothing would
-    # publish the /clock it paces on (with it, the run fails after start_timeout_s). Seen
-    # to fail now and then with the controller's "no message for step 0 on /car_state":
-    # the player waits for 1 + observers readers of car_state, and the recorder (which
-    # subscribes to every topic, recorded or not) can be the second one before the
-    # controller matches; test_player_standing_in_for_the_plant_... shows it every time.
-    "car_state": ["--without", "quarter_car", "--without", "road_generator", "--topics", "car_state",
-                  "--set", "player.pace_topic:=damper_state"],
+    # The player stands in for the plant: it plays what the plant publishes, the car state
+    # for the controller and the stroke for the damper. The road generator goes too:
+    # nothing would publish the /clock it paces on (with it, the run fails after
+    # start_timeout_s). Seen to fail now and then with the controller's "no message for
+    # step 0 on /car_state" when the player waited for too few readers;
+    # test_player_standing_in_for_the_plant_... shows it every time.
+    "car_state": ["--without", "quarter_car", "--without", "road_generator",
+                  "--topics", "car_state,damper_stroke", "--set", "player.pace_topic:=damper_state"],
 }
 
 
@@ -729,10 +730,10 @@ def _late_reader(domain: int, run, log_node: str, marker: str, topic: str, msg_t
         r.close()
 
 
-def test_player_standing_in_for_the_plant_waits_for_both_car_state_readers(launch, tmp_path, domain):
+def test_player_standing_in_for_the_plant_waits_for_the_car_state_reader(launch, tmp_path, domain):
     """README "The lockstep protocol": before step 0 every publisher waits for its topic's
-    readers, the plant for two on car_state (controller and damper), and an outside node in
-    one of these places must follow the same rules. The controller's place is taken by an
+    readers, the plant for the controller on car_state and the damper on damper_stroke,
+    and an outside node in one of these places must follow the same rules. The controller's place is taken by an
     rclpy reader of car_state that subscribes 2 s late (an outside controller that starts
     after the launcher, as `--without controller` allows).
     Control: with the plant, the late reader gets car_state from step 0 (the plant waits
@@ -750,13 +751,13 @@ def test_player_standing_in_for_the_plant_waits_for_both_car_state_readers(launc
     assert with_plant and with_plant[0] == 0, (
         f"control case: the plant did not wait for the late reader ({with_plant[:3]})")
 
-    replay = launch(["--duration-s", "1", "--play", str(bag), "--topics", "car_state",
+    replay = launch(["--duration-s", "1", "--play", str(bag), "--topics", "car_state,damper_stroke",
                      "--set", "player.pace_topic:=damper_state", "--without", "quarter_car",
                      "--without", "road_generator", "--without", "controller"], name="replay")
     with_player = _late_reader(domain, replay, "player", "playing /car_state", "/car_state", CarState)
     print(f"with the player: the late reader got {len(with_player)} car states, first {with_player[:3]}")
     assert with_player, ("the late reader of car_state got nothing: the player published "
-                         "car_state before the second of its two readers existed")
+                         "car_state before its reader existed")
     assert with_player[0] == 0, f"the late reader's first car_state is step {with_player[0]}"
 
 

@@ -118,22 +118,6 @@ def test_sigint(launch):
     assert not left, f"still alive after the launcher exited: {left}"
 
 
-def test_an_effect_the_graph_cannot_run_is_refused(launch, tmp_path):
-    """state_delay delays all of car_state; the damper node strokes on car_state, so the
-    graph would run another effect than simulate: the plant refuses it at the start."""
-    path = write(tmp_path, "late.yaml",
-                 "quarter_car:\n  ros__parameters:\n    effects:\n      state_delay:\n        delay_s: 0.004\n")
-    run = launch(["--duration-s", "5", "--params", str(path)])
-    rc = run.wait(20.0)
-    err = run.stderr()
-    print(f"launcher exit {rc}; stderr:\n{err}")
-    assert rc is not None and rc != 0, run.diagnostics()
-    for needle in ("quarter_car", "state_delay", "simulate"):
-        assert needle in err, f"{needle!r} not in:\n{err}"
-    left = {n: p for n, p in run.pids().items() if is_alive(p)}
-    assert not left, f"still alive after the launcher exited: {left}"
-
-
 def test_a_sensor_effect_the_graph_can_run_runs(launch, tmp_path):
     path = write(tmp_path, "bias.yaml",
                  "quarter_car:\n  ros__parameters:\n    effects:\n      accel_bias:\n        bias_m_s2: 0.1\n")

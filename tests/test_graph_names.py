@@ -10,12 +10,14 @@ from helpers.procs import wait_until
 TYPES = {
     "road_profile": "suspension_msgs/msg/RoadProfile",
     "car_state": "suspension_msgs/msg/CarState",
+    "damper_stroke": "suspension_msgs/msg/DamperStroke",
     "damper_command": "suspension_msgs/msg/DamperCommand",
     "damper_state": "suspension_msgs/msg/DamperState",
 }
 PUBLISHER = {
     "road_profile": "road_generator",
     "car_state": "quarter_car",
+    "damper_stroke": "quarter_car",
     "damper_command": "controller",
     "damper_state": "damper",
 }

@@ -626,10 +626,10 @@ def test_checker_rejects_wrong_paths(topics, defs, syntax, path, why):
 # with one name changed (a y series, an x axis, an XY curve's x).
 @pytest.mark.parametrize("layout, original, misspelled", [
     ("foxglove", '"/car_state.sprung_acceleration_m_s2"', '"/car_state.sprung_acceleration_m_s"'),
-    ("foxglove", '"/car_state.suspension_velocity_m_s"', '"/car_state.suspension_velocity"'),
+    ("foxglove", '"/damper_stroke.suspension_velocity_m_s"', '"/damper_stroke.suspension_velocity"'),
     ("plotjuggler", '"/car_state/tyre_deflection_m"', '"/car_state/tire_deflection_m"'),
-    ("plotjuggler", 'curve_x="/car_state/suspension_velocity_m_s"',
-     'curve_x="/car_state/suspension_speed_m_s"'),
+    ("plotjuggler", 'curve_x="/damper_stroke/suspension_velocity_m_s"',
+     'curve_x="/damper_stroke/suspension_speed_m_s"'),
 ])
 def test_a_misspelled_field_fails_the_layout_check(topics, defs, layout, original, misspelled):
     path = FOXGLOVE if layout == "foxglove" else PLOTJUGGLER

@@ -25,7 +25,7 @@ ISO_INDICES = ("comfort_wk_ms2", "vdv_m_s175")
 
 def test_lockstep_run(ros, launch):
     from rosgraph_msgs.msg import Clock
-    from suspension_msgs.msg import CarState, DamperCommand, DamperState, RoadProfile
+    from suspension_msgs.msg import CarState, DamperCommand, DamperState, DamperStroke, RoadProfile
 
     h = value("simulation.yaml", "/**", "control_period_s")
     assert h == H
@@ -37,6 +37,7 @@ def test_lockstep_run(ros, launch):
     topics = {
         "/road_profile": RoadProfile,
         "/car_state": CarState,
+        "/damper_stroke": DamperStroke,
         "/damper_command": DamperCommand,
         "/damper_state": DamperState,
     }

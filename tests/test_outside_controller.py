@@ -38,7 +38,7 @@ def eq1(x, v, z, i):
 def run_outside_controller(ros, launch):
     """Runs the graph with the rclpy controller; returns the recorded arrays."""
     from rosgraph_msgs.msg import Clock
-    from suspension_msgs.msg import CarState, DamperCommand, DamperState, RoadProfile
+    from suspension_msgs.msg import CarState, DamperCommand, DamperState, DamperStroke, RoadProfile
 
     assert value("simulation.yaml", "/**", "control_period_s") == H
     assert CURRENT_A <= mrd("max_current_a")
@@ -48,8 +48,9 @@ def run_outside_controller(ros, launch):
     rec.subscribe("/damper_state", DamperState)
     rec.subscribe("/car_state", CarState)
     # graph.observers:=1 makes every publisher of the graph wait for one more reader: the
-    # road generator's and the plant's /clock too.
+    # road generator's, the plant's stroke to the damper and /clock too.
     rec.subscribe("/road_profile", RoadProfile)
+    rec.subscribe("/damper_stroke", DamperStroke)
     # Best effort: this test needs nothing of /clock, and a reliable /clock reader that
     # falls behind (or never matches) stops the plant after 8192 steps
     # (test_clock.py::test_stalled_clock_reader_does_not_stop_the_plant).

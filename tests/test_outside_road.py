@@ -53,7 +53,7 @@ def z0(t: float) -> float:
 def test_outside_road(ros, launch):
     from builtin_interfaces.msg import Time
     from rosgraph_msgs.msg import Clock
-    from suspension_msgs.msg import CarState, DamperCommand, DamperState, RoadProfile
+    from suspension_msgs.msg import CarState, DamperCommand, DamperState, DamperStroke, RoadProfile
 
     assert value("simulation.yaml", "/**", "control_period_s") == H
 
@@ -64,6 +64,7 @@ def test_outside_road(ros, launch):
     # the probe must read all of them, not only /car_state.
     rec.subscribe("/damper_state", DamperState)
     rec.subscribe("/damper_command", DamperCommand)
+    rec.subscribe("/damper_stroke", DamperStroke)
     # Best effort: this test needs nothing of /clock, and a reliable /clock reader that
     # falls behind (or never matches) stops the plant after 8192 steps
     # (test_clock.py::test_stalled_clock_reader_does_not_stop_the_plant).

@@ -19,7 +19,7 @@ BAD_STEP = 50
 @pytest.mark.parametrize("bad,shown", [(math.nan, "NaN"), (1e12, "1000000000000"), (2e4, "20000")],
                          ids=["nan", "1e12", "beyond_capacity"])
 def test_a_bad_force_on_the_wire_stops_the_plant_naming_it(ros, launch, bad, shown):
-    from suspension_msgs.msg import CarState, DamperState
+    from suspension_msgs.msg import DamperState, DamperStroke
 
     node = ros.node("outside_damper")
     pub = node.create_publisher(DamperState, "/damper_state", deep_qos())
@@ -40,7 +40,9 @@ def test_a_bad_force_on_the_wire_stops_the_plant_naming_it(ros, launch, bad, sho
     run = launch(["--without", "damper", "--damper", "passive", "--duration-s", "4"])
     assert wait_until(lambda: pub.get_subscription_count() >= 1, 20.0), \
         "the plant never subscribed to /damper_state:\n" + run.diagnostics()
-    node.create_subscription(CarState, "/car_state", on_state, deep_qos())
+    # The damper's place: it strokes on the plant's damper_stroke (the plant waits for its
+    # reader before step 0).
+    node.create_subscription(DamperStroke, "/damper_stroke", on_state, deep_qos())
     rc = run.wait(60.0)
     err = run.stderr()
     print(f"launcher exit {rc}; stderr:\n{err}")

@@ -1,22 +1,58 @@
-//! `controller`: the fuzzy VSC, the crisp VSC or a passive command. Lockstep: on car state
-//! k it publishes command k. Real time: one command per wall-clock tick from the latest
-//! state, stamped with that state's stamp.
+//! `controller`: the fuzzy VSC, the crisp VSC or a passive command, as a block
+//! ([`Controller`]) in the harness. Lockstep: on car state k it publishes command k. Real
+//! time: one command per wall-clock tick from the newest state, stamped with that state's
+//! stamp.
 
-use anyhow::{Context, Result};
+use anyhow::Result;
 
-use crate::step_trace::{Event, StepTrace};
-use crate::topics::ON_CAR_STATE;
 use dbw_msgs as msg;
+use dbw_msgs::convert::{command_to_wire, state_from_wire};
 use dbw_physics::controller::Controller;
 use dbw_physics::params::ControllerParams;
+use dbw_physics::schedule::Lag;
+use dbw_physics::signals::{CarState, DamperCommand};
 use ros2_client::log::LogLevel;
 
-use crate::lockstep::{Shutdown, expect_run_step, linger};
-use crate::runtime::{Mode, NodeRuntime, data_qos, is_run_constant};
-use dbw_msgs::convert::{command_to_wire, state_from_wire};
+use crate::harness::{self, NodeHooks, Port, Received, Tick};
+use crate::lockstep::{Shutdown, linger};
+use crate::runtime::{NodeRuntime, Out, data_qos, is_run_constant};
+use crate::step_trace::Event;
 
 fn live(key: &str) -> bool {
     !is_run_constant(key) && key != "actuator"
+}
+
+type States = Port<msg::CarState, CarState>;
+
+struct Hooks<'a> {
+    rt: &'a NodeRuntime,
+    out: Out<msg::DamperCommand>,
+}
+
+impl NodeHooks<Controller, States> for Hooks<'_> {
+    fn input(&mut self, _: Tick, _: &States, state: &Received<CarState>) -> Result<CarState> {
+        Ok(state.value)
+    }
+
+    fn emit(
+        &mut self,
+        _: Tick,
+        state: &Received<CarState>,
+        _: &CarState,
+        command: &DamperCommand,
+    ) -> Result<()> {
+        let stamp = state.stamp.unwrap_or_default();
+        Ok(self.out.publish(command_to_wire(command, stamp))?)
+    }
+
+    fn retune(&mut self, block: &mut Controller, k: u64) -> Result<()> {
+        if let Some(new) = self.rt.take_changed::<ControllerParams>() {
+            *block = Controller::new(&new.own);
+            self.rt
+                .log(LogLevel::Info, &format!("parameters changed at step {k}"));
+        }
+        Ok(())
+    }
 }
 
 /// Runs the node.
@@ -28,7 +64,6 @@ pub async fn run(args: Vec<String>) -> Result<()> {
     let states = rt.subscription::<msg::CarState>("car_state", &data_qos())?;
     let mut shutdown = Shutdown::new()?;
     rt.report_stalls_in(&cfg.graph.result_dir);
-    let stall = rt.stall();
     let mut controller = Controller::new(&cfg.own);
     rt.log(
         LogLevel::Info,
@@ -43,62 +78,29 @@ pub async fn run(args: Vec<String>) -> Result<()> {
     let t = cfg.graph.start_timeout_s;
     rt.wait_for_readers(&out, cfg.graph.readers(1), t).await?;
     rt.wait_for_writers(&states, 1, t).await?;
-    match cfg.graph.mode {
-        Mode::Lockstep => {
-            let mut trace =
-                StepTrace::new(rt.name(), n, cfg.graph.trace_steps, &cfg.graph.result_dir);
-            for k in 0..n {
-                let state = expect_run_step(
-                    &states,
-                    k,
-                    n,
-                    cfg.graph.input_timeout_s(k),
-                    &mut shutdown,
-                    &stall,
-                    |m| m.step,
-                )
-                .await?;
-                trace.mark(k, Event::StateReceived);
-                if let Some(new) = rt.take_changed::<ControllerParams>() {
-                    controller = Controller::new(&new.own);
-                    rt.log(LogLevel::Info, &format!("parameters changed at step {k}"));
-                }
-                let cmd = controller.command(&state_from_wire(&state, h).context(ON_CAR_STATE)?);
-                trace.mark(k, Event::PublishBegin);
-                out.publish(command_to_wire(&cmd, state.header.stamp))?;
-                trace.mark(k, Event::PublishEnd);
-            }
-            trace.write().context("writing the step trace")?;
-        }
-        Mode::Realtime => {
-            let mut tick = tokio::time::interval(std::time::Duration::from_secs_f64(h));
-            tick.set_missed_tick_behavior(tokio::time::MissedTickBehavior::Skip);
-            let mut latest: Option<msg::CarState> = None;
-            let mut k = 0;
-            while k < n {
-                tokio::select! {
-                    _ = tick.tick() => {}
-                    _ = shutdown.recv() => return interrupted(&rt, k),
-                }
-                while let Some(m) = states.try_next()? {
-                    latest = Some(m);
-                }
-                let Some(state) = &latest else { continue };
-                if let Some(new) = rt.take_changed::<ControllerParams>() {
-                    controller = Controller::new(&new.own);
-                }
-                let cmd = controller.command(&state_from_wire(state, h).context(ON_CAR_STATE)?);
-                out.publish(command_to_wire(&cmd, state.header.stamp))?;
-                k += 1;
-            }
-        }
+    let mut states = Port::new(
+        states,
+        state_from_wire,
+        Lag::NONE,
+        None,
+        h,
+        Event::StateReceived,
+    );
+    let mut hooks = Hooks { rt: &rt, out };
+    let end = harness::run(
+        &rt,
+        &cfg.graph,
+        n,
+        h,
+        &mut controller,
+        &mut states,
+        &mut hooks,
+        &mut shutdown,
+    )
+    .await?;
+    if !end.interrupted {
+        rt.log(LogLevel::Info, &format!("finished {n} steps"));
+        linger(&mut shutdown, cfg.graph.linger_s).await;
     }
-    rt.log(LogLevel::Info, &format!("finished {n} steps"));
-    linger(&mut shutdown, cfg.graph.linger_s).await;
-    Ok(())
-}
-
-fn interrupted(rt: &NodeRuntime, k: u64) -> Result<()> {
-    rt.log(LogLevel::Info, &format!("interrupted at step {k}"));
     Ok(())
 }

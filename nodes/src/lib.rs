@@ -12,6 +12,7 @@ pub mod args;
 pub mod context;
 pub mod controller_node;
 pub mod damper_node;
+pub mod harness;
 pub mod latency;
 pub mod lockstep;
 pub mod os_shim;

@@ -1,52 +1,40 @@
-//! `quarter_car`: the plant of eq 11. It owns the step: in lockstep it waits for road
-//! sample k, publishes car state k and `/clock` t_k, waits for damper state k and advances
-//! to t_k+1. In real time it advances one period per wall-clock tick on the latest road
-//! sample and damper force, and measures the loop latency (its car state's stamp, carried
-//! back by the controller and the damper, against the time the damper state arrives).
+//! `quarter_car`: the plant of eq 11 with its sensors, as a block ([`PlantBlock`]) in the
+//! harness. It owns the step: in lockstep, for step k it waits for road sample k and the
+//! damper state of step k − 1 (whose force it holds over the step that ended), advances to
+//! t_k, and publishes car state k (what the sensors give), damper stroke k (the true
+//! relative motion the damper strokes on) and `/clock` t_k. In real time it advances one
+//! period per wall-clock tick on the newest road sample and damper force, and measures the
+//! loop latency (its car state's stamp, carried back by the controller and the damper,
+//! against the time the damper state arrives).
 //!
 //! It also accumulates the paper's indices from the car states it publishes and the
 //! damper states it receives, and writes them to `<graph.result_dir>/indices.json` at the
 //! end of the run: the same samples, in the same order, as the in-process runner.
 
 use anyhow::{Context, Result};
-
-use crate::step_trace::{Event, StepTrace};
-use crate::topics::{ON_DAMPER_STATE, ON_ROAD};
-use dbw_msgs as msg;
-use dbw_physics::indices::{IndexAccumulator, Indices};
-use dbw_physics::params::{DamperParams, VehicleParams};
-use dbw_physics::quarter_car::QuarterCar;
-use dbw_physics::signals::{DamperOutput, RoadSample};
-use ros2_client::log::LogLevel;
 use serde::{Deserialize, Serialize};
 
-use crate::lockstep::{Shutdown, expect_run_step, linger, seconds_between, wall_stamp};
-use crate::runtime::{
-    GraphParams, Mode, NodeError, NodeRuntime, clock_writer_qos, data_qos, is_run_constant,
+use dbw_msgs as msg;
+use dbw_msgs::convert::{
+    DamperForceBound, damper_from_wire, road_from_wire, state_to_wire, stroke_to_wire,
 };
-use dbw_msgs::convert::{DamperForceBound, damper_from_wire, road_from_wire, state_to_wire};
+use dbw_physics::indices::{IndexAccumulator, Indices};
+use dbw_physics::params::{DamperParams, VehicleParams};
+use dbw_physics::schedule::{Lag, PlantBlock, PlantInput, PlantOutput};
+use dbw_physics::signals::{CarState, DamperOutput, RoadSample};
+use ros2_client::log::LogLevel;
+
+use crate::harness::{self, NodeHooks, Port, Received, Tick, Waiter};
+use crate::lockstep::{Shutdown, linger, seconds_between, wall_stamp};
+use crate::runtime::{
+    GraphParams, Mode, NodeError, NodeRuntime, Out, clock_writer_qos, data_qos, is_run_constant,
+};
+use crate::step_trace::{Event, StepTrace};
 
 fn live(key: &str) -> bool {
     // An effect sets up state at the start of the run (a delay line's memory, the static
     // equilibrium of a payload): switching one mid-run has no defined meaning.
     !is_run_constant(key) && !key.starts_with("effects.")
-}
-
-/// Refuses the plant effects the graph cannot run as the in-process model does.
-///
-/// `state_delay` delays every field of `car_state`; in process only the controller and
-/// the log see the late state, but in the graph the damper node strokes on `car_state`
-/// too, so it would stroke late: a different physical effect. (The acceleration effects
-/// touch no field the damper reads.)
-pub fn graph_refusal(p: &VehicleParams) -> Option<String> {
-    p.effects.state_delay.as_ref().map(|d| {
-        format!(
-            "quarter_car.effects.state_delay (delay_s {}) cannot run in the graph: the damper node \
-             strokes on car_state, so it would stroke late as well; run it with \
-             `damp-by-wire simulate` or `make-measured`",
-            d.delay_s
-        )
-    })
 }
 
 /// How often the plant logs its progress [s of wall time]: often enough to see a long run
@@ -103,12 +91,136 @@ pub struct RunResult {
     pub mode: Mode,
 }
 
+type Ports = (
+    Port<msg::RoadProfile, RoadSample>,
+    Port<msg::DamperState, Option<DamperOutput>>,
+);
+type Values = (Received<RoadSample>, Received<Option<DamperOutput>>);
+
+fn some_damper(
+    m: &msg::DamperState,
+    h_s: f64,
+) -> Result<Option<DamperOutput>, dbw_msgs::convert::WireError> {
+    damper_from_wire(m, h_s).map(Some)
+}
+
+struct Hooks<'a> {
+    rt: &'a NodeRuntime,
+    graph: &'a GraphParams,
+    h_s: f64,
+    steps: u64,
+    state_out: Out<msg::CarState>,
+    stroke_out: Out<msg::DamperStroke>,
+    clock: Out<msg::Clock>,
+    clock_published: u64,
+    force_bound: DamperForceBound,
+    acc: IndexAccumulator,
+    /// Lockstep: the car state of the step before, whose damper state comes with this
+    /// step's inputs (the indices pair each state with the force over its step).
+    previous_state: Option<CarState>,
+    /// The stroke velocity of the last stroke published: the damper's forces answer it.
+    stroke_velocity_m_s: f64,
+    progress: ProgressLog,
+    latencies: crate::latency::LatencyHistogram,
+}
+
+impl Hooks<'_> {
+    fn check_force(&self, d: &DamperOutput) -> Result<()> {
+        self.force_bound
+            .check(d, self.stroke_velocity_m_s)
+            .context("refused a message on damper_state")?;
+        Ok(())
+    }
+}
+
+impl NodeHooks<PlantBlock, Ports> for Hooks<'_> {
+    fn input(&mut self, tick: Tick, ports: &Ports, (road, damper): &Values) -> Result<PlantInput> {
+        if let Some(d) = &damper.value {
+            self.check_force(d)?;
+        }
+        Ok(match tick.mode {
+            Mode::Lockstep => {
+                if let (Some(state), Some(d)) = (&self.previous_state, &damper.value) {
+                    self.acc.add(state, d);
+                }
+                PlantInput {
+                    road: road.value,
+                    force: damper.value,
+                }
+            }
+            Mode::Realtime => {
+                let now = wall_stamp();
+                for stamp in ports.1.arrivals() {
+                    self.latencies.add(seconds_between(stamp, &now));
+                }
+                // The plant's clock is its own step count; the road's sample is the newest.
+                PlantInput {
+                    road: RoadSample {
+                        step: tick.k,
+                        time_s: tick.k as f64 * self.h_s,
+                        ..road.value
+                    },
+                    force: damper.value,
+                }
+            }
+        })
+    }
+
+    fn emit(
+        &mut self,
+        tick: Tick,
+        (_, damper): &Values,
+        _: &PlantInput,
+        out: &PlantOutput,
+    ) -> Result<()> {
+        let k = tick.k;
+        // A diverging state stops the plant at once, as it stops simulate.
+        dbw_physics::runner::check_step_finite(&out.state, None)?;
+        let stamp = match tick.mode {
+            Mode::Lockstep => msg::Time::from_seconds(k as f64 * self.h_s),
+            Mode::Realtime => wall_stamp(),
+        };
+        self.stroke_out
+            .publish(stroke_to_wire(&out.stroke, stamp))?;
+        self.state_out.publish(state_to_wire(&out.state, stamp))?;
+        self.stroke_velocity_m_s = out.stroke.velocity_m_s;
+        match tick.mode {
+            Mode::Lockstep => {
+                // After the step's data, so that it is off the step's critical path.
+                if k % u64::from(self.graph.clock_period_steps) == 0 {
+                    self.clock.publish(msg::Clock { clock: stamp })?;
+                    self.clock_published += 1;
+                }
+                self.previous_state = Some(out.state);
+            }
+            Mode::Realtime => {
+                let s = &out.state;
+                self.acc.add_values(
+                    s.time_s,
+                    s.sprung_acceleration_m_s2,
+                    s.tyre_deflection_m,
+                    s.suspension_deflection_m,
+                    damper.value.map_or(0.0, |d| d.drive_power_w),
+                );
+            }
+        }
+        self.progress.step(self.rt, k, self.steps, self.h_s);
+        Ok(())
+    }
+
+    fn retune(&mut self, plant: &mut PlantBlock, k: u64) -> Result<()> {
+        if let Some(new) = self.rt.take_changed::<VehicleParams>() {
+            plant.retune(&new.own);
+            self.rt
+                .log(LogLevel::Info, &format!("parameters changed at step {k}"));
+        }
+        Ok(())
+    }
+}
+
 /// Runs the node.
 pub async fn run(args: Vec<String>) -> Result<()> {
     let (mut rt, cfg) = NodeRuntime::start::<VehicleParams>("quarter_car", args, live)?;
-    if let Some(why) = graph_refusal(&cfg.own) {
-        anyhow::bail!(why);
-    }
     let h = cfg.shared.control_period_s;
     let n = cfg.shared.steps();
     // The damper's capacity bounds the forces the plant accepts; its parameters come from
@@ -118,25 +230,33 @@ pub async fn run(args: Vec<String>) -> Result<()> {
         multiple: cfg.graph.damper_force_bound_multiple,
     };
     let clock = rt.publisher::<msg::Clock>("/clock", &clock_writer_qos())?;
-    let out = rt.publisher::<msg::CarState>("car_state", &data_qos())?;
+    let state_out = rt.publisher::<msg::CarState>("car_state", &data_qos())?;
+    let stroke_out = rt.publisher::<msg::DamperStroke>("damper_stroke", &data_qos())?;
     let roads = rt.subscription::<msg::RoadProfile>("road_profile", &data_qos())?;
     let dampers = rt.subscription::<msg::DamperState>("damper_state", &data_qos())?;
     let mut shutdown = Shutdown::new()?;
     rt.report_stalls_in(&cfg.graph.result_dir);
-    let stall = rt.stall();
     let t = cfg.graph.start_timeout_s;
     rt.log(
         LogLevel::Info,
         &format!(
-            "{n} steps of {h} s, {:?} mode; waiting for {} readers of {} and writers of {} and {}",
+            "{n} steps of {h} s, {:?} mode; waiting for {} readers of {} and {} of {}, and writers of {} and {}",
             cfg.graph.mode,
             cfg.graph.readers(cfg.graph.state_readers as usize),
-            out.topic,
+            state_out.topic,
+            cfg.graph.readers(1),
+            stroke_out.topic,
             roads.topic,
             dampers.topic
         ),
     );
-    rt.wait_for_readers(&out, cfg.graph.readers(cfg.graph.state_readers as usize), t)
+    rt.wait_for_readers(
+        &state_out,
+        cfg.graph.readers(cfg.graph.state_readers as usize),
+        t,
+    )
+    .await?;
+    rt.wait_for_readers(&stroke_out, cfg.graph.readers(1), t)
         .await?;
     // The nodes that pace on /clock must hear it from step 0 on (it is best effort, see
     // clock_qos); other readers of it are not waited for.
@@ -146,141 +266,93 @@ pub async fn run(args: Vec<String>) -> Result<()> {
     rt.wait_for_writers(&dampers, 1, t).await?;
     rt.log(LogLevel::Info, "graph matched; step 0");
     let started = std::time::Instant::now();
-    let mut plant: Option<QuarterCar> = None;
-    let mut acc = IndexAccumulator::new(cfg.shared.settle_time_s, h);
-    let mut progress = ProgressLog::new(started);
+    let mut ports = (
+        Port::new(
+            roads,
+            road_from_wire,
+            Lag::NONE,
+            None,
+            h,
+            Event::RoadReceived,
+        ),
+        Port::new(
+            dampers,
+            some_damper,
+            Lag::ONE,
+            Some(None),
+            h,
+            Event::DamperReceived,
+        ),
+    );
+    let mut plant = PlantBlock::new(&cfg.own, h);
+    let mut hooks = Hooks {
+        rt: &rt,
+        graph: &cfg.graph,
+        h_s: h,
+        steps: n,
+        state_out,
+        stroke_out,
+        clock,
+        clock_published: 0,
+        force_bound,
+        acc: IndexAccumulator::new(cfg.shared.settle_time_s, h),
+        previous_state: None,
+        stroke_velocity_m_s: 0.0,
+        progress: ProgressLog::new(started),
+        latencies: crate::latency::LatencyHistogram::new(),
+    };
+    let end = harness::run(
+        &rt,
+        &cfg.graph,
+        n,
+        h,
+        &mut plant,
+        &mut ports,
+        &mut hooks,
+        &mut shutdown,
+    )
+    .await?;
+    if end.interrupted {
+        return Ok(());
+    }
     match cfg.graph.mode {
         Mode::Lockstep => {
-            // Best effort promises no delivery; what the plant can vouch for is that it
-            // published one tick per step, and it says so in its log.
-            let mut clock_published = 0u64;
-            let clock_period = u64::from(cfg.graph.clock_period_steps);
-            let mut trace =
-                StepTrace::new(rt.name(), n, cfg.graph.trace_steps, &cfg.graph.result_dir);
-            for k in 0..n {
-                let timeout = cfg.graph.input_timeout_s(k);
-                let stamp = msg::Time::from_seconds(k as f64 * h);
-                let road_msg =
-                    expect_run_step(&roads, k, n, timeout, &mut shutdown, &stall, |m| m.step)
-                        .await?;
-                trace.mark(k, Event::RoadReceived);
-                let road = road_from_wire(&road_msg, h).context(ON_ROAD)?;
-                let car = plant.get_or_insert_with(|| QuarterCar::at_rest_on(&cfg.own, &road));
-                if let Some(new) = rt.take_changed::<VehicleParams>() {
-                    car.retune(&new.own);
-                    rt.log(LogLevel::Info, &format!("parameters changed at step {k}"));
-                }
-                let state = car.output(&road);
-                // A diverging state stops the plant at once, as it stops simulate.
-                dbw_physics::runner::check_step_finite(&state, None)?;
-                trace.mark(k, Event::PublishBegin);
-                out.publish(state_to_wire(&state, stamp))?;
-                trace.mark(k, Event::PublishEnd);
-                // After the car state, so that it is off the step's critical path.
-                if k % clock_period == 0 {
-                    clock.publish(msg::Clock { clock: stamp })?;
-                    trace.mark(k, Event::ClockPublished);
-                    clock_published += 1;
-                }
-                let damper_msg =
-                    expect_run_step(&dampers, k, n, timeout, &mut shutdown, &stall, |m| m.step)
-                        .await?;
-                trace.mark(k, Event::DamperReceived);
-                let damper = damper_from_wire(&damper_msg, h).context(ON_DAMPER_STATE)?;
-                force_bound
-                    .check(&damper, state.suspension_velocity_m_s)
-                    .context(ON_DAMPER_STATE)?;
-                acc.add(&state, &damper);
-                car.advance(&road, &damper, h);
-                progress.step(&rt, k, n, h);
+            // The last damper state answers the last car state: the indices need it,
+            // though no step follows to apply it.
+            let mut trace = StepTrace::new(rt.name(), 0, 0, "");
+            let stall = rt.stall();
+            let last = {
+                let mut w = Waiter {
+                    steps: n,
+                    graph: &cfg.graph,
+                    shutdown: &mut shutdown,
+                    stall: &stall,
+                    trace: &mut trace,
+                };
+                ports.1.at_step(n, &mut w).await?
+            };
+            if let (Some(state), Some(d)) = (&hooks.previous_state, &last.value) {
+                hooks.check_force(d)?;
+                hooks.acc.add(state, d);
             }
+            let clock_period = cfg.graph.clock_period_steps;
+            let published = hooks.clock_published;
             rt.log(
                 LogLevel::Info,
                 &if clock_period == 1 {
-                    format!("published {clock_published} /clock samples, one per step")
+                    format!("published {published} /clock samples, one per step")
                 } else {
-                    format!(
-                        "published {clock_published} /clock samples, one every {clock_period} steps"
-                    )
+                    format!("published {published} /clock samples, one every {clock_period} steps")
                 },
             );
-            trace.write().context("writing the step trace")?;
         }
-        Mode::Realtime => {
-            let mut tick = tokio::time::interval(std::time::Duration::from_secs_f64(h));
-            tick.set_missed_tick_behavior(tokio::time::MissedTickBehavior::Skip);
-            let mut road: Option<RoadSample> = None;
-            let mut damper: Option<DamperOutput> = None;
-            // Fixed memory, however long the run (a soak found a sample per step growing).
-            let mut latencies = crate::latency::LatencyHistogram::new();
-            let mut k = 0u64;
-            // Ticks the timer skipped because a step overran its period: the car's sim
-            // time falls behind the wall clock by one period for each.
-            let mut skipped_ticks = 0u64;
-            let mut last_tick: Option<tokio::time::Instant> = None;
-            // The stroke velocity of the last state published: the damper's forces answer it.
-            let mut stroke_velocity = 0.0;
-            while k < n {
-                tokio::select! {
-                    at = tick.tick() => {
-                        if let Some(last) = last_tick {
-                            let periods = (at - last).as_secs_f64() / h;
-                            skipped_ticks += (periods.round() as u64).saturating_sub(1);
-                        }
-                        last_tick = Some(at);
-                    }
-                    _ = shutdown.recv() => return interrupted(&rt, k),
-                }
-                while let Some(m) = roads.try_next()? {
-                    road = Some(road_from_wire(&m, h).context(ON_ROAD)?);
-                }
-                let now = wall_stamp();
-                while let Some(m) = dampers.try_next()? {
-                    latencies.add(seconds_between(&m.header.stamp, &now));
-                    let d = damper_from_wire(&m, h).context(ON_DAMPER_STATE)?;
-                    force_bound
-                        .check(&d, stroke_velocity)
-                        .context(ON_DAMPER_STATE)?;
-                    damper = Some(d);
-                }
-                let Some(r) = road else { continue };
-                // The plant's clock is its own step count; the road's sample is the latest.
-                let here = RoadSample {
-                    step: k,
-                    time_s: k as f64 * h,
-                    ..r
-                };
-                let car = plant.get_or_insert_with(|| QuarterCar::at_rest_on(&cfg.own, &here));
-                if let Some(new) = rt.take_changed::<VehicleParams>() {
-                    car.retune(&new.own);
-                }
-                let state = car.output(&here);
-                dbw_physics::runner::check_step_finite(&state, None)?;
-                out.publish(state_to_wire(&state, wall_stamp()))?;
-                stroke_velocity = state.suspension_velocity_m_s;
-                acc.add_values(
-                    state.time_s,
-                    state.sprung_acceleration_m_s2,
-                    state.tyre_deflection_m,
-                    state.suspension_deflection_m,
-                    damper.map_or(0.0, |d| d.drive_power_w),
-                );
-                if let Some(d) = damper {
-                    car.advance(&here, &d, h);
-                } else {
-                    car.advance(&here, &rest_force(&here), h);
-                }
-                progress.step(&rt, k, n, h);
-                k += 1;
-            }
-            report_latency(&rt, &cfg.graph, &latencies, skipped_ticks)?;
-        }
+        Mode::Realtime => report_latency(&rt, &cfg.graph, &hooks.latencies, end.skipped_ticks)?,
     }
     write_result(
         &rt,
         &cfg.graph,
         &RunResult {
-            indices: acc.indices(),
+            indices: hooks.acc.indices(),
             steps: n,
             mode: cfg.graph.mode,
         },
@@ -305,28 +377,6 @@ fn write_result(rt: &NodeRuntime, graph: &GraphParams, result: &RunResult) -> Re
         let path = std::path::Path::new(&graph.result_dir).join("indices.json");
         std::fs::write(&path, text).map_err(|source| NodeError::Io { path, source })?;
     }
-    Ok(())
-}
-
-/// No damper force yet (real time, before the first damper state).
-fn rest_force(road: &RoadSample) -> DamperOutput {
-    DamperOutput {
-        step: road.step,
-        time_s: road.time_s,
-        kind: dbw_physics::params::DamperKind::Passive,
-        force_n: 0.0,
-        static_force_n: 0.0,
-        hysteresis_z: 0.0,
-        current_a: 0.0,
-        spool_position_m: 0.0,
-        actuator_pressure_pa: 0.0,
-        supply_pressure_pa: 0.0,
-        drive_power_w: 0.0,
-    }
-}
-
-fn interrupted(rt: &NodeRuntime, k: u64) -> Result<()> {
-    rt.log(LogLevel::Info, &format!("interrupted at step {k}"));
     Ok(())
 }
 
@@ -386,28 +436,6 @@ fn report_latency(
 #[cfg(test)]
 mod tests {
     use super::*;
-    use dbw_physics::effects::{AccelBias, StateDelay};
-
-    fn defaults() -> VehicleParams {
-        let files = dbw_physics::params::default_param_files();
-        dbw_physics::runner::Scenario::load(&files, &[])
-            .expect("the project's parameters")
-            .vehicle
-    }
-
-    #[test]
-    fn the_graph_refuses_a_state_delay_and_runs_the_other_sensor_effects() {
-        let mut p = defaults();
-        assert_eq!(graph_refusal(&p), None);
-        p.effects.accel_bias = Some(AccelBias::new(0.1));
-        assert_eq!(graph_refusal(&p), None);
-        p.effects.state_delay = Some(StateDelay::new(0.004));
-        let why = graph_refusal(&p).expect("refused");
-        assert!(
-            why.contains("state_delay") && why.contains("0.004"),
-            "{why}"
-        );
-    }
 
     #[test]
     fn effects_are_not_changed_live() {

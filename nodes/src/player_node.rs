@@ -103,6 +103,7 @@ impl<M: GraphMessage> Track<M> {
 struct Tracks {
     road: Option<Track<msg::RoadProfile>>,
     state: Option<Track<msg::CarState>>,
+    stroke: Option<Track<msg::DamperStroke>>,
     command: Option<Track<msg::DamperCommand>>,
     damper: Option<Track<msg::DamperState>>,
     clock: Option<Track<msg::Clock>>,
@@ -114,6 +115,9 @@ impl Tracks {
             t.publish_until(limit)?;
         }
         if let Some(t) = &mut self.state {
+            t.publish_until(limit)?;
+        }
+        if let Some(t) = &mut self.stroke {
             t.publish_until(limit)?;
         }
         if let Some(t) = &mut self.command {
@@ -131,6 +135,7 @@ impl Tracks {
     fn done(&self) -> bool {
         self.road.as_ref().is_none_or(Track::done)
             && self.state.as_ref().is_none_or(Track::done)
+            && self.stroke.as_ref().is_none_or(Track::done)
             && self.command.as_ref().is_none_or(Track::done)
             && self.damper.as_ref().is_none_or(Track::done)
             && self.clock.as_ref().is_none_or(Track::done)
@@ -176,6 +181,7 @@ enum Pace {
     Clock(In<msg::Clock>),
     Road(In<msg::RoadProfile>),
     State(In<msg::CarState>),
+    Stroke(In<msg::DamperStroke>),
     Command(In<msg::DamperCommand>),
     Damper(In<msg::DamperState>),
 }
@@ -186,6 +192,7 @@ impl Pace {
             GraphTopic::Clock => Pace::Clock(rt.subscription(topic.name(), &clock_qos())?),
             GraphTopic::Road => Pace::Road(rt.subscription(topic.name(), &data_qos())?),
             GraphTopic::State => Pace::State(rt.subscription(topic.name(), &data_qos())?),
+            GraphTopic::Stroke => Pace::Stroke(rt.subscription(topic.name(), &data_qos())?),
             GraphTopic::Command => Pace::Command(rt.subscription(topic.name(), &data_qos())?),
             GraphTopic::Damper => Pace::Damper(rt.subscription(topic.name(), &data_qos())?),
         })
@@ -197,6 +204,7 @@ impl Pace {
             Pace::Clock(i) => (i.next().await?.clock.as_seconds() / h).round() as u64,
             Pace::Road(i) => i.next().await?.step,
             Pace::State(i) => i.next().await?.step,
+            Pace::Stroke(i) => i.next().await?.step,
             Pace::Command(i) => i.next().await?.step,
             Pace::Damper(i) => i.next().await?.step,
         })
@@ -228,6 +236,11 @@ pub async fn run(args: Vec<String>) -> Result<()> {
             GraphTopic::State => {
                 let (tr, n) = load(&mut rt, &bag, &bag_ns, *t)?;
                 tracks.state = Some(tr);
+                n
+            }
+            GraphTopic::Stroke => {
+                let (tr, n) = load(&mut rt, &bag, &bag_ns, *t)?;
+                tracks.stroke = Some(tr);
                 n
             }
             GraphTopic::Command => {
@@ -288,8 +301,8 @@ pub async fn run(args: Vec<String>) -> Result<()> {
     let pace = Pace::subscribe(&mut rt, pace_topic)?;
     rt.report_stalls_in(&cfg.graph.result_dir);
     let t = cfg.graph.start_timeout_s;
-    // Each topic waits for the readers the graph has of it (the car state: controller and
-    // damper), plus the observers.
+    // Each topic waits for the readers the graph has of it (the car state: the controller,
+    // `graph.state_readers`; the stroke: the damper), plus the observers.
     if let Some(tr) = &tracks.road {
         rt.wait_for_readers(&tr.out, cfg.graph.readers(1), t)
             .await?;
@@ -301,6 +314,10 @@ pub async fn run(args: Vec<String>) -> Result<()> {
             t,
         )
         .await?;
+    }
+    if let Some(tr) = &tracks.stroke {
+        rt.wait_for_readers(&tr.out, cfg.graph.readers(1), t)
+            .await?;
     }
     if let Some(tr) = &tracks.command {
         rt.wait_for_readers(&tr.out, cfg.graph.readers(1), t)

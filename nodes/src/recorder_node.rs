@@ -207,6 +207,9 @@ pub async fn run(args: Vec<String>) -> Result<()> {
     let state = wants(GraphTopic::State)
         .then(|| rt.subscription::<msg::CarState>(GraphTopic::State.name(), &data_qos()))
         .transpose()?;
+    let stroke = wants(GraphTopic::Stroke)
+        .then(|| rt.subscription::<msg::DamperStroke>(GraphTopic::Stroke.name(), &data_qos()))
+        .transpose()?;
     let command = wants(GraphTopic::Command)
         .then(|| rt.subscription::<msg::DamperCommand>(GraphTopic::Command.name(), &data_qos()))
         .transpose()?;
@@ -222,6 +225,9 @@ pub async fn run(args: Vec<String>) -> Result<()> {
     }
     if let Some(i) = &state {
         streams.push(stream_of(GraphTopic::State, i));
+    }
+    if let Some(i) = &stroke {
+        streams.push(stream_of(GraphTopic::Stroke, i));
     }
     if let Some(i) = &command {
         streams.push(stream_of(GraphTopic::Command, i));
@@ -281,7 +287,10 @@ pub async fn run(args: Vec<String>) -> Result<()> {
         // the step of the car state it answered, which a timer-driven node may repeat or
         // skip without anything being lost, so those are counted, not checked.
         let numbered_by_its_publisher = cfg.graph.mode == Mode::Lockstep
-            || matches!(r.topic, GraphTopic::Road | GraphTopic::State);
+            || matches!(
+                r.topic,
+                GraphTopic::Road | GraphTopic::State | GraphTopic::Stroke
+            );
         if let Some(step) = r.step.filter(|_| numbered_by_its_publisher) {
             let expected = progress.next_step;
             if step != expected && cfg.graph.mode == Mode::Lockstep {
@@ -375,7 +384,11 @@ pub async fn run(args: Vec<String>) -> Result<()> {
     // resumed plant's DDS thread had died: README, known limitations).
     if cfg.graph.mode == Mode::Realtime {
         for (topic, p) in state_of.iter_mut() {
-            if matches!(topic, GraphTopic::Road | GraphTopic::State) && p.next_step < n {
+            if matches!(
+                topic,
+                GraphTopic::Road | GraphTopic::State | GraphTopic::Stroke
+            ) && p.next_step < n
+            {
                 p.gaps += n - p.next_step;
                 rt.log(
                     LogLevel::Error,

@@ -57,8 +57,9 @@ pub struct GraphParams {
     /// matched late missed, and a node that never hears the clock stalls the graph.
     pub clock_readers: u32,
     /// Readers of `car_state` the plant (or a player standing in for it) waits for before
-    /// step 0: the controller and the damper; one fewer when recorded commands stand in
-    /// for the controller. The launcher sets it from the graph it starts.
+    /// step 0: the controller; none when recorded commands stand in for it. (The damper
+    /// reads `damper_stroke`, of which one reader is waited for.) The launcher sets it from
+    /// the graph it starts.
     pub state_readers: u32,
     /// How many samples the road generator may publish ahead of the plant.
     pub road_lead_steps: u32,
@@ -972,7 +973,7 @@ mod tests {
             linger_s: 1.0,
             observers: 0,
             clock_readers: 1,
-            state_readers: 2,
+            state_readers: 1,
             road_lead_steps: 100,
             damper_force_bound_multiple: 4.0,
             trace_steps: 0,

@@ -21,6 +21,8 @@ pub enum Event {
     ClockPublished,
     /// The node's wait for the step's car state returned.
     StateReceived,
+    /// The node's wait for the step's damper stroke returned.
+    StrokeReceived,
     /// The node's wait for the step's command returned.
     CommandReceived,
     /// The node's wait for the step's damper state returned.
@@ -38,6 +40,7 @@ impl Event {
             Event::PublishEnd => "publish_end",
             Event::ClockPublished => "clock_published",
             Event::StateReceived => "state_received",
+            Event::StrokeReceived => "stroke_received",
             Event::CommandReceived => "command_received",
             Event::DamperReceived => "damper_received",
             Event::RoadReceived => "road_received",

@@ -17,15 +17,20 @@ import yaml
 
 from helpers.procs import BIN_DIR, ROOT
 
-# The graph's topics and their ROS types (README, "The ROS 2 graph").
+# The graph's topics and their ROS types (README, "The ROS 2 graph"), in the recorder's
+# order within a step.
 GRAPH_TYPES = {
     "/road_profile": "suspension_msgs/msg/RoadProfile",
     "/car_state": "suspension_msgs/msg/CarState",
+    "/damper_stroke": "suspension_msgs/msg/DamperStroke",
     "/damper_command": "suspension_msgs/msg/DamperCommand",
     "/damper_state": "suspension_msgs/msg/DamperState",
     "/clock": "rosgraph_msgs/msg/Clock",
 }
-DATA_TOPICS = ("/road_profile", "/car_state", "/damper_command", "/damper_state")
+DATA_TOPICS = ("/road_profile", "/car_state", "/damper_stroke", "/damper_command", "/damper_state")
+# What a measured run holds (make-measured's bags): every topic but the plant's stroke
+# channel to the damper, which no sensor gives.
+MEASURED_TYPES = {t: ty for t, ty in GRAPH_TYPES.items() if t != "/damper_stroke"}
 MSG_DIR = ROOT / "msgs" / "msg"
 
 

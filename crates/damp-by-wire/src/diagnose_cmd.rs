@@ -237,11 +237,10 @@ pub fn effects_of(names: &[String], bench: bool) -> Result<Option<Vec<&'static E
                     .join(", ")
             )
         })?;
-        let usable = match info.library {
-            Library::Both => true,
-            Library::Vehicle => !bench,
-            Library::Bench => bench,
-            Library::OutsideLibrary => false,
+        let usable = if bench {
+            info.library.for_bench()
+        } else {
+            info.library.for_vehicle()
         };
         if !usable {
             bail!(

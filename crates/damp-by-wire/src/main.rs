@@ -7,6 +7,7 @@ mod calibrate_car;
 mod characteristics;
 mod coupling;
 mod diagnose_cmd;
+mod effects_cmd;
 mod graph_report;
 mod identify;
 mod plot;
@@ -65,6 +66,9 @@ enum Command {
     /// Validates the parameter files and overrides as simulate loads them (the launcher
     /// runs it before any node starts); silent when they are valid.
     CheckParams(scenario_args::ScenarioArgs),
+    /// The library of unmodelled effects: names, blocks, parameters with their units and
+    /// ranges, definitions (`--json`: every declaration).
+    Effects(effects_cmd::EffectsArgs),
 }
 
 fn run(cli: Cli) -> anyhow::Result<()> {
@@ -86,6 +90,7 @@ fn run(cli: Cli) -> anyhow::Result<()> {
         Command::DiagnoseBench(args) => diagnose_cmd::diagnose_bench_cmd(&args),
         Command::BenchConvert(args) => bench_convert::run(&args),
         Command::CheckParams(args) => args.scenario().map(|_| ()),
+        Command::Effects(args) => effects_cmd::run(&args),
     }
 }
 

@@ -57,8 +57,9 @@ fn encode<T: serde::Serialize>(m: &T, topic: &str, index: usize) -> Result<Vec<u
 }
 
 /// Writes `records` (steps of period `period_s`, stamped with sim time t_k) as a rosbag2
-/// bag in `dir`, every topic of the graph at every step, in the recorder's order: the road,
-/// the car state, the command, the damper state, `/clock`.
+/// bag in `dir`, every measured topic of the graph at every step, in the recorder's order:
+/// the road, the car state, the command, the damper state, `/clock` (not the plant's
+/// stroke channel to the damper: no sensor gives it, see [`GraphTopic::is_measured`]).
 pub fn write_run(
     dir: &Path,
     records: &[StepRecord],
@@ -69,7 +70,8 @@ pub fn write_run(
     let data_qos = [QosProfile::reliable(DATA_DEPTH as u32)];
     let clock_qos = [QosProfile::best_effort(CLOCK_WRITER_DEPTH)];
     let mut ids = BTreeMap::new();
-    let wanted = |t: GraphTopic| options.topics.as_ref().is_none_or(|v| v.contains(&t));
+    let wanted =
+        |t: GraphTopic| t.is_measured() && options.topics.as_ref().is_none_or(|v| v.contains(&t));
     for t in GraphTopic::ALL.into_iter().filter(|t| wanted(*t)) {
         let q: &[QosProfile] = if t == GraphTopic::Clock {
             &clock_qos

@@ -66,7 +66,7 @@ pub fn make_measured(
     truth: &Scenario,
     opts: &MeasuredOptions,
 ) -> Result<Vec<StepRecord>, MeasuredError> {
-    let mut blocks = BlockSet::new(truth)
+    let mut blocks = BlockSet::of(truth)
         .map_err(Box::new)?
         .with_exchange_substeps(opts.exchanges);
     if opts.noise_in_loop {

@@ -192,6 +192,33 @@ pub fn state_from_wire(m: &msg::CarState, h_s: f64) -> Result<model::CarState, W
 }
 
 /// Model → wire.
+pub fn stroke_to_wire(s: &model::DamperStroke, stamp: msg::Time) -> msg::DamperStroke {
+    msg::DamperStroke {
+        header: header(stamp),
+        step: s.step,
+        suspension_deflection_m: s.deflection_m,
+        suspension_velocity_m_s: s.velocity_m_s,
+        suspension_acceleration_m_s2: s.acceleration_m_s2,
+    }
+}
+
+/// Wire → model, with model time `step × h`; every number checked ([`WireError::BadValue`]).
+pub fn stroke_from_wire(m: &msg::DamperStroke, h_s: f64) -> Result<model::DamperStroke, WireError> {
+    let c = |field, unit, v| checked("DamperStroke", m.step, field, unit, v);
+    Ok(model::DamperStroke {
+        step: m.step,
+        time_s: m.step as f64 * h_s,
+        deflection_m: c("suspension_deflection_m", "m", m.suspension_deflection_m)?,
+        velocity_m_s: c("suspension_velocity_m_s", "m/s", m.suspension_velocity_m_s)?,
+        acceleration_m_s2: c(
+            "suspension_acceleration_m_s2",
+            "m/s^2",
+            m.suspension_acceleration_m_s2,
+        )?,
+    })
+}
+
+/// Model → wire.
 pub fn command_to_wire(c: &model::DamperCommand, stamp: msg::Time) -> msg::DamperCommand {
     msg::DamperCommand {
         header: header(stamp),
@@ -367,6 +394,8 @@ mod tests {
             prop_assert_eq!(road_from_wire(&road_to_wire(&road, stamp), h).expect("valid"), road);
             let state = model::CarState { step, time_s: step as f64 * h, sprung_displacement_m: a, tyre_deflection_m: b, sprung_acceleration_m_s2: a * b, ..Default::default() };
             prop_assert_eq!(state_from_wire(&state_to_wire(&state, stamp), h).expect("valid"), state);
+            let stroke = model::DamperStroke { step, time_s: step as f64 * h, deflection_m: a, velocity_m_s: b, acceleration_m_s2: a * b };
+            prop_assert_eq!(stroke_from_wire(&stroke_to_wire(&stroke, stamp), h).expect("valid"), stroke);
             let kinds = [model::CommandKind::None, model::CommandKind::Current, model::CommandKind::Pressure];
             let cmd = model::DamperCommand { step, time_s: step as f64 * h, kind: kinds[kind as usize], current_demand_a: a, pressure_demand_pa: b, desired_force_n: a - b };
             prop_assert_eq!(command_from_wire(&command_to_wire(&cmd, stamp), h).expect("valid"), cmd);

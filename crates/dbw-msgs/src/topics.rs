@@ -45,6 +45,7 @@ macro_rules! data_message {
 
 data_message!(msg::RoadProfile);
 data_message!(msg::CarState);
+data_message!(msg::DamperStroke);
 data_message!(msg::DamperCommand);
 data_message!(msg::DamperState);
 
@@ -64,6 +65,8 @@ pub enum GraphTopic {
     Road,
     /// `car_state`.
     State,
+    /// `damper_stroke`: the plant's channel to the damper (not a sensor's).
+    Stroke,
     /// `damper_command`.
     Command,
     /// `damper_state`.
@@ -74,9 +77,10 @@ pub enum GraphTopic {
 
 impl GraphTopic {
     /// Every topic, in the order a bag lists them.
-    pub const ALL: [GraphTopic; 5] = [
+    pub const ALL: [GraphTopic; 6] = [
         GraphTopic::Road,
         GraphTopic::State,
+        GraphTopic::Stroke,
         GraphTopic::Command,
         GraphTopic::Damper,
         GraphTopic::Clock,
@@ -87,10 +91,18 @@ impl GraphTopic {
         match self {
             GraphTopic::Road => "road_profile",
             GraphTopic::State => "car_state",
+            GraphTopic::Stroke => "damper_stroke",
             GraphTopic::Command => "damper_command",
             GraphTopic::Damper => "damper_state",
             GraphTopic::Clock => "/clock",
         }
+    }
+
+    /// Whether a sensor or a logger of the car gives it: every topic but the plant's
+    /// stroke channel to the damper, which is the model's own (a measured run holds
+    /// none, and a diagnosis never reads it).
+    pub fn is_measured(self) -> bool {
+        self != GraphTopic::Stroke
     }
 
     /// The topic for a name, with or without a leading slash.
@@ -106,6 +118,7 @@ impl GraphTopic {
         match self {
             GraphTopic::Road => msg::RoadProfile::type_name(),
             GraphTopic::State => msg::CarState::type_name(),
+            GraphTopic::Stroke => msg::DamperStroke::type_name(),
             GraphTopic::Command => msg::DamperCommand::type_name(),
             GraphTopic::Damper => msg::DamperState::type_name(),
             GraphTopic::Clock => msg::Clock::type_name(),
@@ -117,6 +130,7 @@ impl GraphTopic {
         match self {
             GraphTopic::Road => msg::RoadProfile::schema_text(),
             GraphTopic::State => msg::CarState::schema_text(),
+            GraphTopic::Stroke => msg::DamperStroke::schema_text(),
             GraphTopic::Command => msg::DamperCommand::schema_text(),
             GraphTopic::Damper => msg::DamperState::schema_text(),
             GraphTopic::Clock => msg::Clock::schema_text(),

@@ -16,7 +16,7 @@ use crate::numerics::rk4_step;
 use crate::params::{
     BoucWenParams, DamperKind, DamperParams, FdDriveFidelity, FdParams, MrdParams,
 };
-use crate::signals::{CarState, CommandKind, DamperCommand, DamperOutput};
+use crate::signals::{CommandKind, DamperCommand, DamperOutput, DamperStroke};
 
 /// The continuous state of a damper with its drive and its effects. Fields a damper does
 /// not have stay at zero.
@@ -1178,12 +1178,12 @@ pub struct StrokeExtrapolation {
 }
 
 impl StrokeExtrapolation {
-    /// From the car state at t_k.
-    pub fn from_state(state: &CarState) -> Self {
+    /// From the damper's stroke at t_k.
+    pub fn from_stroke(stroke: &DamperStroke) -> Self {
         StrokeExtrapolation {
-            x_m: state.suspension_deflection_m,
-            v_m_s: state.suspension_velocity_m_s,
-            a_m_s2: state.suspension_acceleration_m_s2(),
+            x_m: stroke.deflection_m,
+            v_m_s: stroke.velocity_m_s,
+            a_m_s2: stroke.acceleration_m_s2,
         }
     }
 
@@ -1366,12 +1366,13 @@ impl Damper {
         self.mismatched_commands
     }
 
-    /// Advances over one exchange step of length `h_s` on the car state and command of
+    /// Advances over one exchange step of length `h_s` on the stroke and the command of
     /// step k, and returns the damper's record for step k: its state at t_k and its mean
-    /// force and drive power over [t_k, t_k + h].
-    pub fn step(&mut self, state: &CarState, cmd: &DamperCommand, h_s: f64) -> DamperOutput {
-        let stroke = StrokeExtrapolation::from_state(state);
-        self.step_on_stroke(state.step, state.time_s, &stroke, cmd, h_s)
+    /// force and drive power over [t_k, t_k + h]. The stroke over the step is extrapolated
+    /// from t_k ([`StrokeExtrapolation`]).
+    pub fn step(&mut self, stroke: &DamperStroke, cmd: &DamperCommand, h_s: f64) -> DamperOutput {
+        let s = StrokeExtrapolation::from_stroke(stroke);
+        self.step_on_stroke(stroke.step, stroke.time_s, &s, cmd, h_s)
     }
 
     /// As [`Damper::step`], on an explicit stroke (bench tests drive the damper alone).

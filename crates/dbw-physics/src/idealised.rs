@@ -25,14 +25,13 @@
 use std::sync::Arc;
 
 use crate::characteristics::{bingham_dissipative_force_n, coulomb_force_n};
-use crate::controller::Controller;
 use crate::damper::{Damper, DamperError, StrokeExtrapolation};
 use crate::indices::IndexAccumulator;
 use crate::numerics::sign_or_zero;
 use crate::params::{ControlLaw, DamperKind, DamperParams};
-use crate::quarter_car::QuarterCar;
-use crate::runner::{RunSummary, Scenario, SimError, check_step_finite};
-use crate::signals::{CarState, CommandDelay, DamperCommand, DamperOutput, RoadSample};
+use crate::runner::{RunSummary, Scenario, SimError, check_step_finite, schedule_with};
+use crate::schedule::RoadBlock;
+use crate::signals::{CarState, DamperCommand, DamperOutput, DamperStroke, RoadSample};
 
 /// How far an actuator is from a perfect force actuator (see the module's notes).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord, Hash)]
@@ -156,13 +155,14 @@ impl IdealisedActuator {
         }
     }
 
-    /// One exchange step over [t_k, t_k + h]: the force held over it, as the damper
-    /// block's record (force, and for stage 4 the drive's state at t_k and its power).
-    pub fn step(&mut self, state: &CarState, cmd: &DamperCommand, h_s: f64) -> DamperOutput {
-        let v = state.suspension_velocity_m_s;
+    /// One exchange step over [t_k, t_k + h] on the damper's stroke: the force held over
+    /// it, as the damper block's record (force, and for stage 4 the drive's state at t_k
+    /// and its power).
+    pub fn step(&mut self, stroke: &DamperStroke, cmd: &DamperCommand, h_s: f64) -> DamperOutput {
+        let v = stroke.velocity_m_s;
         let mut out = DamperOutput {
-            step: state.step,
-            time_s: state.time_s,
+            step: stroke.step,
+            time_s: stroke.time_s,
             kind: self.params.damper_type,
             force_n: 0.0,
             static_force_n: 0.0,
@@ -176,12 +176,12 @@ impl IdealisedActuator {
         match self.stage {
             Idealisation::StaticLawWithDrive => {
                 let start = self.drive_output();
-                let record = self.drive.step(state, cmd, h_s);
+                let record = self.drive.step(stroke, cmd, h_s);
                 let end = self.drive_output();
                 // The drive's mean output over the step (trapezoid) and the stroke
                 // velocity at its middle, on the same stroke the damper block integrates.
                 let output = 0.5 * (start + end);
-                let (_, v_mid) = StrokeExtrapolation::from_state(state).at(0.5 * h_s);
+                let (_, v_mid) = StrokeExtrapolation::from_stroke(stroke).at(0.5 * h_s);
                 out.force_n = match self.params.damper_type {
                     DamperKind::Mrd => bingham_dissipative_force_n(&self.params.mrd, output, v_mid),
                     DamperKind::Fd => coulomb_force_n(&self.params.fd, output, v_mid),
@@ -237,26 +237,19 @@ pub fn run_idealised_with(
             steps + 1
         )));
     }
-    let h = scenario.period_s();
-    let mut plant = QuarterCar::at_rest_on(&scenario.vehicle, &samples[0]);
-    let controller = Controller::new(&scenario.controller);
-    let mut actuator = IdealisedActuator::new(stage, &scenario.damper)?;
+    let actuator = IdealisedActuator::new(stage, &scenario.damper)?;
+    let mut schedule = schedule_with(scenario, RoadBlock::Samples(samples, 0), actuator)?;
     let mut acc = IndexAccumulator::new(
         scenario.simulation.settle_time_s,
         scenario.simulation.control_period_s,
     );
-    let mut command_delay = CommandDelay::new(
-        scenario.simulation.command_delay_steps,
-        scenario.damper.damper_type,
-    );
-    for road in samples.iter().take(steps as usize) {
-        let state = plant.output(road);
-        let command = controller.command(&state);
-        let out = actuator.step(&state, &command_delay.apply(command), h);
-        check_step_finite(&state, Some(out.force_n))?;
-        plant.advance(road, &out, h);
-        acc.add(&state, &out);
-        observer(&state, &command, &out);
+    for _ in 0..steps {
+        let Some(rec) = schedule.step() else {
+            return Err(SimError::Inconsistent("the road samples ran out".into()));
+        };
+        check_step_finite(&rec.state, Some(rec.damper.force_n))?;
+        acc.add(&rec.state, &rec.damper);
+        observer(&rec.state, &rec.command, &rec.damper);
     }
     Ok(RunSummary {
         indices: acc.indices(),
@@ -398,8 +391,9 @@ mod tests {
         let h = 1e-3;
         let steps = (10.0 * p.mrd.coil_time_constant_s / h).round() as usize;
         let mut last = 0.0;
+        let stroke = DamperStroke::of_state(&state);
         for _ in 0..steps {
-            last = a.step(&state, &cmd, h).force_n;
+            last = a.step(&stroke, &cmd, h).force_n;
         }
         let expected = bingham_dissipative_force_n(&p.mrd, 1.2, 0.25);
         assert!(

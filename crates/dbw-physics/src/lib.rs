@@ -4,8 +4,9 @@
 //! fuzzified variable-structure controller.
 //!
 //! This crate knows nothing of ROS. The graph's nodes are thin adapters around its blocks
-//! ([`road::RoadGenerator`], [`quarter_car::QuarterCar`], [`damper::Damper`],
-//! [`controller::Controller`]), and [`runner`] steps the same blocks in process.
+//! ([`schedule::StepBlock`]s: the road, the plant with its sensors, the controller, the
+//! damper or an idealised actuator), and [`schedule::Schedule`] steps the same blocks in
+//! process, in the one order of a step that [`schedule`] writes down.
 #![warn(missing_docs)]
 
 pub mod bouc_wen;
@@ -26,6 +27,7 @@ pub mod progress;
 pub mod quarter_car;
 pub mod road;
 pub mod runner;
+pub mod schedule;
 pub mod signals;
 pub mod spectral;
 pub mod stroke;

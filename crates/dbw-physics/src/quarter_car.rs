@@ -17,7 +17,7 @@ use std::collections::VecDeque;
 use crate::effects::STANDARD_GRAVITY_M_S2;
 use crate::numerics::rk4_step;
 use crate::params::VehicleParams;
-use crate::signals::{CarState, DamperOutput, RoadSample};
+use crate::signals::{CarState, DamperOutput, DamperStroke, RoadSample};
 
 /// The plant's continuous state `[x1, ẋ1, x2, ẋ2]` [m, m/s, m, m/s].
 pub type PlantStateVec = [f64; 4];
@@ -273,11 +273,16 @@ impl QuarterCar {
         out
     }
 
-    /// The true state at t_k with the true mean accelerations: what the damper, mounted on
-    /// the car, strokes with.
+    /// The true state at t_k with the true mean accelerations (no sensor between).
     pub fn true_output(&self, road: &RoadSample) -> CarState {
         let (a1, a2) = self.mean_accelerations;
         car_state(road, &self.state, a1, a2)
+    }
+
+    /// The damper's stroke at t_k: the true relative motion of its mounts, what the
+    /// damper, mounted on the car, strokes with whatever its sensors report.
+    pub fn stroke(&self, road: &RoadSample) -> DamperStroke {
+        DamperStroke::of_state(&self.true_output(road))
     }
 
     /// The sensors' record for t_k: the state of t_k − d, interpolated in the memory.

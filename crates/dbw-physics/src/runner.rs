@@ -1,16 +1,7 @@
-//! The in-process runner: the same blocks the ROS graph runs, stepped in a fixed order,
-//! and a monolithic reference that integrates all states together.
-//!
-//! One exchange step k (period h = the controller's sample period):
-//! 1. road: sample k (z0 at t_k and its rate over the step);
-//! 2. plant: the car state at t_k (accelerations with the force of the previous step);
-//! 3. controller: the command from the state at t_k;
-//! 4. damper: advances over [t_k, t_k + h] on the state and the command, and reports its
-//!    mean force over that step;
-//! 5. plant: advances over [t_k, t_k + h] with that force and the road's straight line.
-//!
-//! Each block sees only the values of the messages it would receive, so a ROS graph that
-//! runs the same blocks in the same order reproduces these numbers bit for bit.
+//! The in-process runner: the scenario (every block's parameters), the same blocks the ROS
+//! graph runs stepped in the schedule's order ([`crate::schedule`], where the order of a
+//! step is written down once), and a monolithic reference that integrates all states
+//! together.
 
 // Start-up errors carry parameter provenance; see params::loader.
 #![allow(clippy::result_large_err)]
@@ -28,7 +19,8 @@ use crate::params::{
 };
 use crate::quarter_car::{QuarterCar, car_state, mean_accelerations};
 use crate::road::RoadGenerator;
-use crate::signals::{CarState, CommandDelay, DamperCommand, DamperOutput, RoadSample};
+use crate::schedule::{ActuatorInput, Lag, LagLine, PlantBlock, RoadBlock, Schedule, StepBlock};
+use crate::signals::{CarState, DamperCommand, DamperOutput, DamperStroke, RoadSample};
 
 /// Why a run could not start or went wrong.
 #[derive(Debug, thiserror::Error)]
@@ -239,18 +231,7 @@ pub fn extract_own<T: serde::de::DeserializeOwned + crate::params::Validate>(
         .extract()
 }
 
-/// The values of one exchange step, as the blocks exchanged them.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct StepRecord {
-    /// Road sample k.
-    pub road: RoadSample,
-    /// Car state at t_k.
-    pub state: CarState,
-    /// Command for step k.
-    pub command: DamperCommand,
-    /// Damper record for step k.
-    pub damper: DamperOutput,
-}
+pub use crate::schedule::StepRecord;
 
 /// What a run produced.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -263,28 +244,6 @@ pub struct RunSummary {
     pub mismatched_commands: u64,
 }
 
-/// Where a run's road samples come from.
-#[derive(Debug, Clone)]
-enum RoadFeed {
-    /// The road block itself.
-    Generator(RoadGenerator),
-    /// Samples made earlier (a recorded road, or one generated once for many runs).
-    Samples(std::sync::Arc<[RoadSample]>, usize),
-}
-
-impl RoadFeed {
-    fn next(&mut self) -> Option<RoadSample> {
-        match self {
-            RoadFeed::Generator(g) => Some(g.next_sample()),
-            RoadFeed::Samples(s, i) => {
-                let sample = s.get(*i).copied();
-                *i += 1;
-                sample
-            }
-        }
-    }
-}
-
 /// The road samples of a scenario, generated once: many runs on the same road (an
 /// optimiser's) can then share them through [`BlockSet::on_road`].
 pub fn road_samples(scenario: &Scenario) -> std::sync::Arc<[RoadSample]> {
@@ -292,152 +251,56 @@ pub fn road_samples(scenario: &Scenario) -> std::sync::Arc<[RoadSample]> {
     (0..=scenario.steps()).map(|_| g.next_sample()).collect()
 }
 
-/// The four blocks of a run, stepped one exchange step at a time.
-#[derive(Debug, Clone)]
-pub struct BlockSet {
-    road: RoadFeed,
-    plant: QuarterCar,
-    controller: Controller,
-    command_delay: CommandDelay,
-    damper: Damper,
-    pending_road: RoadSample,
-    h: f64,
-    sensed_differs: bool,
-    loop_noise: Option<crate::measurement::Measurement>,
-    exchange_substeps: u32,
-}
+/// The scenario's blocks in the schedule's order, with the damper block as the actuator.
+pub type BlockSet = Schedule<Damper>;
 
-impl BlockSet {
-    /// The blocks of `scenario`, at rest at t = 0.
-    pub fn new(scenario: &Scenario) -> Result<Self, SimError> {
-        let mut road = RoadGenerator::new(&scenario.road, scenario.period_s());
-        let first = road.next_sample();
-        Self::assemble(scenario, RoadFeed::Generator(road), first)
+impl Schedule<Damper> {
+    /// The blocks of `scenario`, at rest at t = 0, on its road generator.
+    pub fn of(scenario: &Scenario) -> Result<Self, SimError> {
+        let road = RoadBlock::Generator(RoadGenerator::new(&scenario.road, scenario.period_s()));
+        schedule_with(scenario, road, Damper::new(&scenario.damper)?)
     }
 
-    /// The blocks of `scenario` on road samples made earlier (`samples[k]` is step k),
-    /// in place of the road block; None if there is no sample.
+    /// The blocks of `scenario` on road samples made earlier (`samples[k]` is step k), in
+    /// place of the road block.
     pub fn on_road(
         scenario: &Scenario,
         samples: std::sync::Arc<[RoadSample]>,
     ) -> Result<Self, SimError> {
-        let first = *samples
-            .first()
-            .ok_or_else(|| SimError::Inconsistent("no road samples".into()))?;
-        Self::assemble(scenario, RoadFeed::Samples(samples, 1), first)
-    }
-
-    fn assemble(scenario: &Scenario, road: RoadFeed, first: RoadSample) -> Result<Self, SimError> {
-        Ok(BlockSet {
-            plant: QuarterCar::at_rest_on(&scenario.vehicle, &first),
-            controller: Controller::new(&scenario.controller),
-            command_delay: CommandDelay::new(
-                scenario.simulation.command_delay_steps,
-                scenario.damper.damper_type,
-            ),
-            damper: Damper::new(&scenario.damper)?,
-            road,
-            pending_road: first,
-            h: scenario.period_s(),
-            sensed_differs: scenario.vehicle.effects.any_sensor_effect(),
-            loop_noise: None,
-            exchange_substeps: 1,
-        })
-    }
-
-    /// Runs exchange step k (the next one) and returns its record, or None when the road
-    /// samples have run out.
-    pub fn step(&mut self) -> Option<StepRecord> {
-        let road = self.pending_road;
-        // The controller and the log see the sensors' record; the damper, mounted on the
-        // car, strokes with the true state (they differ only with a sensor effect).
-        let mut state = self.plant.output(&road);
-        if let Some(m) = &mut self.loop_noise {
-            state = m.state(&state);
+        if samples.is_empty() {
+            return Err(SimError::Inconsistent("no road samples".into()));
         }
-        let command = self.controller.command(&state);
-        // What the damper applies over this step (the command of an earlier step with a
-        // computation delay); the record keeps the command computed at this step, as the
-        // graph's damper_command topic carries it.
-        let applied = self.command_delay.apply(command);
-        let damper = if self.exchange_substeps > 1 {
-            self.exchange_finely(&road, &applied)
-        } else if self.sensed_differs {
-            let d = self
-                .damper
-                .step(&self.plant.true_output(&road), &applied, self.h);
-            self.plant.advance(&road, &d, self.h);
-            d
-        } else {
-            let d = self.damper.step(&state, &applied, self.h);
-            self.plant.advance(&road, &d, self.h);
-            d
-        };
-        self.pending_road = self.road.next()?;
-        Some(StepRecord {
-            road,
-            state,
-            command,
-            damper,
-        })
-    }
-
-    /// The same blocks with noisy sensors in the loop: the controller (and the record) see
-    /// the car state through `noise`, the damper the true one.
-    pub fn with_loop_noise(mut self, noise: crate::measurement::Measurement) -> Self {
-        self.loop_noise = Some(noise);
-        self.sensed_differs = true;
-        self
-    }
-
-    /// The same blocks with the plant and the damper exchanging `substeps` times per
-    /// control period (the controller and the sensors still at the period): the
-    /// mechanical coupling of a continuous car, for a measured-like truth. The records are
-    /// those of the period: the damper's state at t_k and its mean force over the period,
-    /// the car's mean accelerations over the period that ended.
-    pub fn with_exchange_substeps(mut self, substeps: u32) -> Self {
-        self.exchange_substeps = substeps.max(1);
-        self
-    }
-
-    fn exchange_finely(&mut self, road: &RoadSample, command: &DamperCommand) -> DamperOutput {
-        let m = self.exchange_substeps;
-        let hs = self.h / f64::from(m);
-        let mark = self.plant.interval_mark();
-        let mut first: Option<DamperOutput> = None;
-        let (mut force, mut power) = (0.0, 0.0);
-        for j in 0..m {
-            let tau = f64::from(j) * hs;
-            let sub = RoadSample {
-                step: road.step,
-                time_s: road.time_s + tau,
-                z0_m: road.z0_m + road.z0_rate_m_s * tau,
-                z0_rate_m_s: road.z0_rate_m_s,
-            };
-            let truth = self.plant.true_output(&sub);
-            let out = self.damper.step(&truth, command, hs);
-            force += out.force_n;
-            power += out.drive_power_w;
-            self.plant.advance(&sub, &out, hs);
-            first.get_or_insert(out);
-        }
-        self.plant.close_interval(mark, self.h);
-        let mut rec = first.unwrap_or_else(|| {
-            self.damper
-                .model()
-                .output(road.step, road.time_s, self.damper.state(), 0.0, 0.0)
-        });
-        rec.step = road.step;
-        rec.time_s = road.time_s;
-        rec.force_n = force / f64::from(m);
-        rec.drive_power_w = power / f64::from(m);
-        rec
+        schedule_with(
+            scenario,
+            RoadBlock::Samples(samples, 0),
+            Damper::new(&scenario.damper)?,
+        )
     }
 
     /// The damper block.
     pub fn damper(&self) -> &Damper {
-        &self.damper
+        self.actuator()
     }
+}
+
+/// The schedule of `scenario` on `road` with `actuator` in the damper's place.
+pub fn schedule_with<A: StepBlock<Input = ActuatorInput, Output = DamperOutput>>(
+    scenario: &Scenario,
+    road: RoadBlock,
+    actuator: A,
+) -> Result<Schedule<A>, SimError> {
+    scenario.check()?;
+    Ok(Schedule::new(
+        road,
+        PlantBlock::new(&scenario.vehicle, scenario.period_s()),
+        Controller::new(&scenario.controller),
+        actuator,
+        Lag {
+            steps: u64::from(scenario.simulation.command_delay_steps),
+        },
+        scenario.damper.damper_type,
+        scenario.period_s(),
+    ))
 }
 
 /// Runs the blocks over the scenario, handing every step's record to `observer`.
@@ -446,7 +309,7 @@ pub fn run_blocks(
     observer: impl FnMut(&StepRecord),
 ) -> Result<RunSummary, SimError> {
     scenario.check()?;
-    run_block_set(scenario, BlockSet::new(scenario)?, observer)
+    run_block_set(scenario, BlockSet::of(scenario)?, observer)
 }
 
 /// [`run_blocks`] on road samples made earlier (see [`road_samples`]); they must cover
@@ -493,7 +356,7 @@ pub fn run_block_set(
     Ok(RunSummary {
         indices: acc.indices(),
         steps,
-        mismatched_commands: blocks.damper.mismatched_commands(),
+        mismatched_commands: blocks.damper().mismatched_commands(),
     })
 }
 
@@ -586,17 +449,19 @@ pub fn run_monolithic(
     // The accelerations are reported as the plant block reports them: the mean over the
     // step that ended at t_k (instantaneous at rest before the first step).
     let mut accel = plant.accelerations(&plant_state, 0.0, road.z0_m, road.z0_rate_m_s);
-    let mut command_delay = CommandDelay::new(
-        scenario.simulation.command_delay_steps,
-        scenario.damper.damper_type,
+    let mut command_line = LagLine::new(
+        Lag {
+            steps: u64::from(scenario.simulation.command_delay_steps),
+        },
+        DamperCommand::idle_for(scenario.damper.damper_type),
     );
     const P: usize = 4;
     const N: usize = P + STATES + 2;
-    for _ in 0..steps {
+    for k in 0..steps {
         let y_damper = damper_state;
         let state = car_state(&road, &plant_state, accel.0, accel.1);
-        let command = command_delay.apply(controller.command(&state));
-        let demand = model.demand(&command);
+        let command = controller.command(&state);
+        let demand = model.demand(&command_line.pass(k, command));
         if demand.mismatched {
             mismatched += 1;
         }
@@ -635,6 +500,8 @@ pub fn run_monolithic(
         let rec = StepRecord {
             road,
             state,
+            // No sensor effect runs here: the stroke is the car state's.
+            stroke: DamperStroke::of_state(&state),
             command,
             damper,
         };

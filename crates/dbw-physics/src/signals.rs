@@ -53,6 +53,39 @@ impl CarState {
     }
 }
 
+/// The damper's stroke at step k as the car moves it (plant → damper): the true relative
+/// motion of the damper's two mounts, which no sensor stands between. `car_state` carries
+/// what the sensors give of the same motion; the two differ only where a sensor effect
+/// (a delay, a filter, a bias, noise) acts.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct DamperStroke {
+    /// Exchange step index k.
+    pub step: u64,
+    /// t_k [s].
+    pub time_s: f64,
+    /// Suspension deflection x = x1 − x2 at t_k [m].
+    pub deflection_m: f64,
+    /// Its rate ẋ at t_k [m/s].
+    pub velocity_m_s: f64,
+    /// The relative acceleration ẍ = ẍ1 − ẍ2, the mean over the step ending at t_k
+    /// [m/s²].
+    pub acceleration_m_s2: f64,
+}
+
+impl DamperStroke {
+    /// The stroke a car state describes (the sensors' deflection and accelerations taken
+    /// as the damper's): what a replay on a record without the plant's own stroke uses.
+    pub fn of_state(state: &CarState) -> Self {
+        DamperStroke {
+            step: state.step,
+            time_s: state.time_s,
+            deflection_m: state.suspension_deflection_m,
+            velocity_m_s: state.suspension_velocity_m_s,
+            acceleration_m_s2: state.suspension_acceleration_m_s2(),
+        }
+    }
+}
+
 /// What the damper's drive is commanded to do.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
 pub enum CommandKind {
@@ -123,43 +156,6 @@ impl DamperCommand {
     }
 }
 
-/// The command the damper applies over each step, `delay` steps after the state it was
-/// computed from (`simulation.command_delay_steps`, 0 or 1): one model of the timing for
-/// the in-process runners and the graph's damper node alike.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct CommandDelay {
-    delay: u32,
-    held: DamperCommand,
-}
-
-impl CommandDelay {
-    /// A delay of `delay` steps (0 or 1; more is refused by the parameters' validation)
-    /// before a command reaches a damper of kind `damper`, which holds its idle command
-    /// until then.
-    pub fn new(delay: u32, damper: DamperKind) -> Self {
-        CommandDelay {
-            delay,
-            held: DamperCommand::idle_for(damper),
-        }
-    }
-
-    /// The steps of delay.
-    pub fn steps(&self) -> u32 {
-        self.delay
-    }
-
-    /// Takes the command computed at step k and returns the one the damper applies over
-    /// step k: the same one without delay, the one computed at step k-1 with (the idle
-    /// command at step 0).
-    pub fn apply(&mut self, computed: DamperCommand) -> DamperCommand {
-        if self.delay == 0 {
-            computed
-        } else {
-            std::mem::replace(&mut self.held, computed)
-        }
-    }
-}
-
 /// The damper at step k (damper → plant).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct DamperOutput {
@@ -191,35 +187,5 @@ impl DamperOutput {
     /// The force the plant applies: the mean force less the static part [N].
     pub fn dynamic_force_n(&self) -> f64 {
         self.force_n - self.static_force_n
-    }
-}
-
-#[cfg(test)]
-mod tests {
-    use super::*;
-
-    fn computed_at(k: u64) -> DamperCommand {
-        DamperCommand {
-            step: k,
-            time_s: k as f64 * 0.001,
-            kind: CommandKind::Current,
-            current_demand_a: 0.1 * k as f64,
-            ..Default::default()
-        }
-    }
-
-    #[test]
-    fn without_delay_a_command_acts_at_once_and_with_one_step_a_step_later() {
-        let mut none = CommandDelay::new(0, DamperKind::Mrd);
-        let mut one = CommandDelay::new(1, DamperKind::Mrd);
-        assert_eq!(none.apply(computed_at(0)), computed_at(0));
-        // Step 0 holds the idle demand: zero current.
-        let first = one.apply(computed_at(0));
-        assert_eq!(first.kind, CommandKind::Current);
-        assert_eq!(first.current_demand_a, 0.0);
-        for k in 1..5 {
-            assert_eq!(none.apply(computed_at(k)), computed_at(k));
-            assert_eq!(one.apply(computed_at(k)), computed_at(k - 1));
-        }
     }
 }

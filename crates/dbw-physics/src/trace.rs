@@ -109,21 +109,6 @@ impl Trace {
         self.steps.iter().find_map(|s| s.damper.map(|d| d.kind))
     }
 
-    /// The records of the steps that carry every topic, as the runner's.
-    pub fn complete_records(&self) -> Vec<StepRecord> {
-        self.steps
-            .iter()
-            .filter_map(|s| {
-                Some(StepRecord {
-                    road: s.road?,
-                    state: s.state?,
-                    command: s.command?,
-                    damper: s.damper?,
-                })
-            })
-            .collect()
-    }
-
     /// The road samples, when every step has one.
     pub fn road_samples(&self) -> Option<Vec<RoadSample>> {
         self.steps.iter().map(|s| s.road).collect()
