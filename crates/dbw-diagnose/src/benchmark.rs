@@ -539,8 +539,10 @@ pub fn scores(runs: &[RunResult], wall_s: f64) -> Scores {
 mod tests {
     use super::*;
 
-    /// The pools the benchmark's figures in README were drawn from (before the effect
-    /// registry made them from the declarations): a seed must keep drawing the same run.
+    /// The pools the benchmark draws from. A change of pool changes the run every seed
+    /// draws (and so every figure measured with it): it must be a deliberate edit here.
+    /// The registry kept the pools of the hand-written lists; `current_exponent` joined
+    /// the MRD's.
     #[test]
     fn the_draw_pools_are_the_ones_the_benchmark_was_scored_on() {
         let shared = [
@@ -569,6 +571,7 @@ mod tests {
                 "coil_lag",
                 "coil_slew_limit",
                 "magnetic_saturation",
+                "current_exponent",
                 "asymmetric_damping"
             ])
         );

@@ -214,6 +214,11 @@ fn bench_magnetic_saturation() {
 }
 
 #[test]
+fn bench_current_exponent() {
+    mrd_case("current_exponent", &[1.5]);
+}
+
+#[test]
 fn bench_seal_friction() {
     mrd_case("seal_friction", &[60.0]);
 }

@@ -130,6 +130,11 @@ fn magnetic_saturation() {
 }
 
 #[test]
+fn current_exponent() {
+    assert_found("mrd", "current_exponent:exponent=1.6", Block::Damper);
+}
+
+#[test]
 fn mount_compliance() {
     assert_found(
         "mrd",

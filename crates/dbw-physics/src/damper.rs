@@ -164,6 +164,7 @@ pub struct MrdModel {
     extra_lag_inv_tau: Option<f64>,
     slew_a_per_s: Option<f64>,
     saturation_current_a: Option<f64>,
+    current_exponent: Option<f64>,
     yield_saturation_current_a: Option<f64>,
     shape_with_current: Option<ShapeWithCurrent>,
 }
@@ -195,6 +196,7 @@ impl MrdModel {
                 .magnetic_saturation
                 .as_ref()
                 .map(|e| e.saturation_current_a),
+            current_exponent: fx.current_exponent.as_ref().map(|e| e.exponent),
             yield_saturation_current_a: fx
                 .yield_saturation
                 .as_ref()
@@ -265,13 +267,24 @@ impl MrdModel {
         self.supply_voltage * i.abs()
     }
 
-    /// α, c0 and k0 at coil current i, before fade [N, N s/m, N/m].
+    /// The current the yield force and viscous damping respond to (saturated, then shaped
+    /// by `current_exponent`: i_r·(i/i_r)^p, i_r the rated current), at coil current i.
     #[inline(always)]
-    fn coefficients(&self, i: f64) -> (f64, f64, f64) {
+    fn field_current(&self, i: f64) -> f64 {
         let i_mag = match self.saturation_current_a {
             None => i,
             Some(is) => is * (i / is).tanh(),
         };
+        match self.current_exponent {
+            None => i_mag,
+            Some(p) => self.i_max * (i_mag.max(0.0) / self.i_max).powf(p),
+        }
+    }
+
+    /// α, c0 and k0 at coil current i, before fade [N, N s/m, N/m].
+    #[inline(always)]
+    fn coefficients(&self, i: f64) -> (f64, f64, f64) {
+        let i_mag = self.field_current(i);
         let alpha = match self.yield_saturation_current_a {
             None => self.alpha0 + self.alpha1 * i_mag,
             Some(is) => self.alpha0 + self.alpha1 * (is * (i_mag / is).tanh()),
@@ -948,10 +961,7 @@ impl DamperModel {
             DamperLaw::Passive { .. } => None,
             DamperLaw::Mrd(m) => {
                 let i = drive;
-                let i_mag = match m.saturation_current_a {
-                    None => i,
-                    Some(is) => is * (i / is).tanh(),
-                };
+                let i_mag = m.field_current(i);
                 let i_alpha = match m.yield_saturation_current_a {
                     None => i_mag,
                     Some(is) => is * (i_mag / is).tanh(),

@@ -109,6 +109,26 @@ effect_registry! {
                     .valid(1e-3, 1e3).fit_log(0.05, 50.0).bench_log(0.5, 2.0),
             }
         }
+        /// `current_exponent`: the MRD's yield force and viscous damping grow with the
+        /// current as (i/i_r)^p, not linearly, i_r the damper's rated current
+        /// (`mrd.max_current_a`): α(i) = α0 + α1·i_r·(i/i_r)^p and c0(i) likewise, so the
+        /// law is unchanged at the rated current and p = 1 is the nominal model.
+        current_exponent => CurrentExponent {
+            block: Damper,
+            dampers: MRD,
+            acts_on: "the MRD's yield force and viscous damping",
+            library: Both,
+            separable: true,
+            drawn: true,
+            footprint: [Damper],
+            check: no_check,
+            definition: "alpha(i) = alpha0 + alpha1 i_r (i/i_r)^p and c0(i) likewise, i_r the rated current (mrd.max_current_a)",
+            parameters {
+                /// p [-].
+                exponent: param("-", "p: the coefficients grow as (i/i_r)^p")
+                    .valid(0.05, 10.0).fit_log(0.3, 3.0).bench(1.3, 2.0).reciprocal_with(0.5),
+            }
+        }
         /// `mount_compliance`: a rubber bush in series with the damper: the damper's own
         /// stroke is x − δ and the force through the mount is F = k_b·δ.
         mount_compliance => MountCompliance {
