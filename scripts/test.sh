@@ -41,8 +41,11 @@ echo "== format and lints"
 cargo fmt --all -- --check
 cargo clippy --workspace --all-targets --locked -- -D warnings
 
-echo "== build (the node binaries the integration tests start; the same profile as the tests)"
-cargo build --workspace --locked
+echo "== build (the node binaries the integration tests start, and the tests: one build)"
+# The same targets as scripts/setup.sh and `cargo test`, so that the three share one build:
+# `cargo build --workspace` alone unifies the dependencies' features without the
+# dev-dependencies and so builds rustdds, ros2-client and the rest a second time.
+cargo build --workspace --all-targets --locked
 
 echo "== Rust tests (full log: build/rust-tests.log)"
 set +e
