@@ -704,13 +704,11 @@ fn bench_json(d: &dbw_diagnose::bench::BenchDiagnosis) -> serde_json::Value {
         "verdict": {
             "status": d.status,
             "reason": d.reason,
-            // As the car's verdict: effects are named only when they explain the gap.
-            "effects": d.effects.iter().zip(&d.effect_standard_errors).filter(|_| d.status == "explained").map(|(e, se)| serde_json::json!({
-                "effect": e.info.name,
-                "block": e.info.block,
-                "parameters": e.info.parameters.iter().zip(&e.values).map(|(p, v)| (p.name.to_string(), serde_json::json!(v))).collect::<serde_json::Map<_, _>>(),
-                "standard_errors": e.info.parameters.iter().zip(se).map(|(p, v)| (p.name.to_string(), serde_json::json!(v))).collect::<serde_json::Map<_, _>>(),
-            })).collect::<Vec<_>>(),
+            // As the car's verdict: effects are named when they explain the gap or a
+            // clear, consistent share of it (partial), with what remains.
+            "effects": d.kept,
+            "remaining_fraction": d.remaining_fraction,
+            "remainder": {"pattern": d.remainder_pattern},
         },
         "final": {"parameters": params(&d.final_fit), "standard_errors": ses(&d.final_fit)},
         "tests": d.tests,

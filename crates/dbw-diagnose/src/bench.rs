@@ -26,6 +26,7 @@ use dbw_physics::progress::{Progress, Quiet};
 use serde::Serialize;
 
 use crate::noise::noise_sigma;
+use crate::verdict::Status;
 
 /// The least relative drop of the validation cost (Σ NRMSE² over the validation tests) an
 /// effect must bring, after its penalty, to be kept.
@@ -40,6 +41,10 @@ pub const MODEL_TOLERANCE: f64 = crate::floor::MODEL_TOLERANCE;
 
 /// The most χ² a validation test may keep for the gap to count as explained.
 pub const EXPLAINED_CHI2: f64 = crate::diagnose::EXPLAINED_CHI2;
+
+/// How much worse (relatively) an effect may leave a validation test's NRMSE and still
+/// count as not worsening it: below the run-to-run scatter of a fit.
+pub const CONSISTENCY_TOLERANCE: f64 = 0.01;
 
 /// Settings of a bench diagnosis.
 #[derive(Debug, Clone)]
@@ -102,8 +107,43 @@ pub struct BenchCandidate {
     /// joint fit cut short, because the screen did not lower the validation cost or the
     /// fit could not be carried on).
     pub joint_fit: bool,
+    /// The validation tests it leaves worse than before it (by more than
+    /// [`CONSISTENCY_TOLERANCE`]): an effect worse on a majority of them is not kept.
+    pub worse_on: Vec<String>,
     /// Wall time of its fit [s].
     pub wall_s: f64,
+}
+
+/// A validation test before and after an effect was added.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct PerTest {
+    /// The test.
+    pub test: String,
+    /// Its NRMSE before the effect.
+    pub nrmse_before: f64,
+    /// After.
+    pub nrmse_after: f64,
+    /// Whether the effect lowers it (or leaves it within [`CONSISTENCY_TOLERANCE`]).
+    pub helps: bool,
+}
+
+/// An effect the verdict keeps.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct KeptEffect {
+    /// The effect.
+    pub effect: &'static str,
+    /// Its block.
+    pub block: Block,
+    /// Its parameters, in the library's units.
+    pub parameters: serde_json::Map<String, serde_json::Value>,
+    /// Their standard errors.
+    pub standard_errors: serde_json::Map<String, serde_json::Value>,
+    /// Their 95 % intervals, [low, high].
+    pub interval_95: serde_json::Map<String, serde_json::Value>,
+    /// The share of the validation gap above the floor it removed when it was added.
+    pub removed_fraction: f64,
+    /// Each validation test before and after it.
+    pub per_test: Vec<PerTest>,
 }
 
 /// What a bench diagnosis found.
@@ -123,11 +163,17 @@ pub struct BenchDiagnosis {
     pub pattern: Vec<String>,
     /// Every candidate tried.
     pub candidates: Vec<BenchCandidate>,
-    /// `none`, `explained` or `unexplained` (as the car's verdict; effects kept that lower
-    /// the residual without closing it leave it `unexplained`, named in the reason).
-    pub status: &'static str,
+    /// `none`, `explained`, `partial` or `unexplained`, as the car's verdict.
+    pub status: Status,
     /// Why.
     pub reason: String,
+    /// The kept effects (explained or partial), each with what it removed and where.
+    pub kept: Vec<KeptEffect>,
+    /// The share of the validation gap above the floor (Σ over the validation tests of
+    /// NRMSE² − floor², where positive) the kept effects leave.
+    pub remaining_fraction: f64,
+    /// Where the residual the kept effects leave lies (in words).
+    pub remainder_pattern: Vec<String>,
     /// The chosen effects with their parameters.
     #[serde(skip)]
     pub effects: Vec<EffectSetting>,
@@ -284,6 +330,37 @@ fn floors(all: &[&Test], forces: &[Vec<f64>]) -> Vec<f64> {
         .collect()
 }
 
+/// Each validation test of `before` beside `after`.
+fn per_test_change(before: &[TestMetrics], after: &[TestMetrics]) -> Vec<PerTest> {
+    before
+        .iter()
+        .zip(after)
+        .filter(|(b, _)| b.set == Side::Validate)
+        .map(|(b, a)| PerTest {
+            test: b.name.clone(),
+            nrmse_before: b.nrmse,
+            nrmse_after: a.nrmse,
+            helps: a.nrmse <= b.nrmse * (1.0 + CONSISTENCY_TOLERANCE),
+        })
+        .collect()
+}
+
+/// The validation gap above the floor: Σ over the validation tests of NRMSE² − floor²,
+/// where positive.
+fn validation_gap(m: &[TestMetrics], floors: &[f64]) -> f64 {
+    m.iter()
+        .zip(floors)
+        .filter(|(t, _)| t.set == Side::Validate)
+        .map(|(t, f)| {
+            if t.nrmse.is_finite() {
+                (t.nrmse * t.nrmse - f * f).max(0.0)
+            } else {
+                1e6
+            }
+        })
+        .sum()
+}
+
 fn map_of(info: &EffectInfo, values: &[f64]) -> serde_json::Map<String, serde_json::Value> {
     info.parameters
         .iter()
@@ -349,10 +426,13 @@ pub fn diagnose_bench_with(
     let mut current_fit = nominal.clone();
     let mut current_judged = before;
     let mut candidates = Vec::new();
-    let fit_cfg = FitConfig {
-        lm_iterations: opts.fit.lm_iterations.min(20),
-        ..opts.fit
-    };
+    // What each kept effect did: the validation tests before and after it, and the
+    // validation measures after it.
+    let mut kept_rounds: Vec<(Vec<PerTest>, Vec<TestMetrics>)> = Vec::new();
+    // The candidates' joint fits run the nominal fit's iterations (30 by default): an effect
+    // in series with the nominal law (an inner dashpot) trades off with its coefficients
+    // along a valley that 20 did not follow to the truth in the recovery test.
+    let fit_cfg = opts.fit;
     for round in 1..=opts.max_effects {
         let base_cost = validation_cost(&current_judged.metrics);
         progress.stage(
@@ -362,7 +442,7 @@ pub fn diagnose_bench_with(
                 .filter(|e| !chosen.iter().any(|c| c.name == e.name))
                 .count() as u64,
         );
-        let mut best: Option<(f64, &'static EffectInfo, FitResult, Judged)> = None;
+        let mut best: Option<(f64, &'static EffectInfo, FitResult, Judged, Vec<PerTest>)> = None;
         for &e in library
             .iter()
             .filter(|e| !chosen.iter().any(|c| c.name == e.name))
@@ -453,6 +533,14 @@ pub fn diagnose_bench_with(
                 .map(|est| est.standard_error)
                 .collect();
             let penalty = penalty_for(&result);
+            // Consistency: where it makes a validation test worse.
+            let per_test = per_test_change(&current_judged.metrics, &judged.metrics);
+            let worse_on: Vec<String> = per_test
+                .iter()
+                .filter(|t| !t.helps)
+                .map(|t| t.test.clone())
+                .collect();
+            let worse_on_most = 2 * worse_on.len() > per_test.len();
             candidates.push(BenchCandidate {
                 effect: e.name,
                 block: e.block,
@@ -469,17 +557,19 @@ pub fn diagnose_bench_with(
                 on_bound,
                 round,
                 joint_fit: joint_fitted,
+                worse_on,
                 wall_s: t0.elapsed().as_secs_f64(),
             });
             let penalised = cost * penalty;
-            let clear = penalised < (1.0 - CLEAR_MARGIN) * base_cost && !on_bound;
-            if clear && best.as_ref().is_none_or(|(c, _, _, _)| penalised < *c) {
-                best = Some((penalised, e, result, judged));
+            let clear = penalised < (1.0 - CLEAR_MARGIN) * base_cost && !on_bound && !worse_on_most;
+            if clear && best.as_ref().is_none_or(|(c, _, _, _, _)| penalised < *c) {
+                best = Some((penalised, e, result, judged, per_test));
             }
         }
-        let Some((_, e, result, judged)) = best else {
+        let Some((_, e, result, judged, per_test)) = best else {
             break;
         };
+        kept_rounds.push((per_test, judged.metrics.clone()));
         chosen.push(e);
         current_params = result.params.clone();
         current_fit = result;
@@ -534,47 +624,86 @@ pub fn diagnose_bench_with(
         .filter(|(m, f)| m.set == Side::Validate && chi2(m, **f) > EXPLAINED_CHI2)
         .map(|(m, _)| m.name.clone())
         .collect();
-    let (status, reason) = if !significant_before {
-        (
-            "none",
-            "every validation test is replayed to within its noise floor".to_string(),
-        )
-    } else if chosen.is_empty() {
-        (
-            "unexplained",
-            "no effect of the bench library lowers the validation residual by a clear margin"
-                .to_string(),
-        )
-    } else if open_after.is_empty() {
-        (
-            "explained",
-            format!(
-                "{} bring every validation test to its noise floor",
-                effects
-                    .iter()
-                    .map(|s| s.spec())
-                    .collect::<Vec<_>>()
-                    .join(" and ")
-            ),
-        )
+    let status = Status::of(
+        significant_before,
+        !chosen.is_empty(),
+        !open_after.is_empty(),
+    );
+    let gap_before = validation_gap(&before_metrics.metrics, &floor_nrmse);
+    let gap_after = validation_gap(&current_judged.metrics, &floor_nrmse);
+    let remaining_fraction = crate::verdict::remaining_share(gap_before, gap_after);
+    let names = effects
+        .iter()
+        .map(|s| s.spec())
+        .collect::<Vec<_>>()
+        .join(" and ");
+    let reason = match status {
+        Status::None => "every validation test is replayed to within its noise floor".to_string(),
+        Status::Unexplained => {
+            "no effect of the bench library lowers the validation residual by a clear margin, consistently, with its parameters off their bounds"
+                .to_string()
+        }
+        Status::Explained => format!("{names} bring every validation test to its noise floor"),
+        Status::Partial => format!(
+            "{names} remove {:.0} % of the validation gap above the noise floor (worst NRMSE {:.3} to {:.3}, median {:.3} to {:.3}); {:.0} % of it remains, in {} of {} validation tests ({})",
+            100.0 * (1.0 - remaining_fraction),
+            validation_before.0,
+            validation_after.0,
+            validation_before.1,
+            validation_after.1,
+            100.0 * remaining_fraction,
+            open_after.len(),
+            validate.len(),
+            open_after.join(", ")
+        ),
+    };
+    // What each kept effect removed, in the order they were kept.
+    let mut kept = Vec::new();
+    let mut gap_then = gap_before;
+    for ((setting, se), (per_test, metrics)) in effects.iter().zip(&effect_se).zip(&kept_rounds) {
+        let gap_now = validation_gap(metrics, &floor_nrmse);
+        let info = setting.info;
+        kept.push(KeptEffect {
+            effect: info.name,
+            block: info.block,
+            parameters: map_of(info, &setting.values),
+            standard_errors: info
+                .parameters
+                .iter()
+                .zip(se)
+                .map(|(p, v)| (p.name.to_string(), serde_json::json!(v)))
+                .collect(),
+            interval_95: info
+                .parameters
+                .iter()
+                .zip(&setting.values)
+                .zip(se)
+                .map(|((p, v), se): ((_, &f64), &Option<f64>)| {
+                    (
+                        p.name.to_string(),
+                        match *se {
+                            Some(se) => serde_json::json!([v - 1.96 * se, v + 1.96 * se]),
+                            None => serde_json::Value::Null,
+                        },
+                    )
+                })
+                .collect(),
+            removed_fraction: if gap_before > 0.0 {
+                (gap_then - gap_now) / gap_before
+            } else {
+                0.0
+            },
+            per_test: per_test.clone(),
+        });
+        gap_then = gap_now;
+    }
+    if !status.names_effects() {
+        kept.clear();
+    }
+    let remainder_pattern = if matches!(status, Status::Partial | Status::Unexplained) {
+        residual_pattern(&all, &current_judged.metrics)
     } else {
-        (
-            "unexplained",
-            format!(
-                "{} lower the validation residual (worst NRMSE {:.3} to {:.3}, median {:.3} to {:.3}), but {} of {} validation tests stay above their noise floor",
-                effects
-                    .iter()
-                    .map(|s| s.spec())
-                    .collect::<Vec<_>>()
-                    .join(" and "),
-                validation_before.0,
-                validation_after.0,
-                validation_before.1,
-                validation_after.1,
-                open_after.len(),
-                validate.len()
-            ),
-        )
+        Vec::new()
     };
     let tests_out = before_metrics
         .metrics
@@ -602,6 +731,9 @@ pub fn diagnose_bench_with(
         candidates,
         status,
         reason,
+        kept,
+        remaining_fraction,
+        remainder_pattern,
         effects,
         effect_standard_errors: effect_se,
         final_fit: current_fit,

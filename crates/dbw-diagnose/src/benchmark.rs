@@ -24,6 +24,7 @@ use dbw_physics::trace::Trace;
 use crate::diagnose::{Diagnosis, Options, Parts, diagnose};
 use crate::measured::{MeasuredOptions, make_measured};
 use crate::series::Series;
+use crate::verdict::Status;
 
 /// The kinds of run.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
@@ -70,7 +71,7 @@ pub struct RunResult {
     /// What was hidden.
     pub hidden: Vec<Hidden>,
     /// The verdict's status.
-    pub status: String,
+    pub status: Status,
     /// The located block.
     pub located_block: Option<Block>,
     /// The effects found, with their parameters.
@@ -104,6 +105,11 @@ pub struct Scores {
     pub false_alarms: f64,
     /// Share of outside-library runs diagnosed `unexplained`.
     pub unexplained_outside_library: f64,
+    /// Share of outside-library runs diagnosed `partial` (an effect of the library kept
+    /// for part of the gap, the remainder said).
+    pub partial_outside_library: f64,
+    /// Share of outside-library runs diagnosed `explained`: must be 0.
+    pub explained_outside_library: f64,
     /// Runs of each kind.
     pub kinds: Vec<(RunKind, usize)>,
     /// Median wall time of a diagnosis [s].
@@ -475,7 +481,7 @@ fn score(index: usize, seed: u64, p: &Plan, d: &Diagnosis) -> RunResult {
         } else {
             hidden
         },
-        status: d.verdict.status.to_string(),
+        status: d.verdict.status,
         located_block: d.located_block,
         found,
         block_right,
@@ -525,9 +531,15 @@ pub fn scores(runs: &[RunResult], wall_s: f64) -> Scores {
         effect_top1: share(&|r| r.effect_right),
         median_size_error: median(runs.iter().filter_map(|r| r.size_error).collect()),
         median_shrink: median(runs.iter().filter_map(|r| r.shrink).collect()),
-        false_alarms: share(&|r| (r.kind == RunKind::NoEffect).then(|| r.status != "none")),
+        false_alarms: share(&|r| (r.kind == RunKind::NoEffect).then(|| r.status != Status::None)),
         unexplained_outside_library: share(&|r| {
-            (r.kind == RunKind::OutsideLibrary).then(|| r.status == "unexplained")
+            (r.kind == RunKind::OutsideLibrary).then(|| r.status == Status::Unexplained)
+        }),
+        partial_outside_library: share(&|r| {
+            (r.kind == RunKind::OutsideLibrary).then(|| r.status == Status::Partial)
+        }),
+        explained_outside_library: share(&|r| {
+            (r.kind == RunKind::OutsideLibrary).then(|| r.status == Status::Explained)
         }),
         kinds,
         median_wall_s: median(runs.iter().map(|r| r.wall_s).collect()),
@@ -541,8 +553,8 @@ mod tests {
 
     /// The pools the benchmark draws from. A change of pool changes the run every seed
     /// draws (and so every figure measured with it): it must be a deliberate edit here.
-    /// The registry kept the pools of the hand-written lists; `current_exponent` joined
-    /// the MRD's.
+    /// The registry kept the pools of the hand-written lists; `current_exponent` and
+    /// `inner_dashpot` joined the MRD's, `backlash` the FD's.
     #[test]
     fn the_draw_pools_are_the_ones_the_benchmark_was_scored_on() {
         let shared = [
@@ -572,12 +584,13 @@ mod tests {
                 "coil_slew_limit",
                 "magnetic_saturation",
                 "current_exponent",
+                "inner_dashpot",
                 "asymmetric_damping"
             ])
         );
         assert_eq!(
             drawable(DamperKind::Fd),
-            with(&["command_delay", "nonlinear_hydraulics"])
+            with(&["command_delay", "nonlinear_hydraulics", "backlash"])
         );
         assert_eq!(drawable(DamperKind::Passive), with(&["asymmetric_damping"]));
     }

@@ -37,6 +37,7 @@ use crate::hypothesis::{Hypothesis, footprint};
 use crate::replay::{BlockReplay, StrokeFrom};
 use crate::series::Series;
 use crate::stats::{self, ChannelStats};
+use crate::verdict::Status;
 
 /// How many standard errors above 1 a block's χ² must be to count as a gap.
 pub const SIGNIFICANCE_Z: f64 = 4.0;
@@ -55,6 +56,11 @@ pub const CLEAR_MARGIN: f64 = 0.5;
 /// bump stop fitted to a progressive spring removes nine tenths of the gap and leaves four
 /// times the floor).
 pub const EXPLAINED_CHI2: f64 = 2.0;
+
+/// How many consecutive segments the held-out part is cut into to judge an effect's
+/// consistency: an effect that raises the χ² of its footprint on most of them is not kept,
+/// and a kept one names those it does not lower.
+pub const HELD_OUT_SEGMENTS: usize = 4;
 
 /// The blocks that are replayed.
 pub const REPLAYED: [Block; 4] = [Block::Controller, Block::Drive, Block::Damper, Block::Plant];
@@ -203,6 +209,19 @@ pub struct Candidate {
     pub wall_s: f64,
 }
 
+/// A held-out segment's χ² (of an effect's footprint) before and after the effect.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct SegmentChange {
+    /// The segment, 1 to [`HELD_OUT_SEGMENTS`] in time order.
+    pub segment: usize,
+    /// χ² before the effect.
+    pub chi2_before: f64,
+    /// After.
+    pub chi2_after: f64,
+    /// Whether the effect lowers it (or leaves it within the consistency tolerance).
+    pub helps: bool,
+}
+
 /// One effect of the verdict.
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct VerdictEffect {
@@ -214,15 +233,25 @@ pub struct VerdictEffect {
     pub parameters: serde_json::Map<String, serde_json::Value>,
     /// Their standard errors.
     pub standard_errors: serde_json::Map<String, serde_json::Value>,
+    /// Their 95 % intervals, [low, high].
+    pub interval_95: serde_json::Map<String, serde_json::Value>,
+    /// The share of the held-out gap above the floor (of the blocks that departed) it
+    /// removed when it was added.
+    pub removed_fraction: f64,
+    /// Its footprint's χ² on each held-out segment before and after it.
+    pub per_segment: Vec<SegmentChange>,
 }
 
 /// The verdict.
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct Verdict {
-    /// `none`, `explained` or `unexplained`.
-    pub status: &'static str,
-    /// The chosen effects.
+    /// `none`, `explained`, `partial` or `unexplained`.
+    pub status: Status,
+    /// The kept effects (explained or partial).
     pub effects: Vec<VerdictEffect>,
+    /// The share of the held-out gap above the floor (Σ χ² − 1 over the blocks that
+    /// departed, where positive) the kept effects leave (1 with none kept).
+    pub remaining_fraction: f64,
     /// Why, in words.
     pub reason: String,
 }
@@ -413,8 +442,9 @@ fn json_map(
     pairs.into_iter().collect()
 }
 
-/// A fit with its held-out χ² per footprint block and its footprint's held-out NRMSE.
-type Judged = (Fitted, Vec<HeldOut>, f64);
+/// A fit with its held-out χ² per footprint block, its footprint's held-out NRMSE and its
+/// footprint's χ² on each held-out segment.
+type Judged = (Fitted, Vec<HeldOut>, f64, Vec<f64>);
 
 /// A candidate's fit on the training part.
 #[derive(Debug, Clone)]
@@ -632,6 +662,15 @@ fn refit_jointly(
     build(&lm.u)
 }
 
+/// The held-out gap above the floor of the `significant` blocks: Σ χ² − 1, where positive.
+fn significant_excess(scores: &[HeldOut], significant: &[Block]) -> f64 {
+    scores
+        .iter()
+        .filter(|h| significant.contains(&h.block) && h.block != Block::Controller)
+        .map(|h| crate::verdict::excess(h.chi2))
+        .sum()
+}
+
 /// A block's held-out χ², against the whole floor and against the noise alone.
 #[derive(Debug, Clone, Copy, PartialEq)]
 struct HeldOut {
@@ -648,9 +687,35 @@ fn holdout_score(
     blocks: &[Block],
     from: StrokeFrom,
 ) -> (Vec<HeldOut>, f64) {
+    let (chis, nrmse, _) = holdout_scores(h, parts, floors, blocks, from);
+    (chis, nrmse)
+}
+
+/// The held-out part's [`HELD_OUT_SEGMENTS`] consecutive ranges.
+fn held_out_segments(range: &Range<usize>) -> Vec<Range<usize>> {
+    let n = range.len();
+    (0..HELD_OUT_SEGMENTS)
+        .map(|i| {
+            range.start + i * n / HELD_OUT_SEGMENTS..range.start + (i + 1) * n / HELD_OUT_SEGMENTS
+        })
+        .collect()
+}
+
+/// [`holdout_score`] and the footprint's χ² (the mean over its blocks) on each held-out
+/// segment.
+fn holdout_scores(
+    h: &Hypothesis,
+    parts: &Parts,
+    floors: &Floors,
+    blocks: &[Block],
+    from: StrokeFrom,
+) -> (Vec<HeldOut>, f64, Vec<f64>) {
     let sc = replays_for(h, &parts.holdout, blocks, from, &parts.holdout_range);
     let mut chis = Vec::new();
     let mut all_stats = Vec::new();
+    let segments = held_out_segments(&parts.holdout_range);
+    let mut per_segment = vec![0.0; segments.len()];
+    let mut counted = 0usize;
     for r in &sc.replays {
         if let Some(fl) = floors.of(r.block) {
             chis.push(HeldOut {
@@ -659,9 +724,16 @@ fn holdout_score(
                 chi2_noise: chi2_of(r, fl, &parts.holdout_range, true),
             });
             all_stats.extend(stats::block_stats(r, &parts.holdout_range));
+            for (acc, seg) in per_segment.iter_mut().zip(&segments) {
+                *acc += chi2(r, fl, seg);
+            }
+            counted += 1;
         }
     }
-    (chis, nrmse_of(&all_stats))
+    for acc in &mut per_segment {
+        *acc /= counted.max(1) as f64;
+    }
+    (chis, nrmse_of(&all_stats), per_segment)
 }
 
 fn correlation(a: &[f64], b: &[f64]) -> f64 {
@@ -1069,6 +1141,8 @@ pub fn diagnose_with(
     let mut candidates: Vec<Candidate> = Vec::new();
     let mut chosen: Vec<EffectSetting> = Vec::new();
     let mut chosen_se: Vec<Vec<Option<f64>>> = Vec::new();
+    let mut chosen_segments: Vec<Vec<SegmentChange>> = Vec::new();
+    let mut excess_after_round: Vec<f64> = Vec::new();
     let mut current = nominal.clone();
     let threshold_of = |b: Block| {
         blocks
@@ -1105,28 +1179,44 @@ pub fn diagnose_with(
                 let mut fit = fit_candidate(info, &current, parts, &floors, from)?;
                 let fp = footprint(info);
                 let h = current.with(fit.setting.clone());
-                let (after_chi, after_nrmse) = holdout_score(&h, parts, &floors, &fp, from);
+                let (after_chi, after_nrmse, after_segments) =
+                    holdout_scores(&h, parts, &floors, &fp, from);
                 fit.wall_s = t0.elapsed().as_secs_f64();
-                Some((fit, after_chi, after_nrmse))
+                Some((fit, after_chi, after_nrmse, after_segments))
             })();
             progress.advance(1);
             judged
         });
-        let mut before_nrmse_of: Vec<(Vec<Block>, f64)> = Vec::new();
-        let mut best: Option<(f64, usize, Fitted)> = None;
+        type BeforeOf = (Vec<Block>, f64, Vec<f64>);
+        let mut before_nrmse_of: Vec<BeforeOf> = Vec::new();
+        let mut best: Option<(f64, usize, Fitted, Vec<SegmentChange>)> = None;
         for (info, judged) in tried.iter().zip(judged) {
-            let Some((fit, after_chi, after_nrmse)) = judged else {
+            let Some((fit, after_chi, after_nrmse, after_segments)) = judged else {
                 continue;
             };
             let fp = footprint(info);
-            let before_nrmse = match before_nrmse_of.iter().find(|(b, _)| *b == fp) {
-                Some((_, v)) => *v,
-                None => {
-                    let (_, v) = holdout_score(&current, parts, &floors, &fp, from);
-                    before_nrmse_of.push((fp.clone(), v));
-                    v
-                }
-            };
+            let (before_nrmse, before_segments) =
+                match before_nrmse_of.iter().find(|(b, _, _)| *b == fp) {
+                    Some((_, v, seg)) => (*v, seg.clone()),
+                    None => {
+                        let (_, v, seg) = holdout_scores(&current, parts, &floors, &fp, from);
+                        before_nrmse_of.push((fp.clone(), v, seg.clone()));
+                        (v, seg)
+                    }
+                };
+            let per_segment: Vec<SegmentChange> = before_segments
+                .iter()
+                .zip(&after_segments)
+                .enumerate()
+                .map(|(i, (b, a))| SegmentChange {
+                    segment: i + 1,
+                    chi2_before: *b,
+                    chi2_after: *a,
+                    helps: *a <= *b * (1.0 + crate::bench::CONSISTENCY_TOLERANCE),
+                })
+                .collect();
+            let worse_on_most =
+                2 * per_segment.iter().filter(|s| !s.helps).count() > per_segment.len();
             // In units of the noise: the share of the excess over the noise it removes.
             let mut gain = 0.0;
             let mut excess = 0.0;
@@ -1143,7 +1233,8 @@ pub fn diagnose_with(
             let fraction = if excess > 0.0 { gain / excess } else { 0.0 };
             let n_eff = (parts.holdout_range.len() as f64 / 10.0).max(1.0);
             let penalty = info.parameters.len() as f64 * n_eff.ln() / n_eff;
-            let acceptable = fraction >= CLEAR_MARGIN && gain > penalty && !fit.on_bound;
+            let acceptable =
+                fraction >= CLEAR_MARGIN && gain > penalty && !fit.on_bound && !worse_on_most;
             candidates.push(Candidate {
                 effect: info.name,
                 block: info.block,
@@ -1167,18 +1258,20 @@ pub fn diagnose_with(
                 training_cost: (fit.cost_before, fit.cost_after),
                 wall_s: fit.wall_s,
             });
-            if acceptable && best.as_ref().is_none_or(|(g, _, _)| gain - penalty > *g) {
-                best = Some((gain - penalty, candidates.len() - 1, fit));
+            if acceptable && best.as_ref().is_none_or(|(g, _, _, _)| gain - penalty > *g) {
+                best = Some((gain - penalty, candidates.len() - 1, fit, per_segment));
             }
         }
-        let Some((_, _, fit)) = best else {
+        let Some((_, _, fit, per_segment)) = best else {
             break;
         };
         current = current.with(fit.setting.clone());
         chosen.push(fit.setting);
         chosen_se.push(fit.standard_errors);
+        chosen_segments.push(per_segment);
         // What is left open: blocks still significant on the held-out part.
         let (now, _) = holdout_score(&current, parts, &floors, &REPLAYED, from);
+        excess_after_round.push(significant_excess(&now, &significant));
         open = now
             .iter()
             .filter(|h| h.block != Block::Controller && h.chi2 > threshold_of(h.block))
@@ -1226,87 +1319,107 @@ pub fn diagnose_with(
         .iter()
         .filter(|n| n.quantisation_step.is_some_and(|q| q > 2.0 * n.sigma))
         .collect();
-    let (status, reason) = if significant.is_empty() && quantised.is_empty() {
-        (
-            "none",
-            "no block departs from its recorded output by more than its noise floor".to_string(),
-        )
+    let kept = !chosen.is_empty();
+    let status = if significant.is_empty() && quantised.is_empty() {
+        Status::None
     } else if significant.is_empty() {
-        (
-            "unexplained",
-            format!(
-                "the replays stay at their floors, but {} carry a quantisation the library has no effect for",
-                quantised
-                    .iter()
-                    .map(|n| n.channel)
-                    .collect::<Vec<_>>()
-                    .join(", ")
-            ),
-        )
-    } else if unexplained_blocks.is_empty() && !chosen.is_empty() {
-        (
-            "explained",
-            format!(
-                "{} removes the gap in {} on the held-out part",
-                chosen
-                    .iter()
-                    .map(|s| s.spec())
-                    .collect::<Vec<_>>()
-                    .join(" and "),
-                significant
-                    .iter()
-                    .map(|b| b.as_str())
-                    .collect::<Vec<_>>()
-                    .join(", ")
-            ),
-        )
+        // At their floors but quantised: a sensor effect outside the library.
+        Status::Unexplained
     } else {
-        (
-            "unexplained",
-            format!(
-                "a significant gap remains in {}{}",
-                unexplained_blocks
-                    .iter()
-                    .map(|b| b.as_str())
-                    .collect::<Vec<_>>()
-                    .join(", "),
-                if chosen.is_empty() {
-                    " and no effect of the library removes it by a clear margin".to_string()
-                } else {
-                    format!(
-                        " after {}",
-                        chosen
-                            .iter()
-                            .map(|s| s.spec())
-                            .collect::<Vec<_>>()
-                            .join(" and ")
-                    )
-                }
-            ),
-        )
+        Status::of(true, kept, !unexplained_blocks.is_empty())
     };
-    let verdict_effects: Vec<VerdictEffect> = if status == "explained" {
+    let (nominal_hold, _) = holdout_score(&nominal, parts, &floors, &REPLAYED, from);
+    let excess_before = significant_excess(&nominal_hold, &significant);
+    let excess_final = significant_excess(&final_chi, &significant);
+    let remaining_fraction = if kept {
+        crate::verdict::remaining_share(excess_before, excess_final)
+    } else {
+        1.0
+    };
+    let names = chosen
+        .iter()
+        .map(|s| s.spec())
+        .collect::<Vec<_>>()
+        .join(" and ");
+    let joined = |blocks: &[Block]| {
+        blocks
+            .iter()
+            .map(|b| b.as_str())
+            .collect::<Vec<_>>()
+            .join(", ")
+    };
+    let reason = match status {
+        Status::None => {
+            "no block departs from its recorded output by more than its noise floor".to_string()
+        }
+        Status::Unexplained if significant.is_empty() => format!(
+            "the replays stay at their floors, but {} carry a quantisation the library has no effect for",
+            quantised
+                .iter()
+                .map(|n| n.channel)
+                .collect::<Vec<_>>()
+                .join(", ")
+        ),
+        Status::Unexplained => format!(
+            "a significant gap remains in {} and no effect of the library removes it by a clear margin, consistently, with its parameters off their bounds",
+            joined(&unexplained_blocks)
+        ),
+        Status::Explained => format!(
+            "{names} removes the gap in {} on the held-out part",
+            joined(&significant)
+        ),
+        Status::Partial => format!(
+            "{names} removes {:.0} % of the held-out gap above the noise floor; {:.0} % of it remains, in {}",
+            100.0 * (1.0 - remaining_fraction),
+            100.0 * remaining_fraction,
+            joined(&unexplained_blocks)
+        ),
+    };
+    let mut excess_then = excess_before;
+    let verdict_effects: Vec<VerdictEffect> = if status.names_effects() {
         chosen
             .iter()
             .enumerate()
-            .map(|(i, s)| VerdictEffect {
-                effect: s.info.name,
-                block: s.info.block,
-                parameters: json_map(
-                    s.info
-                        .parameters
-                        .iter()
-                        .zip(&s.values)
-                        .map(|(p, v)| (p.name.to_string(), serde_json::json!(v))),
-                ),
-                standard_errors: json_map(s.info.parameters.iter().enumerate().map(|(j, p)| {
-                    (
-                        p.name.to_string(),
-                        serde_json::json!(
-                            chosen_se.get(i).and_then(|v| v.get(j).copied().flatten())
-                        ),
-                    )
-                })),
+            .map(|(i, s)| {
+                let se = |j: usize| chosen_se.get(i).and_then(|v| v.get(j).copied().flatten());
+                let excess_now = excess_after_round.get(i).copied().unwrap_or(excess_final);
+                let removed = if excess_before > 0.0 {
+                    (excess_then - excess_now) / excess_before
+                } else {
+                    0.0
+                };
+                excess_then = excess_now;
+                VerdictEffect {
+                    effect: s.info.name,
+                    block: s.info.block,
+                    parameters: json_map(
+                        s.info
+                            .parameters
+                            .iter()
+                            .zip(&s.values)
+                            .map(|(p, v)| (p.name.to_string(), serde_json::json!(v))),
+                    ),
+                    standard_errors: json_map(
+                        s.info
+                            .parameters
+                            .iter()
+                            .enumerate()
+                            .map(|(j, p)| (p.name.to_string(), serde_json::json!(se(j)))),
+                    ),
+                    interval_95: json_map(s.info.parameters.iter().zip(&s.values).enumerate().map(
+                        |(j, (p, v))| {
+                            (
+                                p.name.to_string(),
+                                match se(j) {
+                                    Some(e) => serde_json::json!([v - 1.96 * e, v + 1.96 * e]),
+                                    None => serde_json::Value::Null,
+                                },
+                            )
+                        },
+                    )),
+                    removed_fraction: removed,
+                    per_segment: chosen_segments.get(i).cloned().unwrap_or_default(),
+                }
             })
             .collect()
     } else {
@@ -1338,18 +1451,19 @@ pub fn diagnose_with(
         verdict: Verdict {
             status,
             effects: verdict_effects,
+            remaining_fraction,
             reason,
         },
         shrink,
         corrected,
         notes,
         wall_s: started.elapsed().as_secs_f64(),
-        chosen_standard_errors: if status == "explained" {
+        chosen_standard_errors: if status.names_effects() {
             chosen_se
         } else {
             Vec::new()
         },
-        chosen: if status == "explained" {
+        chosen: if status.names_effects() {
             chosen
         } else {
             Vec::new()

@@ -25,5 +25,7 @@ pub mod replay;
 pub mod report;
 pub mod series;
 pub mod stats;
+pub mod verdict;
 
 pub use diagnose::{Diagnosis, Options, Parts, diagnose};
+pub use verdict::Status;

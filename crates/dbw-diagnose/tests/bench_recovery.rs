@@ -4,6 +4,7 @@
 
 use std::path::PathBuf;
 
+use dbw_diagnose::Status;
 use dbw_diagnose::bench::{BenchDiagnosis, BenchOptions, diagnose_bench};
 use dbw_ident::data::{Drive, DriveQuantity, DriveTrace, Excitation, Family, Test, VelocitySource};
 use dbw_ident::fd::FdIdent;
@@ -169,9 +170,12 @@ fn mrd_case(name: &str, values: &[f64]) {
 
 fn check(d: &BenchDiagnosis, info: &EffectInfo, values: &[f64]) {
     assert_eq!(
-        d.status, "explained",
+        d.status,
+        Status::Explained,
         "{}: {} ({:?})",
-        info.name, d.reason, d.candidates
+        info.name,
+        d.reason,
+        d.candidates
     );
     let found = d.effects.first().expect("an effect");
     assert_eq!(found.info.name, info.name);
@@ -199,7 +203,7 @@ fn bench_without_an_effect_is_none() {
             .collect(),
         "rest",
     );
-    assert_eq!(d.status, "none", "{} {:?}", d.reason, d.candidates);
+    assert_eq!(d.status, Status::None, "{} {:?}", d.reason, d.candidates);
     assert!(d.effects.is_empty());
 }
 
@@ -211,6 +215,11 @@ fn bench_mount_compliance() {
 #[test]
 fn bench_magnetic_saturation() {
     mrd_case("magnetic_saturation", &[0.6]);
+}
+
+#[test]
+fn bench_inner_dashpot() {
+    mrd_case("inner_dashpot", &[8000.0, 6000.0]);
 }
 
 #[test]
@@ -250,7 +259,13 @@ fn bench_bouc_wen_current() {
     let mut tests = mrd_tests(false);
     synthesise(&model, &p, &mut tests);
     let d = diagnose(Family::Mrd, validation_renamed(tests), "rest");
-    assert_eq!(d.status, "explained", "{} {:?}", d.reason, d.candidates);
+    assert_eq!(
+        d.status,
+        Status::Explained,
+        "{} {:?}",
+        d.reason,
+        d.candidates
+    );
     let found = d.effects.first().expect("an effect");
     assert_eq!(found.info.name, "bouc_wen_current");
     let slope = found.values[0];
@@ -318,4 +333,9 @@ fn bench_stribeck() {
 #[test]
 fn bench_presliding_stiffness() {
     fd_case("presliding_stiffness", &[-0.6]);
+}
+
+#[test]
+fn bench_backlash() {
+    fd_case("backlash", &[0.003]);
 }

@@ -3,6 +3,7 @@
 //! to that effect's block, the effect, and its size within 10 %; a run without an effect is
 //! diagnosed `none`; one with an effect outside the library `unexplained`.
 
+use dbw_diagnose::Status;
 use dbw_diagnose::diagnose::{Diagnosis, Options, Parts, diagnose};
 use dbw_diagnose::measured::{MeasuredOptions, make_measured};
 use dbw_diagnose::series::Series;
@@ -57,9 +58,11 @@ fn assert_found_with(damper: &str, spec: &str, block: Block, extra: &[(&str, Str
     let truth = parse_effect_spec(spec).expect("a valid spec");
     let d = diagnosed(damper, &[spec], extra);
     assert_eq!(
-        d.verdict.status, "explained",
+        d.verdict.status,
+        Status::Explained,
         "{damper} {spec}: {} ({:?})",
-        d.verdict.reason, d.notes
+        d.verdict.reason,
+        d.notes
     );
     assert_eq!(d.located_block, Some(block), "{damper} {spec}");
     let found = d.chosen.first().expect("an effect");
@@ -90,7 +93,12 @@ fn assert_found_with(damper: &str, spec: &str, block: Block, extra: &[(&str, Str
 fn no_effect_is_none() {
     for damper in ["mrd", "fd", "passive"] {
         let d = diagnosed(damper, &[], &[]);
-        assert_eq!(d.verdict.status, "none", "{damper}: {}", d.verdict.reason);
+        assert_eq!(
+            d.verdict.status,
+            Status::None,
+            "{damper}: {}",
+            d.verdict.reason
+        );
         assert_eq!(d.located_block, None);
         assert!(d.chosen.is_empty());
     }
@@ -115,7 +123,7 @@ fn coil_slew_limit() {
 #[test]
 fn nonlinear_hydraulics() {
     let d = diagnosed("fd", &["nonlinear_hydraulics"], &[]);
-    assert_eq!(d.verdict.status, "explained", "{}", d.verdict.reason);
+    assert_eq!(d.verdict.status, Status::Explained, "{}", d.verdict.reason);
     assert_eq!(d.located_block, Some(Block::Drive));
     assert_eq!(d.chosen[0].info.name, "nonlinear_hydraulics");
 }
@@ -127,6 +135,20 @@ fn magnetic_saturation() {
         "magnetic_saturation:saturation_current_a=0.9",
         Block::Damper,
     );
+}
+
+#[test]
+fn inner_dashpot() {
+    assert_found(
+        "mrd",
+        "inner_dashpot:damping_n_s_per_m=5000,damping_per_ampere_n_s_per_m_per_a=2000",
+        Block::Damper,
+    );
+}
+
+#[test]
+fn backlash() {
+    assert_found("fd", "backlash:gap_m=0.002", Block::Damper);
 }
 
 #[test]
@@ -185,7 +207,7 @@ fn tyre_lift_off() {
         &["tyre_lift_off"],
         &[("road_generator", "speed_kmh:=90.0".into())],
     );
-    assert_eq!(d.verdict.status, "explained", "{}", d.verdict.reason);
+    assert_eq!(d.verdict.status, Status::Explained, "{}", d.verdict.reason);
     assert_eq!(d.located_block, Some(Block::Plant));
     assert_eq!(d.chosen[0].info.name, "tyre_lift_off");
 }
@@ -210,20 +232,32 @@ fn state_delay() {
     assert_found("mrd", "state_delay:delay_s=0.005", Block::Sensors);
 }
 
+/// An effect outside the library is never `explained` (issue 19): the verdict is
+/// `unexplained`, or `partial` when an effect of the library removes a clear share of the
+/// gap, and then it says what remains and where (a bump stop stands in for most of a
+/// progressive spring's stiffening: partial, the rest in the plant).
 #[test]
-fn outside_the_library_is_unexplained() {
+fn outside_the_library_is_never_explained_and_its_remainder_is_said() {
     for spec in [
         "progressive_spring:cubic_n_per_m3=2.5e7",
         "tyre_stiffness:stiffness_n_per_m=170000",
     ] {
         let d = diagnosed("mrd", &[spec], &[]);
-        assert_eq!(
-            d.verdict.status, "unexplained",
-            "{spec}: {}",
-            d.verdict.reason
-        );
         assert_eq!(d.located_block, Some(Block::Plant), "{spec}");
-        assert!(d.chosen.is_empty(), "{spec}: {:?}", d.chosen);
+        match d.verdict.status {
+            Status::Unexplained => assert!(d.chosen.is_empty(), "{spec}: {:?}", d.chosen),
+            Status::Partial => {
+                let left = d.verdict.remaining_fraction;
+                assert!((0.05..1.0).contains(&left), "{spec}: remaining {left}");
+                assert!(
+                    d.verdict.reason.contains("remains, in plant"),
+                    "{spec}: {}",
+                    d.verdict.reason
+                );
+                assert!(!d.verdict.effects.is_empty());
+            }
+            other => panic!("{spec}: {other}: {}", d.verdict.reason),
+        }
     }
 }
 
@@ -234,7 +268,7 @@ fn two_effects_are_found_one_after_the_other() {
         &["coil_lag:time_constant_s=0.02", "payload:mass_kg=80"],
         &[],
     );
-    assert_eq!(d.verdict.status, "explained", "{}", d.verdict.reason);
+    assert_eq!(d.verdict.status, Status::Explained, "{}", d.verdict.reason);
     let mut names: Vec<&str> = d.chosen.iter().map(|s| s.info.name).collect();
     names.sort();
     assert_eq!(names, ["coil_lag", "payload"]);

@@ -400,6 +400,31 @@ pub fn fit_from(
             .collect();
     }
     let scored: Vec<(Vec<f64>, f64)> = par_map(&points, cfg.threads, |p| score(p));
+    // A second start for the refinement of a non-separable fit: the best grid point inside
+    // the searched ranges when the best lies on an edge of one (an effect's edge is often
+    // its vanishing limit, where the cost is flat and a refinement cannot leave it), else
+    // the second best.
+    let inside = |p: &[f64]| {
+        grid.iter().all(|&g| {
+            let u = specs[g].to_unit(p[g]);
+            u > 1e-9 && u < 1.0 - 1e-9
+        })
+    };
+    let mut ranked: Vec<&(Vec<f64>, f64)> = scored.iter().filter(|(_, c)| c.is_finite()).collect();
+    ranked.sort_by(|a, b| a.1.total_cmp(&b.1));
+    let second_start: Option<Vec<f64>> = match ranked.first() {
+        Some((p, _)) if !grid.is_empty() => {
+            if inside(p) {
+                ranked.get(1).map(|(q, _)| q.clone())
+            } else {
+                ranked
+                    .iter()
+                    .find(|(q, _)| inside(q))
+                    .map(|(q, _)| q.clone())
+            }
+        }
+        _ => None,
+    };
     let (mut best, mut best_cost) = scored
         .into_iter()
         .chain(std::iter::once(score(&base)))
@@ -446,17 +471,30 @@ pub fn fit_from(
         lm_iterations: if separable { 3 } else { cfg.lm_iterations },
         ..*cfg
     };
-    refine(
+    let searched: Vec<String> = grid.iter().map(|&i| specs[i].name.clone()).collect();
+    let first = refine(
         model,
         &objective,
         best,
         best_cost,
         evaluations,
         0,
-        grid.iter().map(|&i| specs[i].name.clone()).collect(),
+        searched.clone(),
         &polish,
         start,
-    )
+    )?;
+    match second_start.filter(|_| !separable) {
+        None => Ok(first),
+        Some(p) => {
+            let c = objective.cost(&p);
+            let second = refine(model, &objective, p, c, 0, 0, searched, &polish, start)?;
+            Ok(if second.cost < first.cost {
+                second
+            } else {
+                first
+            })
+        }
+    }
 }
 
 /// The refinement and the standard errors from `p_global`, a point found by a search.

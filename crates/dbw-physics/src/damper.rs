@@ -40,10 +40,13 @@ pub struct DamperState {
     pub bush_deflection_m: f64,
     /// `thermal_fade`: energy dissipated since t = 0 [J].
     pub dissipated_energy_j: f64,
+    /// `backlash`: where the rod is in the band's slack, x − x_b (x_b the brake's own
+    /// stroke) [m], within ± gap/2; at ± gap/2 the band is taut.
+    pub slack_m: f64,
 }
 
 /// The number of continuous states in [`DamperState`].
-pub const STATES: usize = 9;
+pub const STATES: usize = 10;
 
 impl DamperState {
     /// As an array, in field order.
@@ -59,6 +62,7 @@ impl DamperState {
             self.supply_pressure_pa,
             self.bush_deflection_m,
             self.dissipated_energy_j,
+            self.slack_m,
         ]
     }
 
@@ -75,6 +79,7 @@ impl DamperState {
             supply_pressure_pa: y[6],
             bush_deflection_m: y[7],
             dissipated_energy_j: y[8],
+            slack_m: y[9],
         }
     }
 }
@@ -165,6 +170,7 @@ pub struct MrdModel {
     slew_a_per_s: Option<f64>,
     saturation_current_a: Option<f64>,
     current_exponent: Option<f64>,
+    inner_dashpot: Option<(f64, f64)>,
     yield_saturation_current_a: Option<f64>,
     shape_with_current: Option<ShapeWithCurrent>,
 }
@@ -197,6 +203,10 @@ impl MrdModel {
                 .as_ref()
                 .map(|e| e.saturation_current_a),
             current_exponent: fx.current_exponent.as_ref().map(|e| e.exponent),
+            inner_dashpot: fx
+                .inner_dashpot
+                .as_ref()
+                .map(|e| (e.damping_n_s_per_m, e.damping_per_ampere_n_s_per_m_per_a)),
             yield_saturation_current_a: fx
                 .yield_saturation
                 .as_ref()
@@ -281,6 +291,13 @@ impl MrdModel {
         }
     }
 
+    /// `inner_dashpot`: c1(i) = c1a + c1b·i [N s/m] at coil current i (None without it).
+    #[inline(always)]
+    fn inner_damping(&self, i: f64) -> Option<f64> {
+        self.inner_dashpot
+            .map(|(c1a, c1b)| (c1a + c1b * i.max(0.0)).max(1e-9))
+    }
+
     /// α, c0 and k0 at coil current i, before fade [N, N s/m, N/m].
     #[inline(always)]
     fn coefficients(&self, i: f64) -> (f64, f64, f64) {
@@ -292,6 +309,9 @@ impl MrdModel {
         (alpha, self.c00 + self.c01 * i_mag, self.k00 + self.k01 * i)
     }
 }
+
+/// The share of the gap over which a band with `backlash` takes up its slack.
+pub const BACKLASH_TRANSITION: f64 = 0.05;
 
 /// The FD model of eq 3 with its drive, and its effects.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -310,6 +330,8 @@ pub struct FdModel {
     nonlinear: NonlinearHydraulics,
     stribeck: Option<(f64, f64)>,
     presliding_exponent: Option<f64>,
+    /// `backlash`: half the band's slack [m].
+    half_gap_m: Option<f64>,
 }
 
 impl FdModel {
@@ -345,6 +367,11 @@ impl FdModel {
                 .presliding_stiffness
                 .as_ref()
                 .map(|e| e.pressure_exponent),
+            half_gap_m: fx
+                .backlash
+                .as_ref()
+                .map(|e| 0.5 * e.gap_m)
+                .filter(|h| *h > 0.0),
         }
     }
 
@@ -452,6 +479,26 @@ impl FdModel {
     #[inline(always)]
     pub fn power(&self, ps: f64) -> f64 {
         ps * self.pump_flow
+    }
+
+    /// `backlash`: how taut the band is (0 slack, 1 taut), the rod at `slack` in the gap
+    /// moving at `v` with the brake's pre-sliding state z. Taut at an end of the gap while
+    /// the rod pushes outwards, or while it unloads the brake (z of the end's sign); slack
+    /// otherwise, when the brake stands still and carries no force. The band takes up its
+    /// slack over the last [`BACKLASH_TRANSITION`] of the gap (at least 10 µm), and lets go
+    /// as z falls through the last 2 % of its range: a smooth switch, so that a fit's
+    /// derivative in the gap is not lost between two integration sub-steps.
+    #[inline(always)]
+    fn band_tautness(&self, slack: f64, v: f64, z: f64) -> f64 {
+        let Some(h) = self.half_gap_m else {
+            return 1.0;
+        };
+        let eps = (BACKLASH_TRANSITION * 2.0 * h).max(1e-5);
+        let near = |d: f64| ((d - (h - eps)) / eps).clamp(0.0, 1.0);
+        let held = |zs: f64| if zs > 0.0 { (zs / 0.02).min(1.0) } else { 0.0 };
+        let positive = near(slack) * if v > 0.0 { 1.0 } else { held(z) };
+        let negative = near(-slack) * if v < 0.0 { 1.0 } else { held(-z) };
+        positive.max(negative)
     }
 
     /// The Stribeck factor on α at sliding velocity u [-].
@@ -581,6 +628,15 @@ fn viscous(c: f64, rebound: Option<f64>, u: f64) -> f64 {
     }
 }
 
+/// The viscous coefficient at velocity u: c, or c·rebound in extension.
+#[inline(always)]
+fn rebound_scaled(c: f64, rebound: Option<f64>, u: f64) -> f64 {
+    match rebound {
+        Some(r) if u > 0.0 => c * r,
+        _ => c,
+    }
+}
+
 #[inline(always)]
 fn seal(force_n: Option<f64>, u: f64) -> f64 {
     match force_n {
@@ -642,6 +698,8 @@ impl DamperModel {
                 (fx.thermal_fade.is_some(), "thermal_fade"),
                 (fx.stribeck.is_some(), "stribeck"),
                 (fx.asymmetric_damping.is_some(), "asymmetric_damping"),
+                (fx.inner_dashpot.is_some(), "inner_dashpot"),
+                (fx.backlash.is_some(), "backlash"),
             ]
             .into_iter()
             .filter_map(|(on, n)| on.then_some(n))
@@ -794,6 +852,7 @@ impl DamperModel {
             Some(ef) => (-s.dissipated_energy_j / ef).exp(),
         };
         // The damper's own force law as (α, bw, c, k, f0, α̇) at this instant.
+        let mut inner: Option<f64> = None;
         let (alpha, bw, c, k, f0, alpha_rate, power) = match &self.law {
             DamperLaw::Passive { damping_n_s_per_m } => {
                 (0.0, None, *damping_n_s_per_m, 0.0, 0.0, 0.0, 0.0)
@@ -818,6 +877,7 @@ impl DamperModel {
                     }
                 };
                 let (alpha, c, k) = m.coefficients(i);
+                inner = m.inner_damping(i);
                 // α̇ matters only to the algebraic bush (an MRD without a viscous part).
                 let alpha_rate = match self.mount {
                     Mount::Algebraic { .. } => {
@@ -884,32 +944,70 @@ impl DamperModel {
             _ => 1.0,
         };
         let (force, u, x_own) = match self.mount {
-            Mount::Rigid => {
-                let hyst = match &bw {
-                    Some(b) => {
-                        r.z = b.rate(s.z, v);
-                        alpha * stribeck(v) * s.z
+            Mount::Rigid => match inner {
+                None => {
+                    // The brake strokes with the rod, but not while the band is slack.
+                    let v_brake = match &self.law {
+                        DamperLaw::Fd(fd) if fd.half_gap_m.is_some() => {
+                            let v_brake = v * fd.band_tautness(s.slack_m, v, s.z);
+                            r.slack_m = v - v_brake;
+                            v_brake
+                        }
+                        _ => v,
+                    };
+                    let hyst = match &bw {
+                        Some(b) => {
+                            r.z = b.rate(s.z, v_brake);
+                            alpha * stribeck(v) * s.z
+                        }
+                        None => 0.0,
+                    };
+                    let f = hyst + viscous(c, self.rebound_ratio, v) + k * x + f0;
+                    let f = match self.seal_friction_n {
+                        None => f,
+                        Some(_) => f + seal(self.seal_friction_n, v),
+                    };
+                    (f, v, x)
+                }
+                Some(c1) => {
+                    // Spencer et al. (1997): the Bouc-Wen element and the dashpot c0 act on
+                    // an inner stroke y that the dashpot c1 joins to the body, so
+                    // c1·ẏ = α·z + c0·(ẋ − ẏ): the element strokes at w = ẋ − ẏ and the
+                    // force through it is c1·ẏ.
+                    let c0 = rebound_scaled(c, self.rebound_ratio, v);
+                    let w = (c1 * v - alpha * s.z) / (c0 + c1);
+                    if let Some(b) = &bw {
+                        r.z = b.rate(s.z, w);
                     }
-                    None => 0.0,
-                };
-                let f = hyst + viscous(c, self.rebound_ratio, v) + k * x + f0;
-                let f = match self.seal_friction_n {
-                    None => f,
-                    Some(_) => f + seal(self.seal_friction_n, v),
-                };
-                (f, v, x)
-            }
+                    let f = c1 * (alpha * s.z + c0 * v) / (c0 + c1) + k * x + f0;
+                    (f + seal(self.seal_friction_n, v), v, x)
+                }
+            },
             Mount::Viscous { stiffness_n_per_m } => {
                 // δ counts from the bush's static deflection, so the force through it is
                 // f0 + k_b·δ and the damper's own stroke x − δ (both from static
                 // equilibrium): f0 cancels from the balance.
                 let delta = s.bush_deflection_m;
                 let x_own = x - delta;
-                let target = stiffness_n_per_m * delta - (alpha * s.z + k * x_own);
-                let u = solve_own_velocity(c, self.rebound_ratio, self.seal_friction_n, target);
+                // With an inner dashpot the damper's force is still linear in its own
+                // velocity u: α·z and c0 scaled by c1/(c0 + c1), the element stroking at
+                // (c1·u − α·z)/(c0 + c1).
+                let (alpha_u, c_u) = match inner {
+                    None => (alpha, c),
+                    Some(c1) => (alpha * c1 / (c + c1), c * c1 / (c + c1)),
+                };
+                let target = stiffness_n_per_m * delta - (alpha_u * s.z + k * x_own);
+                let u = solve_own_velocity(c_u, self.rebound_ratio, self.seal_friction_n, target);
                 r.bush_deflection_m = v - u;
                 if let Some(b) = &bw {
-                    r.z = b.rate(s.z, u);
+                    let w = match inner {
+                        None => u,
+                        Some(c1) => {
+                            let c0 = rebound_scaled(c, self.rebound_ratio, u);
+                            (c1 * u - alpha * s.z) / (c0 + c1)
+                        }
+                    };
+                    r.z = b.rate(s.z, w);
                 }
                 (f0 + stiffness_n_per_m * delta, u, x_own)
             }
@@ -959,6 +1057,8 @@ impl DamperModel {
         let rest = seal(self.seal_friction_n, v);
         match &self.law {
             DamperLaw::Passive { .. } => None,
+            // In series with an inner dashpot the element's force is not linear in α, c0.
+            DamperLaw::Mrd(m) if m.inner_dashpot.is_some() => None,
             DamperLaw::Mrd(m) => {
                 let i = drive;
                 let i_mag = m.field_current(i);
@@ -1005,11 +1105,16 @@ impl DamperModel {
             DamperLaw::Passive { damping_n_s_per_m } => (0.0, *damping_n_s_per_m, 0.0, 0.0),
             DamperLaw::Mrd(m) => {
                 // The largest yield force the current reaches over the step, over the
-                // smallest viscous slope (at the lowest current it can have then).
+                // smallest viscous slope (at the lowest current it can have then); an
+                // inner dashpot in series lowers that slope to c0·c1/(c0 + c1).
                 let top = current_a.map_or(m.i_max, |i| i.abs().min(m.i_max));
                 let low = s.current_a.abs().min(top);
                 let (a, _, k) = m.coefficients(top);
                 let (_, c0, _) = m.coefficients(low);
+                let c0 = match m.inner_damping(low) {
+                    None => c0,
+                    Some(c1) => c0 * c1 / (c0 + c1),
+                };
                 (a, c0, k, m.bouc_wen_at(s.current_a).max_slope())
             }
             DamperLaw::Fd(_) => return 0.0,
@@ -1031,6 +1136,27 @@ impl DamperModel {
         bw.stroke_stiffness(s.z, v0)
             .max(bw.stroke_stiffness(s.z, v1))
             .max(bw.a_per_m())
+    }
+
+    /// The rate at which an inner dashpot lets z relax with the stroke at rest [1/s] (0
+    /// without one): ż = Φ·w with w = −α·z/(c0 + c1), so |∂ż/∂z| ≤ Φ_max·α/(c0 + c1), the
+    /// largest over the coil's current now and at its maximum.
+    pub fn relaxation_rate_per_s(&self, s: &DamperState) -> f64 {
+        let DamperLaw::Mrd(m) = &self.law else {
+            return 0.0;
+        };
+        if m.inner_dashpot.is_none() {
+            return 0.0;
+        }
+        let slope = m.bouc_wen_at(s.current_a).max_slope();
+        [s.current_a.abs().min(m.i_max), m.i_max]
+            .into_iter()
+            .map(|i| {
+                let (a, c0, _) = m.coefficients(i);
+                let c1 = m.inner_damping(i).unwrap_or(f64::INFINITY);
+                slope * a.abs() / (c0 + c1).max(1e-9)
+            })
+            .fold(0.0, f64::max)
     }
 
     /// The output fields that describe the state `s` (force and power are the caller's).
@@ -1109,7 +1235,8 @@ impl DamperModel {
                     let e = self.evaluate(&s, x, v, seg.demand, prescribed.at(tau));
                     let r = e.rates.to_array();
                     [
-                        r[0], r[1], r[2], r[3], r[4], r[5], r[6], r[7], r[8], e.force_n, e.power_w,
+                        r[0], r[1], r[2], r[3], r[4], r[5], r[6], r[7], r[8], r[9], e.force_n,
+                        e.power_w,
                     ]
                 });
             }
@@ -1485,7 +1612,8 @@ impl Damper {
         h_s: f64,
     ) -> u32 {
         let (v0, v1) = (stroke.at(0.0).1, stroke.at(h_s).1);
-        let rate = self.model.hysteresis_stiffness_per_m(state, v0, v1) * v0.abs().max(v1.abs());
+        let rate = self.model.hysteresis_stiffness_per_m(state, v0, v1) * v0.abs().max(v1.abs())
+            + self.model.relaxation_rate_per_s(state);
         ((h_s * rate / HYSTERESIS_STEP_STIFFNESS).ceil().min(4000.0) as u32).max(1)
     }
 

@@ -98,7 +98,9 @@ fn bouc_wen_substeps(
     }
     let bound = model.hysteresis_stiffness_per_m(s, v0, v1);
     let stroke = 0.5 * (v0.abs() + v1.abs()) * h;
-    ((bound * stroke / max_step).ceil() as u32).clamp(1, MAX_SUBSTEPS)
+    // An inner dashpot lets z relax even at rest.
+    let relaxation = model.relaxation_rate_per_s(s) * h;
+    (((bound * stroke + relaxation) / max_step).ceil() as u32).clamp(1, MAX_SUBSTEPS)
 }
 
 /// Runs `model` from its rest state (or `start`) over `samples`, and returns the damper at

@@ -763,3 +763,137 @@ fn the_linear_split_of_the_force_is_the_evaluated_force_for_every_separable_effe
         }
     }
 }
+
+/// `inner_dashpot` against its definition (Spencer's model with the inner spring left out):
+/// at a state z and stroke velocity v the force is c1·(α·z + c0·v)/(c0 + c1) + k0·x + f0 and
+/// z is driven at w = (c1·v − α·z)/(c0 + c1); at rest the force relaxes with z; and a very
+/// stiff c1 is the nominal model.
+#[test]
+fn an_inner_dashpot_is_spencers_series_element_and_its_stiff_limit_is_the_nominal_model() {
+    use dbw_physics::damper::DamperModel;
+    let (c1a, c1b) = (3000.0, 2000.0);
+    let p = damper_params(
+        "mrd",
+        &[
+            (
+                "damper",
+                &format!("effects.inner_dashpot.damping_n_s_per_m:={c1a}"),
+            ),
+            (
+                "damper",
+                &format!("effects.inner_dashpot.damping_per_ampere_n_s_per_m_per_a:={c1b}"),
+            ),
+        ],
+    );
+    let model = DamperModel::new(&p).expect("builds");
+    let nominal = DamperModel::new(&damper_params("mrd", &[])).expect("builds");
+    let m = &p.mrd;
+    let (i, z, x, v) = (0.8, 0.6, 0.004, 0.05);
+    let alpha = m.hysteretic_force_n_at_0a + m.hysteretic_force_n_per_a * i;
+    let c0 = m.viscous_damping_n_s_per_m_at_0a + m.viscous_damping_n_s_per_m_per_a * i;
+    let k0 = m.stiffness_n_per_m_at_0a + m.stiffness_n_per_m_per_a * i;
+    let c1 = c1a + c1b * i;
+    let mut s = model.rest_state();
+    s.z = z;
+    s.current_a = i;
+    let e = model.evaluate(&s, x, v, 0.0, Some((i, 0.0)));
+    let expected = c1 * (alpha * z + c0 * v) / (c0 + c1) + k0 * x + m.gas_force_n;
+    assert!(
+        (e.force_n - expected).abs() < 1e-9 * expected.abs(),
+        "{} vs {expected}",
+        e.force_n
+    );
+    // z is driven at w: the nominal model's rate at velocity w.
+    let w = (c1 * v - alpha * z) / (c0 + c1);
+    let at_w = nominal.evaluate(&s, x, w, 0.0, Some((i, 0.0)));
+    assert!((e.rates.z - at_w.rates.z).abs() < 1e-12 * at_w.rates.z.abs().max(1.0));
+    // At rest the element still moves: z relaxes towards zero (w = −α z/(c0 + c1) < 0).
+    let rest = model.evaluate(&s, x, 0.0, 0.0, Some((i, 0.0)));
+    assert!(rest.rates.z < 0.0, "{}", rest.rates.z);
+    assert_eq!(
+        nominal.evaluate(&s, x, 0.0, 0.0, Some((i, 0.0))).rates.z,
+        0.0
+    );
+    // A very stiff inner dashpot is the nominal model.
+    let stiff = DamperModel::new(&damper_params(
+        "mrd",
+        &[
+            ("damper", "effects.inner_dashpot.damping_n_s_per_m:=1e9"),
+            (
+                "damper",
+                "effects.inner_dashpot.damping_per_ampere_n_s_per_m_per_a:=0.0",
+            ),
+        ],
+    ))
+    .expect("builds");
+    let a = stiff.evaluate(&s, x, v, 0.0, Some((i, 0.0))).force_n;
+    let b = nominal.evaluate(&s, x, v, 0.0, Some((i, 0.0))).force_n;
+    assert!((a - b).abs() < 1e-5 * b.abs(), "{a} vs {b}");
+}
+
+/// `backlash` against its definition: on a slow sinusoid at a constant pressure, once the
+/// brake has unloaded after a reversal the force stays at zero while the rod crosses the
+/// gap, then builds to the sliding force the other way; without it the force never rests
+/// at zero.
+#[test]
+fn backlash_leaves_no_force_across_its_gap_after_each_reversal() {
+    let gap = 0.004;
+    let amplitude = 0.02;
+    let run = |p: &DamperParams| -> Vec<(f64, f64)> {
+        let mut d = Damper::new(p).expect("valid parameters");
+        let f = 0.5;
+        let w = TAU * f;
+        let n = 4000u64;
+        let h = 1.0 / f / n as f64;
+        let cmd = DamperCommand {
+            kind: CommandKind::Pressure,
+            pressure_demand_pa: p.fd.supply.pressure_pa,
+            ..Default::default()
+        };
+        let mut out = Vec::new();
+        for k in 0..3 * n {
+            let t = k as f64 * h;
+            let stroke = StrokeExtrapolation {
+                x_m: amplitude * (w * t).sin(),
+                v_m_s: amplitude * w * (w * t).cos(),
+                a_m_s2: -amplitude * w * w * (w * t).sin(),
+            };
+            let rec = d.step_on_stroke(k, t, &stroke, &cmd, h);
+            if k >= 2 * n {
+                out.push((stroke.x_m, rec.force_n));
+            }
+        }
+        out
+    };
+    let with = damper_params(
+        "fd",
+        &[("damper", &format!("effects.backlash.gap_m:={gap}"))],
+    );
+    let without = damper_params("fd", &[]);
+    let peak = |v: &[(f64, f64)]| v.iter().map(|(_, f)| f.abs()).fold(0.0, f64::max);
+    let a = run(&with);
+    let b = run(&without);
+    let sliding = peak(&b);
+    assert!(sliding > 100.0, "{sliding}");
+    // The stroke over which the force stays within 1 % of the sliding force: about the gap
+    // on each of the cycle's two crossings with backlash, next to nothing without.
+    let resting = |v: &[(f64, f64)]| -> f64 {
+        v.windows(2)
+            .filter(|w| w[0].1.abs() < 0.01 * sliding && w[1].1.abs() < 0.01 * sliding)
+            .map(|w| (w[1].0 - w[0].0).abs())
+            .sum()
+    };
+    let rest_with = resting(&a);
+    let rest_without = resting(&b);
+    assert!(
+        (rest_with - 2.0 * gap).abs() < 0.15 * gap,
+        "resting stroke {rest_with} m per cycle, expected two gaps of {gap} m"
+    );
+    assert!(rest_without < 0.1 * gap, "{rest_without}");
+    // And the sliding force is reached once the slack is taken up.
+    assert!(
+        (peak(&a) - sliding).abs() < 0.02 * sliding,
+        "{} vs {sliding}",
+        peak(&a)
+    );
+}

@@ -129,6 +129,30 @@ effect_registry! {
                     .valid(0.05, 10.0).fit_log(0.3, 3.0).bench(1.3, 2.0).reciprocal_with(0.5),
             }
         }
+        /// `inner_dashpot` (Spencer, Dyke, Sain & Carlson 1997, the modified Bouc-Wen
+        /// model): the MRD's Bouc-Wen element and its dashpot c0 act on an inner stroke y
+        /// that a dashpot c1(i) = c1a + c1b·i joins to the body, c1·ẏ = α·z + c0·(ẋ − ẏ),
+        /// the force c1·ẏ + k0·x + f0. It rolls the force off at low velocity inside the
+        /// loop; the nominal model is the limit c1 → ∞.
+        inner_dashpot => InnerDashpot {
+            block: Damper,
+            dampers: MRD,
+            acts_on: "the MRD's hysteresis and viscous element",
+            library: Both,
+            separable: false,
+            drawn: true,
+            footprint: [Damper],
+            check: no_check,
+            definition: "the Bouc-Wen element and c0 act on an inner stroke y joined to the body by a dashpot c1(i) = c1a + c1b i: c1 y' = alpha z + c0 (x' - y'), F = c1 y' + k0 x + f0 (Spencer et al. 1997)",
+            parameters {
+                /// c1a [N s/m].
+                damping_n_s_per_m: param("N s/m", "c1a: the inner dashpot at no current")
+                    .valid(1.0, 1e9).fit_log(300.0, 3e6).bench_log(2e3, 2e4),
+                /// c1b [N s/(m A)].
+                damping_per_ampere_n_s_per_m_per_a: param("N s/(m A)", "c1b: its growth with current")
+                    .valid(0.0, 1e9).fit_log(10.0, 1e5).bench_log(300.0, 5e3),
+            }
+        }
         /// `mount_compliance`: a rubber bush in series with the damper: the damper's own
         /// stroke is x − δ and the force through the mount is F = k_b·δ.
         mount_compliance => MountCompliance {
@@ -259,6 +283,26 @@ effect_registry! {
                 /// v_s: the Stribeck velocity [m/s].
                 velocity_m_s: param("m/s", "v_s: the Stribeck velocity")
                     .valid(1e-6, 10.0).fit_log(1e-4, 0.5),
+            }
+        }
+        /// `backlash` (FD): the band's slack. After each reversal, once the brake has
+        /// unloaded (its pre-sliding state z back at 0), the rod crosses a dead zone of total
+        /// width `gap_m` with the brake at rest and no force through the band, then takes
+        /// it up and drags the brake the other way.
+        backlash => Backlash {
+            block: Damper,
+            dampers: FD,
+            acts_on: "the FD's band",
+            library: Both,
+            separable: true,
+            drawn: true,
+            footprint: [Damper],
+            check: no_check,
+            definition: "after each reversal, once the brake has unloaded, the rod crosses a dead zone of total width gap with the brake at rest and no force, then drags it the other way",
+            parameters {
+                /// The slack's total width [m].
+                gap_m: param("m", "the dead zone's total width")
+                    .valid(0.0, 0.5).fit_log(1e-5, 0.05).bench_log(5e-4, 4e-3),
             }
         }
         /// `presliding_stiffness` (bench library, FD): the pre-sliding slope depends on the
