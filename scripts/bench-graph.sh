@@ -11,8 +11,14 @@
 #   3. the same run with the recorder: messages recorded per second, a check that every
 #      message is in the bag, and its breakdown and CPU beside the run without;
 #   4. the recorder's write path against the mcap crate writing the same messages directly;
-#   5. the real-time mode's loop latency (car state -> command -> force back at the plant).
-# Uses the release build (cargo build --release --workspace). Domain ids 59-69.
+#   5. the real-time mode's loop latency (car state -> command -> force back at the plant),
+#      the timer ticks its plant skipped, and its p99 against 100 ms;
+#   6. how soon the launcher reacts to a failure: a node SIGKILLed (the launcher's exit), a
+#      node SIGSTOPped with graph.step_timeout_s:=3 (its root cause line), SIGINT to the
+#      launcher (its exit).
+# The tests (tests/) assert what a run does on any machine, never how fast: these are the
+# figures of speed, and README's "Figures measured here" states them.
+# Uses the release build (cargo build --release --workspace). Domain ids 56-69.
 set -euo pipefail
 ROOT="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
 cd "$ROOT"
@@ -81,8 +87,87 @@ python3 scripts/step-breakdown.py "$out/recorded-traced" --cpu "$out/recorded-tr
 echo "== recorder write path against the mcap crate"
 "$BIN/bench_recorder" 300000 >"$out/bench_recorder.json"
 
-echo "== real time, 10 s"
-launch-scripts/sim.sh --bin-dir "$BIN" --duration-s 10 --mode realtime --domain-id 64 --run-dir "$out/realtime" >/dev/null 2>&1
+echo "== real time, 10 s (and the CPU time of each process)"
+launch-scripts/sim.sh --bin-dir "$BIN" --duration-s 10 --mode realtime --domain-id 64 --run-dir "$out/realtime" >/dev/null 2>&1 &
+realtime=$!
+python3 scripts/cpu-of-run.py "$out/realtime" "$realtime" 10000 "$out/realtime.cpu.json"
+wait "$realtime"
+
+echo "== how soon the launcher reacts to a failure (lockstep runs of 120 s, stopped early)"
+python3 - "$BIN" "$out" <<'PY'
+import json, os, signal, subprocess, sys, time
+from pathlib import Path
+
+bin_dir, out = sys.argv[1], Path(sys.argv[2])
+
+
+def text(path: Path) -> str:
+    return path.read_text(errors="replace") if path.exists() else ""
+
+
+def measure(name: str, domain: int, extra: list[str], act) -> float:
+    """Starts a 120 s lockstep run, waits until it steps, then `act(launcher, pids, run)`
+    returns the moment of the reaction; the seconds from the act to it."""
+    run = out / name
+    err = out / f"{name}.stderr"
+    launcher = subprocess.Popen(
+        ["launch-scripts/sim.sh", "--bin-dir", bin_dir, "--duration-s", "120", "--domain-id", str(domain),
+         "--run-dir", str(run), *extra],
+        stdin=subprocess.DEVNULL, stdout=subprocess.DEVNULL, stderr=open(err, "wb"), start_new_session=True)
+    pids: dict[str, int] = {}
+    try:
+        while "graph matched" not in text(run / "quarter_car.log"):
+            if launcher.poll() is not None:
+                raise SystemExit(f"{name}: the graph did not come up; see {err}")
+            time.sleep(0.02)
+        time.sleep(1.0)
+        pids = {n: int(p) for n, p in (line.split() for line in text(run / "pids").splitlines())}
+        t0 = time.monotonic()
+        return act(launcher, pids, err) - t0
+    finally:
+        for pid in pids.values():  # a node left stopped is continued, then ended by its pid
+            try:
+                os.kill(pid, signal.SIGCONT)
+            except ProcessLookupError:
+                pass
+        if launcher.poll() is None:
+            launcher.terminate()
+        launcher.wait(30)
+        for pid in pids.values():
+            try:
+                os.kill(pid, signal.SIGKILL)
+            except ProcessLookupError:
+                pass
+
+
+def killed(launcher, pids, err):
+    os.kill(pids["damper"], signal.SIGKILL)
+    launcher.wait(300)
+    return time.monotonic()
+
+
+def stopped(launcher, pids, err):
+    os.kill(pids["damper"], signal.SIGSTOP)
+    while "root cause:" not in text(err):
+        if launcher.poll() is not None:
+            break
+        time.sleep(0.01)
+    return time.monotonic()
+
+
+def interrupted(launcher, pids, err):
+    os.kill(launcher.pid, signal.SIGINT)
+    launcher.wait(300)
+    return time.monotonic()
+
+
+figures = {
+    "damper_sigkill_to_launcher_exit_s": measure("failure-kill", 56, [], killed),
+    "damper_sigstop_to_root_cause_s": measure("failure-stop", 57, ["--set", "graph.step_timeout_s:=3"], stopped),
+    "sigint_to_launcher_exit_s": measure("failure-sigint", 58, [], interrupted),
+}
+json.dump(figures, open(out / "failure.json", "w"), indent=1)
+PY
 
 python3 - "$out" "$step_us" "$steps_s" "$rec_steps_s" "$t0" "$t1" "$delayed_step_us" "$delayed_steps_s" "$fast_step_us" <<'PY'
 import json, sys
@@ -101,6 +186,8 @@ ch = json.load(open(f"{out}/chain.json"))
 info = json.load(open(f"{out}/bag-info.json"))
 br = json.load(open(f"{out}/bench_recorder.json"))
 lat = json.load(open(f"{out}/realtime/latency.json"))
+failure = json.load(open(f"{out}/failure.json"))
+rt_cpu = json.load(open(f"{out}/realtime.cpu.json"))["cpu_s"]
 rtt = pp["median_s"] * 1e6
 counts = {t["name"]: t["count"] for t in info["topics"]}
 steps = 30000
@@ -119,7 +206,13 @@ rows = [
     ("recorder write path", f"{br['recorder_msgs_per_s']:.0f} msg/s, {br['recorder_mb_per_s']:.1f} MB/s"),
     ("mcap crate direct", f"{br['direct_msgs_per_s']:.0f} msg/s, {br['direct_mb_per_s']:.1f} MB/s"),
     ("recorder / direct", f"{br['ratio_recorder_to_direct']:.2f} (target >= 0.5)"),
-    ("real-time loop latency", f"median {lat['median_s']*1e6:.0f} us, p99 {lat['p99_s']*1e6:.0f} us over {lat['samples']} samples"),
+    ("real-time loop latency", f"median {lat['median_s']*1e6:.0f} us, p99 {lat['p99_s']*1e6:.0f} us, max {lat['max_s']*1e6:.0f} us over {lat['samples']} samples"),
+    ("real-time p99 under 100 ms", f"{lat['p99_s'] < 0.1} (p99 {lat['p99_s']*1e3:.1f} ms)"),
+    ("real-time timer ticks skipped", f"{lat['skipped_ticks']} of 10000 steps ({100*lat['skipped_ticks']/10000:.1f} %)"),
+    ("real-time graph CPU (10 s run)", f"{sum(rt_cpu.values()):.2f} s = {sum(rt_cpu.values())/10:.2f} cores: " + ", ".join(f"{k} {v:.2f}" for k, v in sorted(rt_cpu.items()))),
+    ("damper SIGKILL to the launcher's exit", f"{failure['damper_sigkill_to_launcher_exit_s']:.2f} s"),
+    ("damper SIGSTOP to the root cause", f"{failure['damper_sigstop_to_root_cause_s']:.2f} s (step timeout 3 s)"),
+    ("SIGINT to the launcher's exit", f"{failure['sigint_to_launcher_exit_s']:.2f} s"),
 ]
 for k, v in rows:
     print(f"{k:<36} {v}")
@@ -128,5 +221,6 @@ json.dump({"rtt_us": rtt, "chain_us": ch["median_s"]*1e6, "step_us": step_us, "s
            "delayed_step_in_round_trips": delayed_step_us/rtt, "delayed_bit_identical": delayed_identical,
            "fast_step_us": fast_step_us, "fast_step_in_round_trips": fast_step_us/rtt, "fast_bit_identical": fast_identical,
            "cpu_us_per_step": cpu_us, "recorded_steps_per_s": rec_steps_s, "bag_complete": lossless,
-           "recorder": br, "realtime_latency": lat}, open(f"{out}/summary.json", "w"), indent=1)
+           "recorder": br, "realtime_latency": lat, "realtime_cpu_s": rt_cpu, "failure_reaction_s": failure},
+          open(f"{out}/summary.json", "w"), indent=1)
 PY

@@ -9,7 +9,14 @@ of damper_stroke and car_state, the hop to each reader (the damper reads damper_
 the controller car_state), each node's computation and publish, the hop back,
 the plant's own work until the next car state, and /clock to the road. With CPU_JSON
 (from scripts/cpu-of-run.py: the run's steps and each process's CPU seconds) it adds each
-process's CPU time per step."""
+process's CPU time per step.
+
+The JSON also holds what is true of any traced run, on any machine, however loaded (what
+tests/test_step_options.py checks): over the steps that have every event of the critical
+path, the means of its segments add up to the mean step (the segments are a chain from one
+car_state to the next: a sum of medians only comes near the median step); and no message
+was received before its sender began to publish it (the nodes stamp one clock, the host's
+monotonic one, and number their steps alike)."""
 
 from __future__ import annotations
 
@@ -39,6 +46,11 @@ def median_us(a: dict[int, int], b: dict[int, int], shift: int = 0) -> float | N
     return statistics.median(d) if d else None
 
 
+def mean_us(a: dict[int, int], b: dict[int, int], steps: list[int], shift: int = 0) -> float:
+    """Mean of b[k + shift] - a[k] over `steps` [us]."""
+    return sum(b[k + shift] - a[k] for k in steps) / len(steps) / 1e3
+
+
 def main() -> None:
     ap = argparse.ArgumentParser()
     ap.add_argument("run", type=Path)
@@ -51,27 +63,29 @@ def main() -> None:
         raise SystemExit(f"no step trace in {a.run} (run with --set graph.trace_steps:=N)")
     steps = len(p["publish_begin"])
     delayed = a.delay_steps == 1
-    rows = [
-        ("step (car_state to the next car_state)", median_us(p["publish_begin"], p["publish_begin"], 1), "step"),
-        ("plant publishes car_state", median_us(p["publish_begin"], p["publish_end"]), "path"),
-        ("  car_state reaches the controller", median_us(p["publish_end"], c["state_received"]), "ctrl"),
-        ("  controller computes", median_us(c["state_received"], c["publish_begin"]), "ctrl"),
-        ("  controller publishes damper_command", median_us(c["publish_begin"], c["publish_end"]), "ctrl"),
+    # (name, sender events, receiver events, step shift, kind)
+    specs = [
+        ("step (car_state to the next car_state)", p["publish_begin"], p["publish_begin"], 1, "step"),
+        ("plant publishes car_state", p["publish_begin"], p["publish_end"], 0, "path"),
+        ("  car_state reaches the controller", p["publish_end"], c["state_received"], 0, "ctrl"),
+        ("  controller computes", c["state_received"], c["publish_begin"], 0, "ctrl"),
+        ("  controller publishes damper_command", c["publish_begin"], c["publish_end"], 0, "ctrl"),
         # With the delay, step k's command is awaited at step k + 1: this is then the slack.
         ("  damper_command reaches the damper" + (" (a step later)" if delayed else ""),
-         median_us(c["publish_end"], d["command_received"], a.delay_steps), "ctrl"),
-        ("damper_stroke reaches the damper", median_us(p["publish_end"], d["stroke_received"]), "path"),
-        ("damper waits for the command after the stroke", median_us(d["stroke_received"], d["command_received"]), "path"),
-        ("damper computes", median_us(d["command_received"], d["publish_begin"]), "path"),
-        ("damper publishes damper_state", median_us(d["publish_begin"], d["publish_end"]), "path"),
+         c["publish_end"], d["command_received"], a.delay_steps, "ctrl"),
+        ("damper_stroke reaches the damper", p["publish_end"], d["stroke_received"], 0, "path"),
+        ("damper waits for the command after the stroke", d["stroke_received"], d["command_received"], 0, "path"),
+        ("damper computes", d["command_received"], d["publish_begin"], 0, "path"),
+        ("damper publishes damper_state", d["publish_begin"], d["publish_end"], 0, "path"),
         # The plant reads step k's damper state at step k + 1 (after the road sample, which
         # leads the plant and is there already), advances and publishes car state k + 1.
-        ("damper_state reaches the plant", median_us(d["publish_end"], p["damper_received"], 1), "path"),
-        ("plant: damper_state to the next car_state", median_us(p["damper_received"], p["publish_begin"]), "path"),
-        ("plant publishes /clock (after car_state)", median_us(p["publish_end"], p["clock_published"]), "side"),
-        ("  /clock reaches the road", median_us(p["clock_published"], r["clock_received"]), "side"),
-        ("  road publishes its sample", median_us(r["clock_received"], r["publish_end"]), "side"),
+        ("damper_state reaches the plant", d["publish_end"], p["damper_received"], 1, "path"),
+        ("plant: damper_state to the next car_state", p["damper_received"], p["publish_begin"], 0, "path"),
+        ("plant publishes /clock (after car_state)", p["publish_end"], p["clock_published"], 0, "side"),
+        ("  /clock reaches the road", p["clock_published"], r["clock_received"], 0, "side"),
+        ("  road publishes its sample", r["clock_received"], r["publish_end"], 0, "side"),
     ]
+    rows = [(name, median_us(x, y, shift), kind) for name, x, y, shift, kind in specs]
     print(f"{steps} traced steps; the damper {'applies the previous step' if delayed else 'waits for this step'}'s command")
     width = max(len(k) for k, _, _ in rows)
     path_sum = 0.0
@@ -83,6 +97,28 @@ def main() -> None:
             path_sum += v
     print(f"{'sum of the critical-path medians':<{width}} {path_sum:8.1f} us")
     result = {"steps": steps, "segments_us": {k: v for k, v, _ in rows}, "critical_path_sum_us": path_sum}
+    # Over the steps that have every event of the step and of its critical-path rows, the
+    # means of those rows (the ones printed above) add up to the mean step when the rows
+    # are a chain from one car_state to the next.
+    needed = [(x, y, shift) for _, x, y, shift, kind in specs if kind in ("path", "step")]
+    complete = sorted(k for k in p["publish_begin"] if all(k in x and k + shift in y for x, y, shift in needed))
+    if complete:
+        result["complete_steps"] = len(complete)
+        result["critical_path_mean_sum_us"] = sum(
+            mean_us(x, y, complete, shift) for _, x, y, shift, kind in specs if kind == "path")
+        result["step_mean_us"] = mean_us(p["publish_begin"], p["publish_begin"], complete, 1)
+    # Causality across processes: a message received before its sender began to publish it
+    # (sender event, receiver event, the receiver's step shift).
+    hops = {"car_state to the controller": (p["publish_begin"], c["state_received"], 0),
+            "damper_stroke to the damper": (p["publish_begin"], d["stroke_received"], 0),
+            "damper_command to the damper": (c["publish_begin"], d["command_received"], a.delay_steps),
+            "damper_state to the plant": (d["publish_begin"], p["damper_received"], 1),
+            "/clock to the road (after car_state)": (p["publish_end"], r["clock_received"], 0)}
+    result["received_before_sent"] = {
+        name: sum(1 for k, t in sent.items() if k + shift in got and got[k + shift] < t)
+        for name, (sent, got, shift) in hops.items()}
+    result["hops_checked"] = {
+        name: sum(1 for k in sent if k + shift in got) for name, (sent, got, shift) in hops.items()}
     if a.cpu:
         cpu = json.loads(a.cpu.read_text())
         per_step = {name: s / cpu["steps"] * 1e6 for name, s in cpu["cpu_s"].items()}

@@ -12,6 +12,7 @@ from __future__ import annotations
 
 import json
 import os
+import re
 import shutil
 import signal
 import subprocess
@@ -40,8 +41,8 @@ from helpers.bags import (
     top_level_definition,
 )
 from helpers.params import value
-from helpers.procs import is_alive, wait_until
-from helpers.rosprobe import Recorder, best_effort_qos
+from helpers.procs import STOPPED_BY_SIGNAL, ProcessHandle, finished_line, is_alive
+from helpers.rosprobe import MatchedBefore, Recorder, best_effort_qos
 
 H = 0.001
 INDICES = ("comfort_ms2", "road_holding_mm", "travel_mm", "power_w")
@@ -78,16 +79,39 @@ def _latest_clock_step(rec: Recorder) -> int | None:
     return round((c.sec * 1_000_000_000 + c.nanosec) / (H * 1e9))
 
 
-def _wait_for_step(rec: Recorder, run, step: int, timeout_s: float) -> int:
-    """Waits until the probe's /clock shows `step` (the launcher must stay up meanwhile);
-    returns the latest step seen."""
-    ok = wait_until(lambda: (_latest_clock_step(rec) or -1) >= step or run.popen.poll() is not None,
-                    timeout_s)
-    latest = _latest_clock_step(rec)
+def _step_seen(rec: Recorder) -> int:
+    """The latest step the probe knows the plant reached: its last car state (a reliable
+    observer's: it has every one, from step 0, whenever discovery ends) or its latest
+    /clock tick (best effort, KEEP_LAST 1: nearer the plant's present when it arrives,
+    which a busy machine's late discovery may prevent); -1 before either."""
+    return max(len(rec.raw["/car_state"]) - 1, _latest_clock_step(rec) or -1)
+
+
+def _progress_probe(ros, name: str) -> Recorder:
+    """A probe of the plant's progress: a reliable observer of the five data topics (run
+    with graph.observers:=2 beside the recorder, so that every publisher waits for it) and
+    a best-effort /clock reader."""
+    from rosgraph_msgs.msg import Clock
+    from suspension_msgs.msg import CarState, DamperCommand, DamperState, DamperStroke, RoadProfile
+
+    rec = Recorder(ros.node(name))
+    for t, ty in (("/road_profile", RoadProfile), ("/car_state", CarState),
+                  ("/damper_stroke", DamperStroke), ("/damper_command", DamperCommand),
+                  ("/damper_state", DamperState)):
+        rec.subscribe(t, ty)
+    rec.subscribe("/clock", Clock, best_effort_qos(depth=1))
+    ros.start_spinning()
+    return rec
+
+
+def _wait_for_step(rec: Recorder, run, step: int) -> int:
+    """Waits until the probe knows the plant reached `step` (the launcher must stay up
+    meanwhile: the wait ends when it exits); returns the latest step seen."""
+    ok = run.wait_for(lambda: _step_seen(rec) >= step)
+    latest = _step_seen(rec)
     assert run.popen.poll() is None, "the launcher ended early:\n" + run.diagnostics()
-    assert ok and latest is not None and latest >= step, (
-        f"the probe's /clock reached step {latest} within {timeout_s} s, not {step}:\n"
-        + run.diagnostics())
+    assert ok and latest >= step, (
+        f"the probe saw the plant reach step {latest}, not {step}:\n" + run.diagnostics())
     return latest
 
 
@@ -124,9 +148,11 @@ def test_bag_read_by_rosbags_and_mcap_equals_what_the_graph_published(ros, launc
     t0 = time.monotonic()
     run = launch(["--duration-s", str(duration_s), "--seed", str(seed), "--record", str(bag),
                   "--json", "--set", "graph.observers:=2"])
-    rc = run.wait(90.0)
+    clock_early = MatchedBefore(rec.subscriptions["/clock"], lambda: "graph matched" in run.log("quarter_car"))
+    rc = run.wait()
+    clock_matched_before_step_0 = clock_early.stop()
     wall = time.monotonic() - t0
-    rec.drain(quiet_s=1.0)
+    rec.drain(expect={t: n for t in types})
     print(f"launcher exit {rc} after {wall:.1f} s; probe counts {rec.counts()}")
     assert not ros.spin_errors, ros.spin_errors
     assert rc == 0, run.diagnostics()
@@ -272,9 +298,13 @@ def test_bag_read_by_rosbags_and_mcap_equals_what_the_graph_published(ros, launc
     m2_clock = {stamp_ns_of(m.msg): m for m in mv.decoded["/clock"]}
     probe_clock = rec.messages("/clock")
     # Best effort promises the probe nothing (it was seen to get 83-89 % of the samples
-    # while the machine was busy); the bag's 5000 are what the recorder promises. Every
-    # sample the probe did get must be in the bag, byte for byte.
-    assert probe_clock, "the probe got no /clock sample at all"
+    # while the machine was busy, and none when its discovery of the plant's writer came
+    # after step 0); the bag's 5000 are what the recorder promises. Every sample the probe
+    # did get must be in the bag, byte for byte; a probe whose reader had matched the
+    # plant's writer before step 0 was sent every tick and must have some.
+    print(f"the probe's /clock reader matched the plant's writer before step 0: {clock_matched_before_step_0}")
+    if clock_matched_before_step_0:
+        assert probe_clock, "the probe got no /clock sample at all, although it matched before step 0"
     for raw, m in zip(rec.raw["/clock"], probe_clock):
         s = stamp_ns_of(m)
         assert s in by_stamp, f"/clock {s} ns seen by the probe is not in the bag"
@@ -290,7 +320,7 @@ def test_bag_clock_qos_is_what_the_plant_offers(launch, tmp_path):
     offered_qos_profiles) must offer /clock best effort too."""
     bag = tmp_path / "bag"
     run = launch(["--duration-s", "1", "--record", str(bag), "--json"])
-    rc = run.wait(60.0)
+    rc = run.wait()
     assert rc == 0, run.diagnostics()
     by_topic = {t["topic_metadata"]["name"]: t["topic_metadata"]
                 for t in metadata(bag)["topics_with_message_count"]}
@@ -316,7 +346,7 @@ def test_bag_info_agrees_with_the_launcher_and_metadata(launch, tmp_path):
     n = round(duration_s / h)
     bag = tmp_path / "bag"
     run = launch(["--duration-s", str(duration_s), "--seed", str(seed), "--record", str(bag), "--json"])
-    rc = run.wait(60.0)
+    rc = run.wait()
     assert rc == 0, run.diagnostics()
     out = json.loads(run.stdout())
 
@@ -354,20 +384,24 @@ def test_realtime_recording_is_complete_and_ends_with_the_run(launch, tmp_path):
     """Regression: in real time the recorder counted the repeated and skipped steps of the
     command and damper states (they carry the step of the car state they answered) as lost
     messages, failed the run, and kept it alive 40 s after the plant ended. Now: every
-    message of the run is in the bag, the launcher exits 0 within seconds, and bag-info's
-    car indices equal the plant's (its power pairs damper states by stamp: close, not equal)."""
+    message of the run is in the bag, the launcher exits 0 and ends the recording with the
+    run (its SIGTERM right after the plant's end: the recorder says it finished on a signal,
+    not on its idle timeout of start_timeout_s + step_timeout_s, which was the 40 s), and
+    bag-info's car indices equal the plant's (its power pairs damper states by stamp:
+    close, not equal)."""
     h = _h()
     duration_s = 4
     n = round(duration_s / h)
     bag = tmp_path / "bag"
     t0 = time.monotonic()
     run = launch(["--mode", "realtime", "--duration-s", str(duration_s), "--record", str(bag), "--json"])
-    rc = run.wait(60.0)
+    rc = run.wait()
     wall = time.monotonic() - t0
     print(f"launcher exit {rc} after {wall:.1f} s")
     assert rc == 0, run.diagnostics()
-    assert wall < 20.0, f"the realtime run with a recorder took {wall:.1f} s"
-    assert "0 missing" in run.log("recorder"), run.log("recorder")[-2000:]
+    log = run.log("recorder")
+    assert re.search(r"bag \S+ finished on a signal: .*; 0 missing", log), log[-2000:]
+    assert "no message for" not in log, log[-2000:]
     counts = {t["topic_metadata"]["name"]: t["message_count"]
               for t in metadata(bag)["topics_with_message_count"]}
     print("bag counts:", counts)
@@ -393,7 +427,7 @@ def test_same_scenario_and_seed_give_the_same_bag_bytes(launch, tmp_path):
     for i, bag in enumerate(bags):
         t0 = time.monotonic()
         run = launch([*args, "--record", str(bag)], name=f"launch-{i}")
-        rc = run.wait(60.0)
+        rc = run.wait()
         assert rc == 0, run.diagnostics()
         print(f"run {i}: {time.monotonic() - t0:.1f} s")
         outs.append(json.loads(run.stdout()))
@@ -431,22 +465,27 @@ def _consecutive_data_topics(view, where: str) -> dict[str, int]:
 
 
 def test_sigint_to_the_recorder_finishes_the_bag(ros, launch, tmp_path):
-    from rosgraph_msgs.msg import Clock
-
-    probe = ros.node("sigint_probe")
-    rec = Recorder(probe)
-    rec.subscribe("/clock", Clock, best_effort_qos(depth=1))
-    ros.start_spinning()
+    rec = _progress_probe(ros, "sigint_probe")
     bag = tmp_path / "bag"
-    run = launch(["--duration-s", "60", "--seed", "2", "--record", str(bag)])
-    k_before = _wait_for_step(rec, run, 2000, 45.0)
+    run = launch(["--duration-s", "60", "--seed", "2", "--record", str(bag), "--set", "graph.observers:=2"])
+    k_before = _wait_for_step(rec, run, 2000)
     pid = run.pids()["recorder"]
-    os.kill(pid, signal.SIGINT)
-    t0 = time.monotonic()
-    assert wait_until(lambda: not is_alive(pid), 15.0), "the recorder did not exit on SIGINT"
+    recorder = ProcessHandle("recorder", pid)
+    try:
+        assert recorder.signal(signal.SIGINT)
+        t0 = time.monotonic()
+        exited = run.wait_for(recorder.exited)
+    finally:
+        recorder.close()
     print(f"recorder exited {time.monotonic() - t0:.2f} s after SIGINT at probe step {k_before}")
     log = _recorder_log(run)
+    assert exited, "the recorder did not exit on SIGINT:\n" + run.diagnostics()
     assert "finished on a signal" in log, log
+    # On the SIGINT, in the middle of the run: the plant had not finished its steps (a
+    # recorder that ignored the signal would be stopped by the launcher after the plant's
+    # end, by a signal too).
+    assert not finished_line("quarter_car", 60_000).search(run.log("quarter_car")), (
+        "the plant finished its run before the recorder exited:\n" + run.diagnostics())
 
     assert (bag / "metadata.yaml").exists(), "no metadata.yaml after SIGINT"
     data = storage_file(bag).read_bytes()
@@ -469,7 +508,7 @@ def test_sigint_to_the_recorder_finishes_the_bag(ros, launch, tmp_path):
     print(f"counts after SIGINT {meta_counts}; {len(data)} bytes")
     # A recorder stopped before the run ended leaves a valid but partial bag, and says so
     # with its exit status: the launcher stops the run and names it.
-    rc = run.wait(15.0)
+    rc = run.wait()
     assert rc is not None and rc != 0, f"the launcher exited {rc}:\n" + run.diagnostics()
     assert "node recorder" in run.stderr() and "stopped before the run ended" in log, run.stderr()
 
@@ -478,28 +517,24 @@ def test_sigkill_to_the_recorder_then_bag_recover(ros, launch, tmp_path):
     """SIGKILL after at least 3 s of sim of a 60 s run. The documented bound (README): a
     SIGKILL loses at most the last second of the run (1000 steps): one flush_period_s
     (0.5 s of sim) of what the recorder had written, plus what was in flight to it. The
-    test's reference is the last /clock step the probe had seen before the kill: the plant
-    had reached at least that step, so the bag must hold every step below (that step -
-    1000) on every data topic. (At a 1 s flush period a run lost 1004 steps: the recorder
-    lags the plant by the messages in flight.)"""
-    from rosgraph_msgs.msg import Clock
-
+    test's reference is the last step the probe had seen the plant reach before the kill
+    (its last /clock tick or car state): the plant had reached at least that step, so the
+    bag must hold every step below (that step - 1000) on every data topic. (At a 1 s flush
+    period a run lost 1004 steps: the recorder lags the plant by the messages in flight.)"""
     flush_steps = round(value("recorder.yaml", "recorder", "flush_period_s") / H)
     assert flush_steps == 500
     bound_steps = round(1.0 / H)  # README: "under the last second of the run"
-    probe = ros.node("sigkill_probe")
-    rec = Recorder(probe)
-    rec.subscribe("/clock", Clock, best_effort_qos(depth=1))
-    ros.start_spinning()
+    rec = _progress_probe(ros, "sigkill_probe")
     bag = tmp_path / "bag"
-    run = launch(["--duration-s", "60", "--seed", "3", "--record", str(bag), "--json"])
-    _wait_for_step(rec, run, 3000, 45.0)
+    run = launch(["--duration-s", "60", "--seed", "3", "--record", str(bag), "--json",
+                  "--set", "graph.observers:=2"])
+    _wait_for_step(rec, run, 3000)
     pids = run.pids()
     pid = pids["recorder"]
-    k_before = _latest_clock_step(rec)
+    k_before = _step_seen(rec)
     os.kill(pid, signal.SIGKILL)
     t0 = time.monotonic()
-    rc = run.wait(30.0)
+    rc = run.wait()
     print(f"launcher exit {rc} {time.monotonic() - t0:.2f} s after the SIGKILL at probe step {k_before}")
     assert rc is not None and rc != 0, "the launcher did not fail after the recorder's SIGKILL"
     assert f"node recorder (pid {pid}) was killed by signal 9" in run.stderr(), run.stderr()
@@ -568,20 +603,21 @@ def test_unwritable_bag_directory_stops_the_graph_before_step_0(launch, tmp_path
     # Where a bag would land if the launcher lost the parent directory (see the report).
     stray = Path("/") / path.name
     assert not stray.exists()
-    start_timeout = value("graph.yaml", "/**", "graph.start_timeout_s")
     run = None
     try:
         t0 = time.monotonic()
         run = launch(["--duration-s", "3", "--record", str(path), "--json"])
-        rc = run.wait(start_timeout + 20.0)
+        rc = run.wait()
         wall = time.monotonic() - t0
         print(f"{case}: {path}: exit {rc} after {wall:.1f} s\n{run.stderr()[-1500:]}")
         assert not stray.exists(), (
             f"--record {path} recorded the run into {stray} (exit {rc}): the launcher "
             "replaced the parent it could not make by /")
         assert rc is not None and rc != 0, f"the launcher exited {rc}:\n" + run.diagnostics()
-        assert wall < start_timeout / 2, (
-            f"the launcher took {wall:.1f} s: as long as the nodes' start timeout, not at once")
+        # At once: on the refusal of the path, before any node's start timeout ran out
+        # (a recorder that waited instead would have the others fail on it).
+        assert not run.timed_out(), (
+            f"nodes failed on their own timeouts, not at once: {run.timed_out()}\n" + run.diagnostics())
         err = run.stderr()
         # The launcher refuses a path it cannot make before it starts any node; the recorder
         # refuses one it cannot write.
@@ -613,7 +649,7 @@ def test_full_disk_stops_the_recorder_and_the_graph(launch, tmp_path):
         bag = fs / "bag"
         t0 = time.monotonic()
         run = launch(["--duration-s", "30", "--seed", "5", "--record", str(bag), "--json"])
-        rc = run.wait(60.0)
+        rc = run.wait()
         wall = time.monotonic() - t0
         used = sum(p.stat().st_size for p in bag.iterdir()) if bag.exists() else 0
         print(f"exit {rc} after {wall:.1f} s; {used} bytes in the bag\n{run.stderr()[-1200:]}")
@@ -621,12 +657,15 @@ def test_full_disk_stops_the_recorder_and_the_graph(launch, tmp_path):
         err = run.stderr()
         assert "node recorder" in err and "exited with status" in err, err
         assert str(bag) in _recorder_log(run), _recorder_log(run)
-        assert "finished" not in run.log("quarter_car"), "the plant ran to the end"
+        # The graph was stopped on the recorder's failure, in the middle of the run: the plant
+        # stopped on the launcher's signal before its last step, no node on a timeout.
+        plant_log = run.log("quarter_car")
+        assert "finished" not in plant_log, "the plant ran to the end"
+        assert STOPPED_BY_SIGNAL.search(plant_log), plant_log[-1500:]
+        assert not run.timed_out(), f"nodes failed on their own timeouts: {run.timed_out()}"
         assert not (bag / "metadata.yaml").exists()
         left = [f"{name} (pid {p})" for name, p in run.pids().items() if is_alive(p)]
         assert not left, f"still alive after the launcher exited: {left}"
-        # 30 s of sim would take about 20 s of wall here; the graph was stopped well before.
-        assert wall < 15.0, f"the graph ran {wall:.1f} s"
     finally:
         if run is not None:
             left = run.stop()
@@ -665,7 +704,7 @@ def test_replay_in_place_of_a_node(launch, tmp_path, what):
     bag = tmp_path / "bag"
     t0 = time.monotonic()
     run = launch([*base, "--record", str(bag)], name="record")
-    assert run.wait(60.0) == 0, run.diagnostics()
+    assert run.wait() == 0, run.diagnostics()
     original = json.loads(run.stdout())
     t1 = time.monotonic()
     args = [*base, "--play", str(bag), *REPLAYS[what]]
@@ -674,7 +713,7 @@ def test_replay_in_place_of_a_node(launch, tmp_path, what):
         # No plant: the damper's outputs are the result; record them.
         args += ["--record", str(replay_bag), "--record-topics", "damper_command,damper_state"]
     replay = launch(args, name="replay")
-    rc = replay.wait(60.0)
+    rc = replay.wait()
     print(f"{what}: recording {t1 - t0:.1f} s, replay {time.monotonic() - t1:.1f} s, exit {rc}")
     assert rc == 0, replay.diagnostics() + "\n--- player.log ---\n" + replay.log("player")
     assert "played every message" in replay.log("player"), replay.log("player")
@@ -701,15 +740,17 @@ def test_replay_in_place_of_a_node(launch, tmp_path, what):
 def _late_reader(domain: int, run, log_node: str, marker: str, topic: str, msg_type,
                  clock_first: bool = False) -> list[int]:
     """Waits for `marker` in `log_node`'s log, 2 s more, then subscribes to `topic` from a
-    fresh rclpy Context and returns the steps it gets within 3 s (when the publisher
-    waits for it, its first message arrived within 0.2 s here). With `clock_first`, the
+    fresh rclpy Context and returns the steps it has when its first message came or the
+    launcher exited, whichever was first (a publisher that waits for this reader sends it
+    step 0 once it matches, however long discovery takes: within the start timeout, or
+    the run fails; one that did not wait has run on without it). With `clock_first`, the
     node first publishes /clock for 1 s, as the plant creates its /clock publisher before
     its road_profile subscription (the road generator needs a /clock writer to start)."""
     from rosgraph_msgs.msg import Clock
 
     from helpers.rosprobe import Ros, deep_qos
 
-    assert wait_until(lambda: marker in run.log(log_node), 20.0), run.diagnostics()
+    assert run.wait_for(lambda: marker in run.log(log_node)), run.diagnostics()
     time.sleep(2.0 if not clock_first else 1.0)
     assert run.popen.poll() is None, run.diagnostics()
     r = Ros(domain)
@@ -722,9 +763,9 @@ def _late_reader(domain: int, run, log_node: str, marker: str, topic: str, msg_t
         node.create_subscription(msg_type, topic, lambda m: got.append(m.step), deep_qos())
         r.start_spinning()
         t0 = time.monotonic()
-        wait_until(lambda: bool(got), 3.0)
+        run.wait_for(lambda: bool(got))
         print(f"{topic}: first message after {time.monotonic() - t0:.2f} s" if got else
-              f"{topic}: no message within 3 s")
+              f"{topic}: no message before the launcher exited ({time.monotonic() - t0:.2f} s)")
         return list(got)
     finally:
         r.close()
@@ -740,7 +781,7 @@ def test_player_standing_in_for_the_plant_waits_for_the_car_state_reader(launch,
     for it). The player standing in for the plant must do the same."""
     bag = tmp_path / "bag"
     run = launch(["--duration-s", "1", "--seed", "7", "--record", str(bag), "--json"], name="record")
-    assert run.wait(60.0) == 0, run.diagnostics()
+    assert run.wait() == 0, run.diagnostics()
 
     plant = launch(["--duration-s", "1", "--seed", "7", "--without", "controller"], name="plant")
     from suspension_msgs.msg import CarState, RoadProfile
@@ -778,7 +819,7 @@ def test_player_subscriptions_do_not_count_as_readers_of_the_road(launch, tmp_pa
 
     bag = tmp_path / "bag"
     run = launch(["--duration-s", "1", "--seed", "7", "--record", str(bag), "--json"], name="record")
-    assert run.wait(60.0) == 0, run.diagnostics()
+    assert run.wait() == 0, run.diagnostics()
     common = ["--duration-s", "1", "--without", "quarter_car", "--without", "controller"]
 
     control = launch(common, name="control")
@@ -804,24 +845,25 @@ def test_nodes_stop_on_sigterm_while_waiting_for_the_graph(launch, tmp_path):
     SIGTERM (sim.sh kill_all: "the nodes finish their current step and exit"; lockstep.rs
     Shutdown: SIGINT and SIGTERM stop cleanly), and SIGKILLs what is still there 5 s later
     (sim.sh reap_all). The nodes are then waiting for their readers and writers: they must
-    still exit on SIGTERM, within 2 s of the recorder's failure, not need the SIGKILL."""
+    still exit on SIGTERM, not need the SIGKILL: each says in its log that it stopped on
+    the signal (a node SIGKILLed says nothing), none failed on its start timeout."""
     path = Path(f"/proc/dbw-test-bag-{uuid.uuid4().hex[:10]}")
     run = launch(["--duration-s", "3", "--record", str(path)])
-    assert wait_until(lambda: "recorder" in run.pids(), 10.0), run.diagnostics()
+    assert run.wait_for(lambda: "recorder" in run.pids()), run.diagnostics()
     pids = run.pids()
-    assert wait_until(lambda: not is_alive(pids["recorder"]), 20.0), run.diagnostics()
+    assert run.wait_for(lambda: not is_alive(pids["recorder"])), run.diagnostics()
     t_fail = time.monotonic()
     others = {n: p for n, p in pids.items() if n != "recorder"}
-    wait_until(lambda: not any(is_alive(p) for p in others.values()), 2.0)
-    slow = sorted(n for n, p in others.items() if is_alive(p))
-    rc = run.wait(30.0)
+    rc = run.wait()
     wall = time.monotonic() - t_fail
     # bash reports a job lost to SIGKILL: "sim.sh: line N: PID Killed ...".
     by_pid = {str(p): n for n, p in pids.items()}
     killed = sorted(by_pid.get(line.split(":")[2].split()[0], "?") for line in run.stderr().splitlines()
                     if "sim.sh: line" in line and " Killed " in line)
-    print(f"launcher exit {rc} {wall:.1f} s after the recorder failed; alive 2 s after it: {slow}; "
-          f"reported Killed: {killed}")
+    print(f"launcher exit {rc} {wall:.1f} s after the recorder failed; reported Killed: {killed}")
     assert rc == 1, run.diagnostics()
-    assert not slow, (f"{slow} still ran 2 s after the launcher's SIGTERM (they were SIGKILLed "
-                      f"later; the launcher exited {wall:.1f} s after the failure)")
+    assert not run.timed_out(), f"nodes failed on their own timeouts: {run.timed_out()}\n" + run.diagnostics()
+    slow = sorted(n for n in others if not STOPPED_BY_SIGNAL.search(run.log(n)))
+    assert not slow, (f"{slow} did not stop on the launcher's SIGTERM (they were SIGKILLed after "
+                      f"the grace period; the launcher exited {wall:.1f} s after the failure):\n"
+                      + run.diagnostics())

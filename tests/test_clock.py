@@ -16,7 +16,7 @@ from pathlib import Path
 
 import pytest
 
-from helpers.procs import is_alive, wait_until
+from helpers.procs import HANG_S, is_alive
 from helpers.rosprobe import Recorder
 from test_graph_names import discover
 
@@ -37,7 +37,7 @@ def test_clock_has_one_type(ros, launch):
     run = launch(["--duration-s", "40"])
     probe = ros.node("clock_probe")
     ros.start_spinning()
-    discover(probe, "/")
+    discover(probe, "/", run)
     assert run.popen.poll() is None, "the launcher ended early:\n" + run.diagnostics()
     types = dict(probe.get_topic_names_and_types()).get("/clock")
     readers = sorted(
@@ -70,9 +70,14 @@ def clock_listener(ros_env):
         assert all(not is_alive(p.pid) for p in procs)
 
 
-def read_line(p, timeout_s: float) -> str:
-    ready, _, _ = select.select([p.stdout], [], [], timeout_s)
-    return p.stdout.readline().decode().strip() if ready else ""
+def read_line(p, run) -> str:
+    """The listener's first line; "" if it or the launcher ended first (or HANG_S passed)."""
+    deadline = time.monotonic() + HANG_S
+    while p.poll() is None and run.popen.poll() is None and time.monotonic() < deadline:
+        ready, _, _ = select.select([p.stdout], [], [], 0.2)
+        if ready:
+            return p.stdout.readline().decode().strip()
+    return ""
 
 
 def test_stalled_clock_reader_does_not_stop_the_plant(ros, launch, clock_listener):
@@ -89,13 +94,16 @@ def test_stalled_clock_reader_does_not_stop_the_plant(ros, launch, clock_listene
     rec.subscribe("/car_state", CarState)
     ros.start_spinning()
     listener = clock_listener()
-    line = read_line(listener, 20.0)
+    line = read_line(listener, run)
     assert line.startswith("ready "), f"clock listener: {line!r}\n" + run.diagnostics()
     os.kill(listener.pid, signal.SIGSTOP)
     stopped_at = len(rec.raw["/car_state"])
     target = stopped_at + 12_000
     t0 = time.monotonic()
-    wait_until(lambda: len(rec.raw["/car_state"]) >= target or run.popen.poll() is not None, 60.0)
+    # A plant held back by the stalled reader stops stepping; the other nodes then fail on
+    # their step timeout and the launcher exits: the wait ends on either event, whatever
+    # the machine's speed.
+    run.wait_for(lambda: len(rec.raw["/car_state"]) >= target)
     steps = len(rec.raw["/car_state"])
     print(f"listener stopped at car state {stopped_at}; {steps} car states "
           f"{time.monotonic() - t0:.1f} s later; launcher exit {run.popen.poll()}")

@@ -11,7 +11,7 @@ import subprocess
 from pathlib import Path
 
 from helpers.bags import MSG_DIR, metadata
-from helpers.procs import BIN_DIR, ROOT
+from helpers.procs import BIN_DIR, HANG_S, ROOT
 
 CLI = BIN_DIR / "damp-by-wire"
 # The effects that put time into the loop, and their time parameter. A latency that jitters
@@ -20,7 +20,7 @@ CLI = BIN_DIR / "damp-by-wire"
 TIMING_EFFECTS = {"command_delay": "delay_s", "coil_lag": "time_constant_s", "state_delay": "delay_s"}
 
 
-def cli(*args: str, timeout_s: float = 300.0) -> subprocess.CompletedProcess:
+def cli(*args: str, timeout_s: float = HANG_S) -> subprocess.CompletedProcess:
     done = subprocess.run([str(CLI), *args], cwd=str(ROOT), capture_output=True, text=True,
                           timeout=timeout_s, stdin=subprocess.DEVNULL)
     assert done.returncode == 0, f"{args} failed ({done.returncode}):\n{done.stdout[-3000:]}\n{done.stderr[-3000:]}"
@@ -76,7 +76,7 @@ def test_a_bag_written_by_rosbags_diagnoses_as_ours(tmp_path):
 def test_a_real_time_bag_shows_the_loop_latency_as_a_delay(launch, tmp_path):
     bag = tmp_path / "realtime"
     run = launch(["--mode", "realtime", "--duration-s", "20", "--record", str(bag)])
-    assert run.wait(120.0) == 0, run.diagnostics()
+    assert run.wait() == 0, run.diagnostics()
     latency = json.loads((run.run_dir / "latency.json").read_text())
     d = diagnose_json(bag)
     print("latency.json:", latency)
@@ -114,7 +114,7 @@ def test_a_lockstep_graph_bag_has_no_gap(launch, tmp_path):
     same parameters, shows no gap in any block (no false alarm on noiseless data)."""
     bag = tmp_path / "lockstep"
     run = launch(["--duration-s", "20", "--record", str(bag)])
-    assert run.wait(180.0) == 0, run.diagnostics()
+    assert run.wait() == 0, run.diagnostics()
     d = diagnose_json(bag)
     print("verdict:", d["verdict"], [(b["block"], b["nrmse"], b["significant"]) for b in d["blocks"]])
     assert d["verdict"]["status"] == "none", d["verdict"]

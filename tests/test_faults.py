@@ -7,18 +7,29 @@ import os
 import signal
 import time
 
-from helpers.procs import NODES, is_alive, wait_until
+from helpers.procs import NODES, STOPPED_BY_SIGNAL, ProcessHandle, is_alive, wait_until
 
 
-def wait_running(run, timeout_s: float = 15.0) -> dict[str, int]:
-    """Waits until RUN_DIR/pids lists the four nodes and the plant has started stepping."""
-    ok = wait_until(
+def wait_running(run) -> dict[str, int]:
+    """Waits until RUN_DIR/pids lists the four nodes and the plant has started stepping
+    (or the launcher ended: a graph that does not come up stops on its start timeout)."""
+    ok = run.wait_for(
         lambda: set(run.pids()) == set(NODES) and "graph matched" in run.log("quarter_car")
-        and run.log("damper"),
-        timeout_s,
-    )
+        and bool(run.log("damper")))
     assert ok, "the graph did not come up:\n" + run.diagnostics()
     return run.pids()
+
+
+def assert_stopped_on_the_launchers_signal(run, nodes) -> None:
+    """Each of `nodes` stopped on the SIGTERM the launcher sends when one node fails (its
+    log says so), none on a wait of its own that ran out: the launcher acted on the failure
+    it saw, before the graph's timeouts could (on any machine, however slow: the verdict is
+    what the logs say, not how long it took)."""
+    timed_out = run.timed_out()
+    assert not timed_out, f"nodes failed on their own timeouts: {timed_out}\n" + run.diagnostics()
+    for node in nodes:
+        assert STOPPED_BY_SIGNAL.search(run.log(node)), (
+            f"{node} did not stop on the launcher's signal:\n{run.log(node)[-1500:]}")
 
 
 def test_damper_killed(launch):
@@ -27,13 +38,15 @@ def test_damper_killed(launch):
     assert all(is_alive(p) for p in pids.values()), pids
     os.kill(pids["damper"], signal.SIGKILL)
     t0 = time.monotonic()
-    rc = run.wait(10.0)
+    rc = run.wait()
     took = time.monotonic() - t0
     print(f"launcher exit {rc} {took:.2f} s after SIGKILL to the damper")
-    assert rc is not None, "the launcher still runs 10 s after the damper was killed"
-    assert rc != 0
+    assert rc is not None and rc != 0, run.diagnostics()
     err = run.stderr()
-    assert "damper" in err and "signal 9" in err, err
+    assert f"node damper (pid {pids['damper']}) was killed by signal 9" in err, err
+    # Seen at once: the launcher stopped the others on the damper's death, before any of
+    # them timed out waiting for it (graph.step_timeout_s).
+    assert_stopped_on_the_launchers_signal(run, [n for n in NODES if n != "damper"])
     left = {n: p for n, p in run.pids().items() if is_alive(p)}
     assert not left, f"still alive after the launcher exited: {left}"
 
@@ -44,12 +57,12 @@ def test_damper_stopped_by_sigterm_from_outside(launch):
     run = launch(["--duration-s", "120"])
     pids = wait_running(run)
     os.kill(pids["damper"], signal.SIGTERM)
-    rc = run.wait(10.0)
+    rc = run.wait()
     err = run.stderr()
     print(f"launcher exit {rc}; stderr:\n{err}")
-    assert rc is not None, "the launcher still runs 10 s after the damper was stopped"
-    assert rc != 0
+    assert rc is not None and rc != 0, run.diagnostics()
     assert "node damper" in err and "stopped by a signal at step" in err, err
+    assert_stopped_on_the_launchers_signal(run, NODES)
     left = {n: p for n, p in run.pids().items() if is_alive(p)}
     assert not left, f"still alive after the launcher exited: {left}"
 
@@ -59,11 +72,23 @@ def test_launcher_killed_leaves_no_node(launch):
     kernel (PR_SET_PDEATHSIG) and stops."""
     run = launch(["--duration-s", "120"])
     pids = wait_running(run)
-    os.kill(run.pid, signal.SIGKILL)
-    assert run.wait(5.0) == -signal.SIGKILL
-    gone = wait_until(lambda: not any(is_alive(p) for p in pids.values()), 10.0)
-    left = {n: p for n, p in pids.items() if is_alive(p)}
-    assert gone, f"nodes still alive 10 s after the launcher was killed: {left}"
+    # Held by pidfds: the nodes are no children of the test, and once the launcher is gone
+    # nothing guards their pids against reuse.
+    handles = [ProcessHandle(n, p) for n, p in pids.items()]
+    try:
+        os.kill(run.pid, signal.SIGKILL)
+        assert run.wait() == -signal.SIGKILL
+        gone = wait_until(lambda: all(h.exited() for h in handles))
+        left = {h.name: h.pid for h in handles if not h.exited()}
+    finally:
+        for h in handles:
+            h.close()
+    assert gone, f"nodes still alive after the launcher was killed: {left}"
+    # They stopped on the kernel's SIGTERM when the launcher died, in the middle of the run
+    # (not at its end: a 120 s run, and a node that outlived the launcher would finish it).
+    for node in NODES:
+        assert STOPPED_BY_SIGNAL.search(run.log(node)), (
+            f"{node} did not stop on a signal when the launcher died:\n{run.log(node)[-1500:]}")
 
 
 def write(tmp_path, name, text):
@@ -73,17 +98,19 @@ def write(tmp_path, name, text):
 
 
 def assert_bad_file_stops_the_launch(launch, tmp_path, name, text, needles):
-    """A --params file with a mistake: the launch fails within 15 s, its stderr names
-    every needle and the file, and no process is left."""
+    """A --params file with a mistake: the launch fails at once (before any step of the
+    run, and not on a timeout), its stderr names every needle and the file, and no process
+    is left."""
     path = write(tmp_path, name, text)
     t0 = time.monotonic()
     run = launch(["--duration-s", "5", "--params", str(path)])
-    rc = run.wait(20.0)
+    rc = run.wait()
     took = time.monotonic() - t0
     err = run.stderr()
     print(f"launcher exit {rc} after {took:.2f} s; stderr:\n{err}")
     assert rc is not None and rc != 0, run.diagnostics()
-    assert took < 15.0
+    assert "graph matched" not in run.log("quarter_car"), "the run started:\n" + run.diagnostics()
+    assert not run.timed_out(), f"failed on a timeout: {run.timed_out()}\n" + run.diagnostics()
     for needle in (*needles, str(path)):
         assert needle in err, f"{needle!r} not in:\n{err}"
     left = {n: p for n, p in run.pids().items() if is_alive(p)}
@@ -109,11 +136,15 @@ def test_sigint(launch):
     pids = wait_running(run)
     os.kill(run.pid, signal.SIGINT)
     t0 = time.monotonic()
-    rc = run.wait(10.0)
+    rc = run.wait()
     took = time.monotonic() - t0
     print(f"launcher exit {rc} {took:.2f} s after SIGINT")
     assert rc == 130, f"exit {rc}:\n" + run.diagnostics()
-    assert took < 8.0
+    # Every node stopped on the launcher's SIGTERM (its log says so): none ran on to the end
+    # of the run, none needed the SIGKILL that follows the launcher's grace period.
+    for node in NODES:
+        assert STOPPED_BY_SIGNAL.search(run.log(node)), (
+            f"{node} did not stop on the launcher's SIGTERM:\n{run.log(node)[-1500:]}")
     left = {n: p for n, p in pids.items() if is_alive(p)}
     assert not left, f"still alive after the launcher exited: {left}"
 
@@ -122,7 +153,7 @@ def test_a_sensor_effect_the_graph_can_run_runs(launch, tmp_path):
     path = write(tmp_path, "bias.yaml",
                  "quarter_car:\n  ros__parameters:\n    effects:\n      accel_bias:\n        bias_m_s2: 0.1\n")
     run = launch(["--duration-s", "1", "--params", str(path)])
-    assert run.wait(60.0) == 0, run.diagnostics()
+    assert run.wait() == 0, run.diagnostics()
 
 
 def test_a_misspelled_section_is_refused_before_any_node_starts(launch, tmp_path):
@@ -133,7 +164,7 @@ def test_a_misspelled_section_is_refused_before_any_node_starts(launch, tmp_path
                  "quater_car:\n  ros__parameters:\n    sprung_mass_kg: 300.0\n")
     run = launch(["--duration-s", "5", "--params", str(path)])
     t0 = time.monotonic()
-    rc = run.wait(20.0)
+    rc = run.wait()
     took = time.monotonic() - t0
     err = run.stderr()
     print(f"launcher exit {rc} after {took:.2f} s; stderr:\n{err}")

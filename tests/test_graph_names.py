@@ -5,7 +5,6 @@ from __future__ import annotations
 
 import time
 
-from helpers.procs import wait_until
 
 TYPES = {
     "road_profile": "suspension_msgs/msg/RoadProfile",
@@ -33,14 +32,11 @@ def expected_topics(ns: str) -> dict[str, str]:
     return out
 
 
-# RustDDS announces its participants (SPDP) every 10 s; when the first announcement is lost
-# on a busy machine, discovery takes until the next one: waits for discovery allow three.
-DISCOVERY_TIMEOUT_S = 30.0
-
-
-def discover(probe, ns: str, timeout_s: float = DISCOVERY_TIMEOUT_S):
-    """Polls the graph until every node and topic is there (or timeout); returns what was
-    last seen."""
+def discover(probe, ns: str, run):
+    """Polls the graph until every node and topic is there, or the launcher exited (the
+    real-time runs probed here last 40 s of wall time on any machine); returns what was
+    last seen. RustDDS announces its participants (SPDP) every 10 s; when the first
+    announcement is lost on a busy machine, discovery takes until the next one."""
     want_nodes = {(n, ns) for n in NODES}
     want_topics = expected_topics(ns)
     seen = {}
@@ -50,7 +46,7 @@ def discover(probe, ns: str, timeout_s: float = DISCOVERY_TIMEOUT_S):
         seen["topics"] = {name: list(types) for name, types in probe.get_topic_names_and_types()}
         return want_nodes <= seen["nodes"] and all(t in seen["topics"] for t in want_topics)
 
-    wait_until(complete, timeout_s, 0.2)
+    run.wait_for(complete, interval_s=0.2)
     return seen["nodes"], seen["topics"]
 
 
@@ -70,7 +66,7 @@ def check_graph(ros, run, ns: str):
     probe = ros.node("graph_probe")
     ros.start_spinning()
     t0 = time.monotonic()
-    nodes, topics = discover(probe, ns)
+    nodes, topics = discover(probe, ns, run)
     took = time.monotonic() - t0
     print(f"discovery took {took:.1f} s; nodes {sorted(nodes)}; topics {sorted(topics)}")
     assert run.popen.poll() is None, "the launcher ended early:\n" + run.diagnostics()

@@ -87,7 +87,7 @@ def test_skyhook_through_the_graph_in_lockstep(launch):
     row, _ = skyhook_row()
     flags = skyhook_flags(row, seed=7, duration_s=4.0)
     run = launch([*flags, "--json"])
-    rc = run.wait(120.0)
+    rc = run.wait()
     assert rc == 0, run.diagnostics()
     graph = json.loads(run.stdout())
     ref = simulate(*flags)

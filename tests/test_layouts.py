@@ -666,8 +666,8 @@ def test_layout_paths_decode_to_numbers_in_a_recorded_bag(launch, tmp_path, topi
     n = round(duration_s / h)
     bag = tmp_path / "bag"
     run = launch(["--duration-s", str(duration_s), "--record", str(bag)])
-    rc = run.wait(90.0)
-    assert rc is not None, "the launcher did not end within 90 s:\n" + run.diagnostics()
+    rc = run.wait()
+    assert rc is not None, "the launcher did not end:\n" + run.diagnostics()
     # What this test needs is the bag, so it asks the recorder, not the launcher's exit
     # status: that also covers the indices report written after the run (damp-by-wire
     # graph-report, tested in test_lockstep_run.py and test_bags.py), which says nothing

@@ -12,7 +12,7 @@ import time
 
 from helpers.params import value
 from helpers.procs import BIN_DIR, ROOT
-from helpers.rosprobe import Recorder, best_effort_qos, stamp_ns
+from helpers.rosprobe import MatchedBefore, Recorder, best_effort_qos, stamp_ns
 
 DURATION_S = 6
 SEED = 5
@@ -50,9 +50,11 @@ def test_lockstep_run(ros, launch):
     t0 = time.monotonic()
     run = launch(["--duration-s", str(DURATION_S), "--seed", str(SEED), "--json",
                   "--set", "graph.observers:=1"])
-    rc = run.wait(90.0)
+    clock_early = MatchedBefore(rec.subscriptions["/clock"], lambda: "graph matched" in run.log("quarter_car"))
+    rc = run.wait()
+    clock_matched_before_step_0 = clock_early.stop()
     wall = time.monotonic() - t0
-    rec.drain(quiet_s=1.0)
+    rec.drain(expect={t: N for t in topics})
     counts = rec.counts()
     print(f"launcher exit {rc} after {wall:.1f} s; probe counts {counts}")
     assert not ros.spin_errors, ros.spin_errors
@@ -72,10 +74,14 @@ def test_lockstep_run(ros, launch):
         assert not bad, f"{t}: stamps differ from step*1 ms: {bad[:5]}"
 
     clocks = [stamp_ns(m.clock) for m in rec.messages("/clock")]
-    assert clocks, (
-        "no /clock message; the probe's /clock reader has "
-        f"{rec.subscriptions['/clock'].get_publisher_count()} matched writers"
-    )
+    # The plant sends a best-effort reader the ticks published once it matched: a probe
+    # that matched before step 0 was sent all of them and must have some. One that found
+    # the plant's writer only later (Fast DDS was seen to learn of RustDDS's writers tens
+    # of seconds late on a busy machine: README, "Known limitations"; the reliable topics
+    # are repaired from their history, /clock is not) may have none, on any machine.
+    print(f"the probe's /clock reader matched the plant's writer before step 0: {clock_matched_before_step_0}")
+    if clock_matched_before_step_0:
+        assert clocks, "no /clock message, although the probe's /clock reader matched the plant's writer before step 0"
     assert all(b > a for a, b in zip(clocks, clocks[1:])), "/clock not strictly increasing"
     assert all(c % 1_000_000 == 0 for c in clocks), "/clock not on the step grid"
     assert set(clocks) <= set(range(0, N * 1_000_000, 1_000_000)), "/clock outside the run"

@@ -7,7 +7,7 @@ from __future__ import annotations
 import os
 from pathlib import Path
 
-from helpers.procs import NODES, wait_until
+from helpers.procs import NODES
 
 
 def socket_inodes(pid: int) -> set[int]:
@@ -44,7 +44,7 @@ def is_loopback(local: str) -> bool:
 def test_every_dds_socket_of_the_graph_is_bound_to_the_loopback(launch, tmp_path):
     run = launch(["--duration-s", "120", "--record", str(tmp_path / "bag")])
     everyone = {*NODES, "recorder"}
-    up = wait_until(lambda: set(run.pids()) == everyone and "graph matched" in run.log("quarter_car"), 30.0)
+    up = run.wait_for(lambda: set(run.pids()) == everyone and "graph matched" in run.log("quarter_car"))
     assert up, "the graph did not come up:\n" + run.diagnostics()
     pids = run.pids()
     try:

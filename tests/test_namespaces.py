@@ -30,8 +30,8 @@ def test_two_namespaced_graphs_on_one_domain_each_match_their_solo_run(launch):
     time.sleep(4.0)
     second = launch(["--namespace", "car2", "--seed", "2", "--duration-s", repr(duration_s), "--json"],
                     name="car2")
-    assert first.wait(240.0) == 0, first.diagnostics()
-    assert second.wait(240.0) == 0, second.diagnostics()
+    assert first.wait() == 0, first.diagnostics()
+    assert second.wait() == 0, second.diagnostics()
     for run, seed in ((first, 1), (second, 2)):
         graph = json.loads(run.stdout())
         ref = in_process(seed, duration_s)

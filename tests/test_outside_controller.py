@@ -9,7 +9,6 @@ import math
 import numpy as np
 
 from helpers.params import value
-from helpers.procs import wait_until
 from helpers.rosprobe import Recorder, best_effort_qos, deep_qos
 
 H = 0.001
@@ -82,12 +81,12 @@ def run_outside_controller(ros, launch):
     run = launch(["--without", "controller", "--damper", "mrd", "--duration-s", str(DURATION_S),
                   "--set", "graph.observers:=1"])
     # The publisher first; once the damper reads it, the car states.
-    assert wait_until(lambda: pub.get_subscription_count() >= 1, 20.0), \
+    assert run.wait_for(lambda: pub.get_subscription_count() >= 1), \
         "the damper never subscribed to /damper_command:\n" + run.diagnostics()
     ctl.create_subscription(CarState, "/car_state", on_state, deep_qos())
 
-    rc = run.wait(90.0)
-    rec.drain(quiet_s=1.0)
+    rc = run.wait()
+    rec.drain(expect={"/damper_state": N, "/car_state": N})
     print(f"launcher exit {rc}; commands sent {len(sent)}; probe counts {rec.counts()}")
     assert not errors, errors[:5]
     assert rc == 0, run.diagnostics()

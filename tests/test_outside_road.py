@@ -11,7 +11,7 @@ import time
 import numpy as np
 
 from helpers.params import value
-from helpers.procs import wait_until
+from helpers.procs import HANG_S
 from helpers.rosprobe import Recorder, best_effort_qos, deep_qos
 
 H = 0.001
@@ -75,7 +75,7 @@ def test_outside_road(ros, launch):
 
     run = launch(["--without", "road_generator", "--damper", "passive",
                   "--duration-s", str(DURATION_S), "--set", "graph.observers:=1"])
-    assert wait_until(lambda: pub.get_subscription_count() >= 1, 20.0), \
+    assert run.wait_for(lambda: pub.get_subscription_count() >= 1), \
         "the plant never subscribed to /road_profile:\n" + run.diagnostics()
 
     def sample(k: int):
@@ -91,8 +91,10 @@ def test_outside_road(ros, launch):
     # (so at most LEAD_STEPS ahead of the plant). The plant's road_profile reader keeps
     # 10000 samples (KEEP_LAST): publishing all 12000 at once overflows it, and the plant
     # then stops on the gap ("/road_profile: expected step 1042, received step 1857").
+    # Until all are out or the launcher exits (the plant stops on its step timeout should
+    # the probe fall silent); HANG_S only ends a hung test.
     published = 0
-    deadline = time.monotonic() + 90.0
+    deadline = time.monotonic() + HANG_S
     while published < N and run.popen.poll() is None and time.monotonic() < deadline:
         limit = min(N, len(rec.raw["/car_state"]) + LEAD_STEPS)
         while published < limit:
@@ -102,8 +104,8 @@ def test_outside_road(ros, launch):
     assert published == N, f"published {published} road samples:\n" + run.diagnostics()
 
     last_sample_at = time.monotonic()
-    rc = run.wait(90.0)
-    rec.drain(quiet_s=1.0)
+    rc = run.wait()
+    rec.drain(expect={"/car_state": N})
     print(f"launcher exit {rc}, {time.monotonic() - last_sample_at:.1f} s after the last road sample; "
           f"probe counts {rec.counts()}")
     assert rc == 0, f"probe counts {rec.counts()}\n" + run.diagnostics()

@@ -7,9 +7,7 @@ from rcl_interfaces.msg import ParameterType
 from rclpy.parameter import Parameter
 from rclpy.parameter_client import AsyncParameterClient
 
-from test_graph_names import DISCOVERY_TIMEOUT_S
 from helpers.params import value
-from helpers.procs import wait_until
 
 
 def param_value(pv):
@@ -22,6 +20,12 @@ def param_value(pv):
     }.get(pv.type, lambda: ("<type", pv.type))()
 
 
+def services_ready(client, run) -> bool:
+    """Waits until `client`'s parameter services are there, or the launcher exited (the
+    real-time run lasts 120 s of wall time on any machine)."""
+    return run.wait_for(lambda: client.wait_for_services(timeout_sec=1.0), interval_s=0.0)
+
+
 def test_parameters(ros, launch):
     # Real time, for discovery's sake; the probe joins a running graph (see
     # test_graph_names and Launch.wait_graph_matched).
@@ -30,13 +34,13 @@ def test_parameters(ros, launch):
     node = ros.node("param_probe")
     ros.start_spinning()
     client = AsyncParameterClient(node, "controller")
-    assert client.wait_for_services(timeout_sec=DISCOVERY_TIMEOUT_S), (
-        f"the /controller parameter services are not ready after {DISCOVERY_TIMEOUT_S} s; the graph lists the "
+    assert services_ready(client, run), (
+        f"the /controller parameter services were not ready before the run ended; the graph lists the "
         f"services {sorted(s for s, _ in node.get_service_names_and_types() if 'controller' in s)} "
         f"and the nodes {sorted(node.get_node_names_and_namespaces())}\n" + run.diagnostics()
     )
     # The node is running (its parameters are live only once it is up).
-    assert wait_until(lambda: "graph matched" in run.log("quarter_car"), 15.0), run.diagnostics()
+    assert run.wait_for(lambda: "graph matched" in run.log("quarter_car")), run.diagnostics()
 
     listed = ros.wait_future(client.list_parameters()).result.names
     print(f"/controller lists {len(listed)} parameters: {sorted(listed)}")
@@ -92,7 +96,7 @@ def test_parameters(ros, launch):
     assert d.type == ParameterType.PARAMETER_DOUBLE
 
     plant = AsyncParameterClient(node, "quarter_car")
-    assert plant.wait_for_services(timeout_sec=DISCOVERY_TIMEOUT_S)
+    assert services_ready(plant, run), run.diagnostics()
     plant_listed = ros.wait_future(plant.list_parameters()).result.names
     assert "sprung_mass_kg" in plant_listed, sorted(plant_listed)
     mass = ros.wait_future(plant.get_parameters(["sprung_mass_kg"])).values[0]

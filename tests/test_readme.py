@@ -23,7 +23,7 @@ from pathlib import Path
 
 import pytest
 
-from helpers.procs import ROOT, is_alive, session_members, wait_until
+from helpers.procs import HANG_S, ROOT, is_alive, session_members, wait_until
 
 README = ROOT / "README.md"
 
@@ -60,7 +60,9 @@ SKIPS: dict[str, str] = {
                                  "runs it where `ip netns` is allowed",
 }
 
-BLOCK_TIMEOUT_S = 420
+# A block that runs longer is hung (a guard, not a verdict: blocks take seconds to a few
+# minutes, longer on a loaded machine).
+BLOCK_TIMEOUT_S = HANG_S
 
 
 def snapshot(directory: Path) -> dict[str, tuple[int, int]]:

@@ -9,27 +9,49 @@ import re
 import signal
 import time
 
-from helpers.procs import wait_until
 from helpers.rosprobe import deep_qos
 
 
 def test_realtime(launch):
-    run = launch(["--mode", "realtime", "--duration-s", "5"])
-    rc = run.wait(60.0)
+    """A real-time run reports its loop latency: measured (samples from the run), finite,
+    ordered (0 < median <= p99 <= max), within the run (no loop can take longer than the
+    plant's loop ran: a latency in the wrong unit, or from a sim-time stamp, is beyond it),
+    shown by the launcher as written in latency.json, with the timer ticks skipped counted
+    and warned about. How short the latency is depends on the machine and its load: that
+    figure is scripts/bench-graph.sh's (README, "Figures measured here")."""
+    duration_s = 5
+    steps = round(duration_s / 0.001)
+    run = launch(["--mode", "realtime", "--duration-s", str(duration_s)])
+    rc = run.wait()
     out = run.stdout()
     print(out)
     assert rc == 0, run.diagnostics()
     for label in ("comfort", "road holding", "travel", "drive power"):
         assert re.search(rf"^{label}\s.*\d", out, re.M), f"no {label} line in:\n{out}"
     assert "realtime" in out
-    assert re.search(
-        r"^loop latency \(real time\) +median \d+\.\d{3} ms, p99 \d+\.\d{3} ms, max \d+\.\d{3} ms over \d+ samples",
+    shown = re.search(
+        r"^loop latency \(real time\) +median (\d+\.\d{3}) ms, p99 (\d+\.\d{3}) ms, max (\d+\.\d{3}) ms "
+        r"over (\d+) samples; (\d+) timer ticks skipped$",
         out,
         re.M,
-    ), f"no loop latency line in:\n{out}"
+    )
+    assert shown, f"no loop latency line in:\n{out}"
     lat = json.loads((run.run_dir / "latency.json").read_text())
     print("latency.json:", lat)
-    assert 0.0 < lat["median_s"] <= lat["p99_s"] < 0.1, lat
+    quantiles = (lat["median_s"], lat["p99_s"], lat["max_s"])
+    assert all(isinstance(q, float) and math.isfinite(q) for q in quantiles), lat
+    assert 0.0 < lat["median_s"] <= lat["p99_s"] <= lat["max_s"], lat
+    assert isinstance(lat["samples"], int) and 0 < lat["samples"] <= steps, lat
+    # The plant's own wall time of its loop (from just before its first car state to its
+    # last step): every latency is the age of a car state stamped in it, taken in it.
+    finished = re.search(rf"finished {steps} steps in ([0-9.]+) s wall", run.log("quarter_car"))
+    assert finished, run.log("quarter_car")[-1500:]
+    loop_s = float(finished.group(1))
+    assert lat["max_s"] <= loop_s + 0.001, (lat, loop_s)
+    # Reported: the launcher's line is latency.json's, to the digits shown.
+    for got, want in zip(shown.groups()[:3], quantiles):
+        assert abs(float(got) - want * 1e3) <= 0.0005 + 1e-9, (shown.group(0), lat)
+    assert (int(shown.group(4)), int(shown.group(5))) == (lat["samples"], lat["skipped_ticks"]), (shown.group(0), lat)
     assert isinstance(lat["skipped_ticks"], int) and lat["skipped_ticks"] >= 0, lat
     warned = "timer ticks skipped" in run.log("quarter_car")
     assert warned == (lat["skipped_ticks"] > 0), (lat, run.log("quarter_car")[-1500:])
@@ -39,14 +61,14 @@ def test_realtime_counts_the_ticks_a_stalled_plant_skipped(launch):
     """A plant stopped for 0.3 s (SIGSTOP, then SIGCONT) misses 300 ticks of its 1 ms timer:
     it must say so (sim time then lags the wall clock by as much), not hide it."""
     run = launch(["--mode", "realtime", "--duration-s", "4"])
-    ok = wait_until(lambda: "quarter_car" in run.pids() and "graph matched" in run.log("quarter_car"), 20.0)
+    ok = run.wait_for(lambda: "quarter_car" in run.pids() and "graph matched" in run.log("quarter_car"))
     assert ok, run.diagnostics()
     time.sleep(0.5)
     plant = run.pids()["quarter_car"]
     os.kill(plant, signal.SIGSTOP)
     time.sleep(0.3)
     os.kill(plant, signal.SIGCONT)
-    rc = run.wait(60.0)
+    rc = run.wait()
     assert rc == 0, run.diagnostics()
     lat = json.loads((run.run_dir / "latency.json").read_text())
     print("latency.json:", lat)
@@ -86,7 +108,7 @@ def test_realtime_no_false_mismatch_warning(ros, launch):
     ros.start_spinning()
     run = launch(["--mode", "realtime", "--duration-s", "2", "--damper", "mrd",
                   "--without", "controller"])
-    rc = run.wait(60.0)
+    rc = run.wait()
     log = run.log("damper")
     print(f"launcher exit {rc}; {len(kinds)} commands sent, kinds {set(kinds)}\n{log}")
     assert rc == 0, run.diagnostics()

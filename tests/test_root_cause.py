@@ -7,12 +7,12 @@ tests short; README gives the defaults."""
 from __future__ import annotations
 
 import json
-import os
 import re
 import signal
 import time
 
-from helpers.procs import NODES, is_alive, wait_until
+from helpers.params import value
+from helpers.procs import NODES, ProcessHandle, finished_line, is_alive
 from test_faults import wait_running
 
 
@@ -25,31 +25,40 @@ def root_cause(err: str) -> str:
 def test_a_stopped_damper_is_named_within_the_step_timeout(launch):
     run = launch(["--duration-s", "120", "--set", "graph.step_timeout_s:=3"])
     pids = wait_running(run)
-    os.kill(pids["damper"], signal.SIGSTOP)
+    damper = ProcessHandle("damper", pids["damper"])
+    assert damper.signal(signal.SIGSTOP), run.diagnostics()
     t0 = time.monotonic()
     try:
         # The cause is named when the first wait runs out (3 s after the last message);
         # the teardown of a stopped process afterwards takes the launcher's grace period.
-        named = wait_until(lambda: "root cause:" in run.stderr(), 20.0, 0.05)
+        named = run.wait_for(lambda: "root cause:" in run.stderr())
         took = time.monotonic() - t0
-        rc = run.wait(30.0)
+        rc = run.wait()
     finally:
-        if is_alive(pids["damper"]):
-            os.kill(pids["damper"], signal.SIGCONT)
+        damper.signal(signal.SIGCONT)
+        damper.close()
     err = run.stderr()
     print(f"root cause named {took:.1f} s after SIGSTOP; launcher exit {rc}; stderr:\n{err}")
     assert named, err
     assert rc not in (None, 0), rc
     cause = root_cause(err)
+    # "is stopped": found while the damper was still stopped, before the teardown that
+    # follows the first failure (SIGTERM, then SIGKILL after the grace period) ended it.
     assert re.match(rf"damper \(pid {pids['damper']}\) is stopped", cause), cause
-    assert took < 3.0 + 3.0, took
+    # Named within the step timeout: on the first failure, and that failure is a wait of
+    # the shortened step timeout (3 s) that ran out, not the start timeout or a later one.
+    failed = re.search(r"^sim\.sh: node (\w+) \(pid \d+\) (?:exited with status|was killed)", err, re.M)
+    assert failed and err.index("root cause:") < failed.start(), err
+    assert failed.group(1) != "damper", err
+    assert re.search(r"within 3 s\b", run.log(failed.group(1))), (
+        f"{failed.group(1)} did not fail on the 3 s step timeout:\n{run.log(failed.group(1))[-1500:]}")
     left = {n: p for n, p in run.pids().items() if is_alive(p)}
     assert not left, f"still alive after the launcher exited: {left}"
 
 
 def test_a_missing_replacement_is_said_as_such(launch):
     run = launch(["--duration-s", "5", "--without", "controller", "--set", "graph.start_timeout_s:=4"])
-    rc = run.wait(60.0)
+    rc = run.wait()
     err = run.stderr()
     print(f"launcher exit {rc}; stderr:\n{err}")
     assert rc not in (None, 0), rc
@@ -60,10 +69,10 @@ def test_a_missing_replacement_is_said_as_such(launch):
 def test_a_played_bag_shorter_than_the_run_is_said_by_the_player(launch, tmp_path):
     bag = tmp_path / "short"
     first = launch(["--duration-s", "3", "--record", str(bag)], name="record")
-    assert first.wait(120.0) == 0, first.diagnostics()
+    assert first.wait() == 0, first.diagnostics()
     run = launch(["--duration-s", "5", "--without", "road_generator", "--play", str(bag),
                   "--topics", "road_profile"], name="play")
-    rc = run.wait(60.0)
+    rc = run.wait()
     err = run.stderr()
     print(f"launcher exit {rc}; stderr:\n{err}")
     assert rc not in (None, 0), rc
@@ -89,7 +98,8 @@ def test_a_diverging_plant_stops_at_once_as_simulate_does(launch):
     """A diverging parameter stops the graph within a step of where simulate stops, naming
     the step and the signal (not a run to the end that fails on its JSON). Both stop on
     the first signal that is non-finite or beyond its physical bound (the same check);
-    the graph's wire check on the damper force may stop it one step earlier. A tyre of
+    the graph's wire check on the damper force may stop it one step earlier (that step is
+    what tells "at once" on any machine, not the wall time the run took). A tyre of
     2.6e10 N/m makes the plant's own integration unstable (simulate: step 10, unsprung
     acceleration). The 1e8 N/m this test used before diverged only in the damper's
     hysteresis, whose sub-steps now follow the stroke."""
@@ -103,7 +113,7 @@ def test_a_diverging_plant_stops_at_once_as_simulate_does(launch):
     step, signal_name = int(want.group(1)), want.group(2)
     t0 = time.monotonic()
     run = launch(diverging)
-    rc = run.wait(60.0)
+    rc = run.wait()
     took = time.monotonic() - t0
     err = run.stderr()
     print(f"simulate: {want.group(0)}\nlauncher exit {rc} after {took:.1f} s; stderr:\n{err}")
@@ -117,48 +127,81 @@ def test_a_diverging_plant_stops_at_once_as_simulate_does(launch):
         assert refused, err
         assert signal_name == "damper force", signal_name
         assert step - 1 <= int(refused.group(1)) <= step, (refused.group(0), step)
-    assert took < 30.0, took
 
 
-def pause_in_turn(run, pids: dict[str, int], pause_s: float, gap_s: float) -> int:
+def pause_in_turn(run, handles: dict[str, ProcessHandle], pause_s: float,
+                  gap_s: float) -> tuple[int, tuple[str, int] | None]:
     """Stops each node for pause_s (SIGSTOP, then SIGCONT), in turn, gap_s apart, until the
-    launcher exits; returns how many pauses were made. Every stopped node is continued,
-    also on failure."""
+    launcher exits or a node's process is found ended. Returns how many pauses were made
+    and, when a node's process ended first, (that node, the pauses made until then). The
+    signals go through pidfds: a node that ended is seen as such (never a
+    ProcessLookupError, never a signal to a process that got its pid since). Every stopped
+    node is continued, also on failure."""
     pauses = 0
     try:
         while run.popen.poll() is None:
             for node in NODES:
                 if run.popen.poll() is not None:
                     break
-                pid = pids[node]
-                os.kill(pid, signal.SIGSTOP)
+                h = handles[node]
+                if h.exited() or not h.signal(signal.SIGSTOP):
+                    return pauses, (node, pauses)
                 try:
                     time.sleep(pause_s)
                 finally:
-                    os.kill(pid, signal.SIGCONT)
+                    h.signal(signal.SIGCONT)
+                if h.exited():
+                    # It ended while stopped (only SIGKILL ends a stopped process) or at once
+                    # after: not a pause it survived.
+                    return pauses, (node, pauses)
                 pauses += 1
                 time.sleep(gap_s)
     finally:
-        for pid in pids.values():
-            if is_alive(pid):
-                os.kill(pid, signal.SIGCONT)
-    return pauses
+        for h in handles.values():
+            h.signal(signal.SIGCONT)  # False for a process that is gone: nothing to continue
+    return pauses, None
 
 
 def test_pauses_shorter_than_the_step_timeout_never_kill_a_lockstep_graph(launch):
-    """Every node stopped for 0.3 s in turn, again and again: the run finishes and is
-    bit-identical to simulate. (Before nodes/src/os_shim.rs, RustDDS's event loop ended on
-    the EINTR that epoll returns after a stop and a continue: 3 of 4 such runs died.)"""
+    """Every node stopped for 0.3 s in turn, again and again until the run ends: the run
+    finishes and is bit-identical to simulate. (Before nodes/src/os_shim.rs, RustDDS's event
+    loop ended on the EINTR that epoll returns after a stop and a continue: 3 of 4 such runs
+    died.)
+
+    The pauses go on until the launcher exits, so the last ones meet the end of the run:
+    a node may have finished its steps and exited (a normal end: it logged that it ran
+    every step, and exits 0) between the launcher's poll() and the next SIGSTOP. That is
+    told from a node killed by a pause or failing on its own, which never logs it ran every
+    step; such a node fails the test, as does any non-zero exit (the launcher exits 0 only
+    when every node did)."""
     from test_namespaces import INDICES, in_process
 
-    duration_s = 15.0
+    # A pause stalls the whole graph (every node is on the step's path), so the graph
+    # advances only in the gaps: about steps / (steps/s x gap) pauses are made, at least 8
+    # up to 8333 steps/s between pauses (about 3 times this machine's idle speed, in the
+    # dev build), more on a slower or loaded machine.
+    duration_s, pause_s, gap_s = 20.0, 0.3, 0.3
+    steps = round(duration_s / 0.001)
     run = launch(["--duration-s", repr(duration_s), "--json"])
     pids = wait_running(run)
-    pauses = pause_in_turn(run, pids, 0.3, 0.6)
-    rc = run.wait(60.0)
-    print(f"{pauses} pauses; launcher exit {rc}")
-    assert rc == 0, run.diagnostics()
-    assert pauses >= 8, f"only {pauses} pauses: the run ended before the test could pause each node twice"
+    handles = {n: ProcessHandle(n, pids[n]) for n in NODES}
+    try:
+        pauses, ended = pause_in_turn(run, handles, pause_s, gap_s)
+    finally:
+        for h in handles.values():
+            h.close()
+    rc = run.wait()
+    print(f"{pauses} pauses; ended first: {ended}; launcher exit {rc}")
+    if ended is not None:
+        node, made = ended
+        assert finished_line(node, steps).search(run.log(node)), (
+            f"{node} (pid {pids[node]}) ended after {made} pauses without having run its {steps} "
+            f"steps: it died in the middle of the run\n" + run.diagnostics())
+    unfinished = [n for n in NODES if not finished_line(n, steps).search(run.log(n))]
+    assert rc == 0, f"nodes that did not run every step: {unfinished}\n" + run.diagnostics()
+    plant = [line for line in run.log("quarter_car").splitlines() if "finished" in line]
+    assert pauses >= 8, (f"only {pauses} pauses: the run ended before the test could pause each "
+                         f"node twice ({plant}); lengthen the run")
     graph = json.loads(run.stdout())
     ref = in_process(1, duration_s)
     for key in INDICES:
@@ -167,23 +210,56 @@ def test_pauses_shorter_than_the_step_timeout_never_kill_a_lockstep_graph(launch
 
 def test_a_paused_real_time_plant_goes_on_exchanging(launch):
     """In real time a paused node misses its ticks but its DDS traffic resumes: the plant
-    measures a loop latency for every step of the run, the ones after its pauses too."""
-    run = launch(["--duration-s", "8", "--mode", "realtime"])
+    goes on receiving damper states after its pauses. (With the EINTR bug, the plant's DDS
+    thread ended at its first pause: it ran its ticks to the end on the force it held and
+    measured no loop latency after it.)
+
+    The reference is the run's own clock: before a moment T, the damper can have published
+    at most one damper state per timer tick since the plant's "graph matched" (it answers car
+    states, which the plant publishes from then on, on a timer of that period). The plant
+    must have received more than that bound at the end of the last pause: some damper
+    states it took were published after it. This holds on any machine, however loaded: a
+    slower damper only publishes fewer, the bound counts the most it can."""
+    h = value("simulation.yaml", "/**", "control_period_s")
+    duration_s = 8
+    run = launch(["--duration-s", str(duration_s), "--mode", "realtime"])
+    # The last moment the plant's log did not yet say "graph matched": the plant's first
+    # car state, and so the damper's first state, comes after it.
+    before_matched = [time.monotonic()]
+
+    def matched() -> bool:
+        now = time.monotonic()
+        if "graph matched" in run.log("quarter_car"):
+            return True
+        before_matched[0] = now
+        return False
+
+    assert run.wait_for(matched), "the graph did not come up:\n" + run.diagnostics()
     pids = wait_running(run)
-    pauses = 0
+    plant = ProcessHandle("quarter_car", pids["quarter_car"])
+    pauses, continued_at = 0, None
     try:
         for _ in range(3):
             time.sleep(1.0)
-            os.kill(pids["quarter_car"], signal.SIGSTOP)
+            assert plant.signal(signal.SIGSTOP) and not plant.exited(), run.diagnostics()
             time.sleep(0.3)
-            os.kill(pids["quarter_car"], signal.SIGCONT)
+            plant.signal(signal.SIGCONT)
+            continued_at = time.monotonic()
             pauses += 1
     finally:
-        if is_alive(pids["quarter_car"]):
-            os.kill(pids["quarter_car"], signal.SIGCONT)
-    rc = run.wait(60.0)
+        plant.signal(signal.SIGCONT)
+        plant.close()
+    rc = run.wait()
     assert pauses == 3
     assert rc == 0, run.diagnostics()
     latency = json.loads((run.run_dir / "latency.json").read_text())
-    print(f"launcher exit {rc}; latency {latency}")
-    assert latency["samples"] == 8000, latency
+    # A tokio interval with MissedTickBehavior::Skip fires once per period slot, the first
+    # late one at once: at most (window / period) + 2 ticks in a window.
+    bound = (continued_at - before_matched[0]) / h + 2
+    print(f"launcher exit {rc}; latency {latency}; damper states published before the end of "
+          f"the last pause: at most {bound:.0f}")
+    assert latency["samples"] <= round(duration_s / h), latency
+    assert latency["samples"] > bound, (
+        f"the plant received {latency['samples']} damper states, no more than the damper can "
+        f"have published before the end of its last pause ({bound:.0f}): its DDS traffic "
+        "did not resume after a pause")

@@ -66,7 +66,7 @@ def test_report_cell_through_the_graph_in_lockstep(launch):
     steps = round(duration_s / 0.001)
 
     run = launch(scenario(seed, duration_s))
-    rc = run.wait(240.0)
+    rc = run.wait()
     assert rc == 0, run.diagnostics()
     graph = json.loads(run.stdout())
     ref = in_process(seed, duration_s)

@@ -10,7 +10,6 @@ import math
 
 import pytest
 
-from helpers.procs import wait_until
 from helpers.rosprobe import deep_qos
 
 BAD_STEP = 50
@@ -38,12 +37,12 @@ def test_a_bad_force_on_the_wire_stops_the_plant_naming_it(ros, launch, bad, sho
 
     ros.start_spinning()
     run = launch(["--without", "damper", "--damper", "passive", "--duration-s", "4"])
-    assert wait_until(lambda: pub.get_subscription_count() >= 1, 20.0), \
+    assert run.wait_for(lambda: pub.get_subscription_count() >= 1), \
         "the plant never subscribed to /damper_state:\n" + run.diagnostics()
     # The damper's place: it strokes on the plant's damper_stroke (the plant waits for its
     # reader before step 0).
     node.create_subscription(DamperStroke, "/damper_stroke", on_state, deep_qos())
-    rc = run.wait(60.0)
+    rc = run.wait()
     err = run.stderr()
     print(f"launcher exit {rc}; stderr:\n{err}")
     assert not errors, errors[:5]

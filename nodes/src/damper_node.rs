@@ -20,7 +20,7 @@ use ros2_client::log::LogLevel;
 use crate::harness::{self, NodeHooks, Port, Received, Tick};
 use crate::lockstep::{Shutdown, linger};
 use crate::runtime::{Mode, NodeRuntime, Out, data_qos, is_run_constant};
-use crate::step_trace::Event;
+use crate::step_trace::{Event, StepTrace};
 
 fn live(key: &str) -> bool {
     !is_run_constant(key) && key != "damper_type"
@@ -81,7 +81,7 @@ impl NodeHooks<Damper, Ports> for Hooks<'_> {
         Ok(())
     }
 
-    fn after_step(&mut self, damper: &Damper, _: Tick) -> Result<()> {
+    fn after_step(&mut self, damper: &Damper, _: Tick, _: &mut StepTrace) -> Result<()> {
         if !self.warned && damper.mismatched_commands() > 0 {
             self.warned = true;
             self.rt.log(

@@ -247,8 +247,9 @@ pub trait NodeHooks<B: StepBlock, I: Inputs> {
     fn retune(&mut self, _block: &mut B, _k: u64) -> Result<()> {
         Ok(())
     }
-    /// After a step, with the block (nothing by default).
-    fn after_step(&mut self, _block: &B, _tick: Tick) -> Result<()> {
+    /// After a step's output is published, with the block and the step trace (nothing
+    /// by default).
+    fn after_step(&mut self, _block: &B, _tick: Tick, _trace: &mut StepTrace) -> Result<()> {
         Ok(())
     }
 }
@@ -293,7 +294,7 @@ pub async fn run<B: StepBlock, I: Inputs>(
                 trace.mark(k, Event::PublishBegin);
                 hooks.emit(tick, &values, &input, &output)?;
                 trace.mark(k, Event::PublishEnd);
-                hooks.after_step(block, tick)?;
+                hooks.after_step(block, tick, &mut trace)?;
             }
             trace.write().context("writing the step trace")?;
             Ok(RunEnd {
@@ -306,6 +307,7 @@ pub async fn run<B: StepBlock, I: Inputs>(
             timer.set_missed_tick_behavior(tokio::time::MissedTickBehavior::Skip);
             let mut end = RunEnd::default();
             let mut last_tick: Option<tokio::time::Instant> = None;
+            let mut no_trace = StepTrace::new(rt.name(), 0, 0, "");
             while end.steps < steps {
                 tokio::select! {
                     at = timer.tick() => {
@@ -333,7 +335,7 @@ pub async fn run<B: StepBlock, I: Inputs>(
                 let input = hooks.input(tick, inputs, &values)?;
                 let output = block.step(&input);
                 hooks.emit(tick, &values, &input, &output)?;
-                hooks.after_step(block, tick)?;
+                hooks.after_step(block, tick, &mut no_trace)?;
                 end.steps += 1;
             }
             Ok(end)

@@ -185,14 +185,7 @@ impl NodeHooks<PlantBlock, Ports> for Hooks<'_> {
         self.state_out.publish(state_to_wire(&out.state, stamp))?;
         self.stroke_velocity_m_s = out.stroke.velocity_m_s;
         match tick.mode {
-            Mode::Lockstep => {
-                // After the step's data, so that it is off the step's critical path.
-                if k % u64::from(self.graph.clock_period_steps) == 0 {
-                    self.clock.publish(msg::Clock { clock: stamp })?;
-                    self.clock_published += 1;
-                }
-                self.previous_state = Some(out.state);
-            }
+            Mode::Lockstep => self.previous_state = Some(out.state),
             Mode::Realtime => {
                 let s = &out.state;
                 self.acc.add_values(
@@ -205,6 +198,18 @@ impl NodeHooks<PlantBlock, Ports> for Hooks<'_> {
             }
         }
         self.progress.step(self.rt, k, self.steps, self.h_s);
+        Ok(())
+    }
+
+    fn after_step(&mut self, _: &PlantBlock, tick: Tick, trace: &mut StepTrace) -> Result<()> {
+        // `/clock` after the step's data, so that it is off the step's critical path.
+        let k = tick.k;
+        if tick.mode == Mode::Lockstep && k % u64::from(self.graph.clock_period_steps) == 0 {
+            let stamp = msg::Time::from_seconds(k as f64 * self.h_s);
+            self.clock.publish(msg::Clock { clock: stamp })?;
+            trace.mark(k, Event::ClockPublished);
+            self.clock_published += 1;
+        }
         Ok(())
     }
 

@@ -79,8 +79,9 @@ class Ros:
         self._thread = threading.Thread(target=loop, name=f"rclpy-spin-{self.domain}", daemon=True)
         self._thread.start()
 
-    def wait_future(self, future, timeout_s: float = 10.0):
-        """The result of an rclpy future completed by the spinning thread."""
+    def wait_future(self, future, timeout_s: float = 600.0):
+        """The result of an rclpy future completed by the spinning thread (`timeout_s`
+        only ends a hung call: procs.HANG_S)."""
         deadline = time.monotonic() + timeout_s
         while not future.done():
             if time.monotonic() > deadline:
@@ -141,14 +142,56 @@ class Recorder:
             done.append(deserialize_message(data, self.types[topic]))
         return done
 
-    def drain(self, quiet_s: float = 1.0, timeout_s: float = 15.0) -> None:
-        """Waits until no message has arrived for `quiet_s` (the spinning thread takes
-        whatever DDS still holds)."""
+    def drain(self, quiet_s: float = 1.0, timeout_s: float = 15.0,
+              expect: dict[str, int] | None = None) -> None:
+        """Waits until the spinning thread has taken what DDS still holds. With `expect`
+        ({topic: count}): until every such topic has its count, which ends the wait on an
+        event whatever the machine's load; should one never get there (messages lost),
+        once nothing has arrived for 10 s. Without: until no message has arrived for
+        `quiet_s`, or `timeout_s` passed."""
+        if expect is not None:
+            while not all(len(self.raw[t]) >= c for t, c in expect.items()):
+                if time.monotonic() - self.last_arrival >= 10.0:
+                    return
+                time.sleep(0.05)
+            return
         deadline = time.monotonic() + timeout_s
         while time.monotonic() < deadline:
             if time.monotonic() - self.last_arrival >= quiet_s:
                 return
             time.sleep(0.05)
+
+
+class MatchedBefore:
+    """Whether `subscription` had a matched writer before `event()` became true: a thread
+    polls both every 10 ms (the match first, then the event) until the event, or stop().
+
+    A best-effort reader is sent what its writers publish once they match; a probe that
+    only matched after the plant's step 0 (Fast DDS was seen to learn of RustDDS's writers
+    tens of seconds late on a busy machine: README, "Known limitations") may get nothing,
+    on any machine, so a test may require best-effort samples only when this is true."""
+
+    def __init__(self, subscription, event):
+        self.result = False
+        self._stop = threading.Event()
+
+        def loop():
+            while not self._stop.is_set():
+                matched = subscription.get_publisher_count() >= 1
+                if event():
+                    return
+                if matched:
+                    self.result = True
+                    return
+                time.sleep(0.01)
+
+        self._thread = threading.Thread(target=loop, name="matched-before", daemon=True)
+        self._thread.start()
+
+    def stop(self) -> bool:
+        self._stop.set()
+        self._thread.join(timeout=5.0)
+        return self.result
 
 
 def stamp_ns(stamp) -> int:
