@@ -102,6 +102,11 @@ impl StrokeSource for StrokeVelocity {
             self.v0 + slope * tau,
         )
     }
+
+    #[inline(always)]
+    fn acceleration(&self, _tau: f64) -> f64 {
+        (self.v1 - self.v0) / self.h_s
+    }
 }
 
 enum Stroke {
@@ -117,6 +122,15 @@ impl StrokeSource for Stroke {
             Stroke::Hermite(s) => s.at(tau),
             Stroke::Velocity(s) => s.at(tau),
             Stroke::Extrapolation(s) => s.at(tau),
+        }
+    }
+
+    #[inline(always)]
+    fn acceleration(&self, tau: f64) -> f64 {
+        match self {
+            Stroke::Hermite(s) => s.acceleration(tau),
+            Stroke::Velocity(s) => s.acceleration(tau),
+            Stroke::Extrapolation(s) => s.acceleration(tau),
         }
     }
 }

@@ -223,6 +223,11 @@ fn bench_inner_dashpot() {
 }
 
 #[test]
+fn bench_fluid_inertia() {
+    mrd_case("fluid_inertia", &[20.0]);
+}
+
+#[test]
 fn bench_current_exponent() {
     mrd_case("current_exponent", &[1.5]);
 }

@@ -181,10 +181,12 @@ impl ForceModel for FdIdent {
             None => vec![test.tension_n()?; n],
         };
         let z: Vec<f64> = out.iter().map(|o| o.z).collect();
+        let acceleration: Vec<f64> = out.iter().map(|o| o.acceleration_m_s2).collect();
         Basis::of_model(
             &self.damper_model(p)?,
             &test.displacement_m[..n],
             &test.velocity_m_s[..n],
+            &acceleration,
             &z,
             &level,
         )

@@ -98,20 +98,21 @@ pub struct Basis {
 impl Basis {
     /// The basis of `model`'s force over a run's samples: at each, the physics' own split
     /// of the force into its linear coefficients' multipliers and the rest
-    /// ([`DamperModel::linear_terms`]), at stroke `x`, `v`, the run's Bouc-Wen `z` and drive
-    /// output `drive`. None where the force is not linear in them.
+    /// ([`DamperModel::linear_terms`]), at stroke `x`, `v`, `a`, the run's Bouc-Wen `z` and
+    /// drive output `drive`. None where the force is not linear in them.
     pub fn of_model(
         model: &DamperModel,
         x: &[f64],
         v: &[f64],
+        a: &[f64],
         z: &[f64],
         drive: &[f64],
     ) -> Option<Basis> {
-        let n = x.len().min(v.len()).min(z.len()).min(drive.len());
+        let n = x.len().min(v.len()).min(a.len()).min(z.len()).min(drive.len());
         let mut columns: Vec<Vec<f64>> = Vec::new();
         let mut rest = Vec::with_capacity(n);
         for k in 0..n {
-            let t = model.linear_terms(x[k], v[k], z[k], drive[k])?;
+            let t = model.linear_terms(x[k], v[k], a[k], z[k], drive[k])?;
             if columns.is_empty() {
                 columns = vec![Vec::with_capacity(n); t.columns().len()];
             }

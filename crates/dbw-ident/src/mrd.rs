@@ -241,11 +241,13 @@ impl ForceModel for MrdIdent {
         let out = self.run(p, test, end)?;
         let n = out.len();
         let z: Vec<f64> = out.iter().map(|o| o.z).collect();
+        let acceleration: Vec<f64> = out.iter().map(|o| o.acceleration_m_s2).collect();
         let current: Vec<f64> = out.iter().map(|o| o.current_a).collect();
         Basis::of_model(
             &self.damper_model(p)?,
             &test.displacement_m[..n],
             &test.velocity_m_s[..n],
+            &acceleration,
             &z,
             &current,
         )

@@ -58,7 +58,7 @@ pub fn run_bench(
                 time_s: (k - first_recorded) as f64 * h,
                 displacement_m: x,
                 velocity_m_s: v,
-                force_n: damper.model().force_at(damper.state(), x, v),
+                force_n: damper.model().force_at(damper.state(), x, v, acc),
             });
         }
         if k == total {

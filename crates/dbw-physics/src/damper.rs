@@ -88,6 +88,13 @@ impl DamperState {
 pub trait StrokeSource {
     /// Stroke and its rate at τ [s] into the step.
     fn at(&self, tau: f64) -> (f64, f64);
+
+    /// The stroke's acceleration ẍ at τ [m/s²]: by default the central difference of the
+    /// rate over a microsecond (exact for the polynomial strokes, which override it).
+    fn acceleration(&self, tau: f64) -> f64 {
+        let e = 1e-6;
+        (self.at(tau + e).1 - self.at(tau - e).1) / (2.0 * e)
+    }
 }
 
 /// The drive's output given from outside over a step (a measured coil current or actuator
@@ -558,6 +565,8 @@ pub struct DamperModel {
     rebound_ratio: Option<f64>,
     fade_energy_j: Option<f64>,
     command_delay_s: Option<f64>,
+    /// `fluid_inertia`: the mass that moves with the stroke [kg].
+    fluid_mass_kg: Option<f64>,
 }
 
 /// A command reduced to what the drive acts on during one step.
@@ -722,6 +731,7 @@ impl DamperModel {
                 .as_ref()
                 .map(|e| e.delay_s)
                 .filter(|d| *d > 0.0),
+            fluid_mass_kg: fx.fluid_inertia.as_ref().map(|e| e.mass_kg),
         })
     }
 
@@ -814,10 +824,11 @@ impl DamperModel {
         }
     }
 
-    /// The force at state `s` for stroke x [m] and velocity v [m/s] [N] (drive simulated).
+    /// The force at state `s` for stroke x [m], velocity v [m/s] and acceleration a
+    /// [m/s²] [N] (drive simulated).
     #[inline(always)]
-    pub fn force_at(&self, s: &DamperState, x: f64, v: f64) -> f64 {
-        self.evaluate(s, x, v, 0.0, None).force_n
+    pub fn force_at(&self, s: &DamperState, x: f64, v: f64, a: f64) -> f64 {
+        self.evaluate(s, x, v, a, 0.0, None).force_n
     }
 
     /// The drive power at state `s` [W].
@@ -833,16 +844,17 @@ impl DamperModel {
         }
     }
 
-    /// Rates, force and power at state `s`, stroke x [m], stroke velocity v [m/s], drive
-    /// demand `demand` (as [`Demand::value`]) and, when `prescribed` is given, the drive's
-    /// output and its rate in place of the drive's own state (current [A] for the MRD,
-    /// actuator pressure [Pa] for the FD).
+    /// Rates, force and power at state `s`, stroke x [m], stroke velocity v [m/s], stroke
+    /// acceleration a [m/s²], drive demand `demand` (as [`Demand::value`]) and, when
+    /// `prescribed` is given, the drive's output and its rate in place of the drive's own
+    /// state (current [A] for the MRD, actuator pressure [Pa] for the FD).
     #[inline(always)]
     pub fn evaluate(
         &self,
         s: &DamperState,
         x: f64,
         v: f64,
+        a: f64,
         demand: f64,
         prescribed: Option<(f64, f64)>,
     ) -> Evaluation {
@@ -1033,6 +1045,12 @@ impl DamperModel {
             // The work done on the dissipative parts: all but the elastic and gas forces.
             r.dissipated_energy_j = (force - k * x_own - f0) * u;
         }
+        // `fluid_inertia`: the fluid and rod moved with the stroke (conservative: no part
+        // of the fade's energy).
+        let force = match self.fluid_mass_kg {
+            None => force,
+            Some(m) => force + m * a,
+        };
         Evaluation {
             rates: r,
             force_n: force,
@@ -1043,18 +1061,25 @@ impl DamperModel {
 
     /// The damper's force at one instant split into the coefficients of its law that it is
     /// linear in, and the rest: F = Σ θ_j·columns[j] + rest, at stroke x [m], stroke
-    /// velocity v [m/s], Bouc-Wen z and drive output `drive` (MRD current [A], FD actuator
+    /// velocity v [m/s], stroke acceleration a [m/s²], Bouc-Wen z and drive output `drive` (MRD current [A], FD actuator
     /// pressure [Pa] or whatever its α is linear in). θ is, for the MRD, (α0, α1, c00, c01,
     /// k00, k01, f0); for the FD, (gain, offset) of α = gain·P + offset. None where the
     /// force is not linear in them (a series bush, a fade, the passive damper).
     ///
     /// The same equations as [`DamperModel::evaluate`]'s rigid mount, term by term (a test
     /// checks that the two agree): a fit solves θ by least squares from these.
-    pub fn linear_terms(&self, x: f64, v: f64, z: f64, drive: f64) -> Option<LinearTerms> {
+    pub fn linear_terms(
+        &self,
+        x: f64,
+        v: f64,
+        a: f64,
+        z: f64,
+        drive: f64,
+    ) -> Option<LinearTerms> {
         if !matches!(self.mount, Mount::Rigid) || self.fade_energy_j.is_some() {
             return None;
         }
-        let rest = seal(self.seal_friction_n, v);
+        let rest = seal(self.seal_friction_n, v) + self.fluid_mass_kg.map_or(0.0, |m| m * a);
         match &self.law {
             DamperLaw::Passive { .. } => None,
             // In series with an inner dashpot the element's force is not linear in α, c0.
@@ -1231,8 +1256,9 @@ impl DamperModel {
                 };
                 y = rk4_step(&y, t0, dt, |tau, y| {
                     let (x, v) = stroke.at(tau);
+                    let a = stroke.acceleration(tau);
                     let s = DamperState::from_slice(y);
-                    let e = self.evaluate(&s, x, v, seg.demand, prescribed.at(tau));
+                    let e = self.evaluate(&s, x, v, a, seg.demand, prescribed.at(tau));
                     let r = e.rates.to_array();
                     [
                         r[0], r[1], r[2], r[3], r[4], r[5], r[6], r[7], r[8], r[9], e.force_n,
@@ -1339,6 +1365,11 @@ impl StrokeSource for StrokeExtrapolation {
     fn at(&self, tau: f64) -> (f64, f64) {
         StrokeExtrapolation::at(self, tau)
     }
+
+    #[inline(always)]
+    fn acceleration(&self, _tau: f64) -> f64 {
+        self.a_m_s2
+    }
 }
 
 /// The stroke between two recorded samples h apart: the cubic that matches x and ẋ at
@@ -1374,6 +1405,17 @@ impl StrokeSource for StrokeHermite {
         let d11 = 3.0 * s2 - 2.0 * s;
         let v = d00 * self.x0 + d10 * self.v0 + d01 * self.x1 + d11 * self.v1;
         (x, v)
+    }
+
+    #[inline(always)]
+    fn acceleration(&self, tau: f64) -> f64 {
+        let h = self.h_s;
+        let s = tau / h;
+        let dd00 = (12.0 * s - 6.0) / (h * h);
+        let dd10 = (6.0 * s - 4.0) / h;
+        let dd01 = (-12.0 * s + 6.0) / (h * h);
+        let dd11 = (6.0 * s - 2.0) / h;
+        dd00 * self.x0 + dd10 * self.v0 + dd01 * self.x1 + dd11 * self.v1
     }
 }
 

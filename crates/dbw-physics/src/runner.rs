@@ -474,7 +474,8 @@ pub fn run_monolithic(
                 let ys: [f64; P] = [y[0], y[1], y[2], y[3]];
                 let yd = DamperState::from_slice(&y[P..P + STATES]);
                 let (x, v) = (ys[0] - ys[2], ys[1] - ys[3]);
-                let e = model.evaluate(&yd, x, v, demand.value, None);
+                // No effect runs here (refused above): the force law needs no acceleration.
+                let e = model.evaluate(&yd, x, v, 0.0, demand.value, None);
                 let z0 = road.z0_m + road.z0_rate_m_s * tau;
                 let rp = plant.rates(&ys, e.force_n - static_force, z0, road.z0_rate_m_s);
                 let rd = e.rates.to_array();

@@ -6,7 +6,7 @@
 
 use crate::damper::{
     Damper, DamperLaw, DamperModel, DamperState, DriveOverride, LinearDrive, SimulatedDrive,
-    StrokeHermite,
+    StrokeHermite, StrokeSource,
 };
 use crate::signals::{CommandKind, DamperCommand};
 
@@ -65,6 +65,9 @@ pub struct SampleOutput {
     pub current_a: f64,
     /// FD actuator pressure at the sample [Pa] (0 for others).
     pub actuator_pressure_pa: f64,
+    /// The stroke's acceleration at the sample [m/s²]: the cubic's through the sample and
+    /// the next (the last: the previous one's at its end).
+    pub acceleration_m_s2: f64,
 }
 
 fn command_for(model: &DamperModel, drive: f64) -> DamperCommand {
@@ -119,20 +122,24 @@ pub fn run_on_samples(
         damper.set_state(s);
     }
     let mut out = Vec::with_capacity(samples.len());
+    let hermite = |a: &StrokeSample, b: &StrokeSample| StrokeHermite {
+        x0: a.displacement_m,
+        v0: a.velocity_m_s,
+        x1: b.displacement_m,
+        v1: b.velocity_m_s,
+        h_s: b.time_s - a.time_s,
+    };
+    let mut last_acceleration = 0.0;
     for (k, pair) in samples.windows(2).enumerate() {
         let (a, b) = (&pair[0], &pair[1]);
         let h = b.time_s - a.time_s;
-        out.push(sample_output(model, damper.state(), a, input));
         if h <= 0.0 {
+            out.push(sample_output(model, damper.state(), a, last_acceleration, input));
             continue;
         }
-        let stroke = StrokeHermite {
-            x0: a.displacement_m,
-            v0: a.velocity_m_s,
-            x1: b.displacement_m,
-            v1: b.velocity_m_s,
-            h_s: h,
-        };
+        let stroke = hermite(a, b);
+        out.push(sample_output(model, damper.state(), a, stroke.acceleration(0.0), input));
+        last_acceleration = stroke.acceleration(h);
         let state = *damper.state();
         let n = bouc_wen_substeps(model, &state, a.velocity_m_s, b.velocity_m_s, h, max_step);
         damper.set_substeps(n);
@@ -152,7 +159,7 @@ pub fn run_on_samples(
         }
     }
     if let Some(last) = samples.last() {
-        out.push(sample_output(model, damper.state(), last, input));
+        out.push(sample_output(model, damper.state(), last, last_acceleration, input));
     }
     out
 }
@@ -161,6 +168,7 @@ fn sample_output(
     model: &DamperModel,
     s: &DamperState,
     sample: &StrokeSample,
+    acceleration_m_s2: f64,
     input: DriveInput,
 ) -> SampleOutput {
     let prescribed = match input {
@@ -176,6 +184,7 @@ fn sample_output(
         s,
         sample.displacement_m,
         sample.velocity_m_s,
+        acceleration_m_s2,
         0.0,
         prescribed,
     );
@@ -191,6 +200,7 @@ fn sample_output(
         z: s.z,
         current_a,
         actuator_pressure_pa,
+        acceleration_m_s2,
     }
 }
 

@@ -161,7 +161,7 @@ fn magnetic_saturation_evaluates_alpha_and_c0_at_the_saturated_current() {
             + (m.viscous_damping_n_s_per_m_at_0a + m.viscous_damping_n_s_per_m_per_a * ie) * v
             + (m.stiffness_n_per_m_at_0a + m.stiffness_n_per_m_per_a * i) * x
             + m.gas_force_n;
-        let got = d.model().force_at(&s, x, v);
+        let got = d.model().force_at(&s, x, v, 0.0);
         assert!((got - want).abs() < 1e-9 * want.abs(), "{got} vs {want}");
     }
 }
@@ -312,7 +312,7 @@ fn seal_friction_adds_a_smoothed_coulomb_force_and_asymmetry_scales_rebound() {
     for v in [-0.3, -0.004, 0.004, 0.3] {
         let viscous = if v > 0.0 { c * ratio * v } else { c * v };
         let want = viscous + fc * (v / SEAL_FRICTION_VELOCITY_M_S).tanh();
-        let got = d.model().force_at(&s, 0.0, v);
+        let got = d.model().force_at(&s, 0.0, v, 0.0);
         assert!((got - want).abs() < 1e-9, "v = {v}: {got} vs {want}");
     }
 }
@@ -718,8 +718,8 @@ fn the_linear_split_of_the_force_is_the_evaluated_force_for_every_separable_effe
                 s.z = z;
                 s.current_a = drive;
                 s.actuator_pressure_pa = drive;
-                let evaluated = model.evaluate(&s, x, v, 0.0, Some((drive, 0.0))).force_n;
-                match model.linear_terms(x, v, z, drive) {
+                let evaluated = model.evaluate(&s, x, v, 0.0, 0.0, Some((drive, 0.0))).force_n;
+                match model.linear_terms(x, v, 0.0, z, drive) {
                     Some(t) => {
                         assert!(
                             e.separable,
@@ -796,7 +796,7 @@ fn an_inner_dashpot_is_spencers_series_element_and_its_stiff_limit_is_the_nomina
     let mut s = model.rest_state();
     s.z = z;
     s.current_a = i;
-    let e = model.evaluate(&s, x, v, 0.0, Some((i, 0.0)));
+    let e = model.evaluate(&s, x, v, 0.0, 0.0, Some((i, 0.0)));
     let expected = c1 * (alpha * z + c0 * v) / (c0 + c1) + k0 * x + m.gas_force_n;
     assert!(
         (e.force_n - expected).abs() < 1e-9 * expected.abs(),
@@ -805,13 +805,13 @@ fn an_inner_dashpot_is_spencers_series_element_and_its_stiff_limit_is_the_nomina
     );
     // z is driven at w: the nominal model's rate at velocity w.
     let w = (c1 * v - alpha * z) / (c0 + c1);
-    let at_w = nominal.evaluate(&s, x, w, 0.0, Some((i, 0.0)));
+    let at_w = nominal.evaluate(&s, x, w, 0.0, 0.0, Some((i, 0.0)));
     assert!((e.rates.z - at_w.rates.z).abs() < 1e-12 * at_w.rates.z.abs().max(1.0));
     // At rest the element still moves: z relaxes towards zero (w = −α z/(c0 + c1) < 0).
-    let rest = model.evaluate(&s, x, 0.0, 0.0, Some((i, 0.0)));
+    let rest = model.evaluate(&s, x, 0.0, 0.0, 0.0, Some((i, 0.0)));
     assert!(rest.rates.z < 0.0, "{}", rest.rates.z);
     assert_eq!(
-        nominal.evaluate(&s, x, 0.0, 0.0, Some((i, 0.0))).rates.z,
+        nominal.evaluate(&s, x, 0.0, 0.0, 0.0, Some((i, 0.0))).rates.z,
         0.0
     );
     // A very stiff inner dashpot is the nominal model.
@@ -826,8 +826,8 @@ fn an_inner_dashpot_is_spencers_series_element_and_its_stiff_limit_is_the_nomina
         ],
     ))
     .expect("builds");
-    let a = stiff.evaluate(&s, x, v, 0.0, Some((i, 0.0))).force_n;
-    let b = nominal.evaluate(&s, x, v, 0.0, Some((i, 0.0))).force_n;
+    let a = stiff.evaluate(&s, x, v, 0.0, 0.0, Some((i, 0.0))).force_n;
+    let b = nominal.evaluate(&s, x, v, 0.0, 0.0, Some((i, 0.0))).force_n;
     assert!((a - b).abs() < 1e-5 * b.abs(), "{a} vs {b}");
 }
 
@@ -896,4 +896,38 @@ fn backlash_leaves_no_force_across_its_gap_after_each_reversal() {
         "{} vs {sliding}",
         peak(&a)
     );
+}
+
+/// `fluid_inertia` against its definition: the force gains m·ẍ at an instant, and over a
+/// step of constant stroke acceleration the mean force gains exactly m·a, whatever the
+/// damper's own state does.
+#[test]
+fn fluid_inertia_adds_the_mass_times_the_stroke_acceleration() {
+    let m = 12.0;
+    let with = damper_params("mrd", &[("damper", &format!("effects.fluid_inertia.mass_kg:={m}"))]);
+    let without = damper_params("mrd", &[]);
+    let (a_model, b_model) = (
+        dbw_physics::damper::DamperModel::new(&with).expect("builds"),
+        dbw_physics::damper::DamperModel::new(&without).expect("builds"),
+    );
+    let s = a_model.rest_state();
+    let (x, v, acc) = (0.003, -0.2, 7.5);
+    let diff = a_model.force_at(&s, x, v, acc) - b_model.force_at(&s, x, v, acc);
+    assert!((diff - m * acc).abs() < 1e-9, "{diff}");
+    // Over a step: the same stroke for both, the mean forces differ by m·a.
+    let stroke = StrokeExtrapolation {
+        x_m: x,
+        v_m_s: v,
+        a_m_s2: acc,
+    };
+    let h = 1e-3;
+    let (mut d1, mut d2) = (
+        Damper::new(&with).expect("valid"),
+        Damper::new(&without).expect("valid"),
+    );
+    let f1 = d1.step_on_stroke(0, 0.0, &stroke, &current(0.5), h).force_n;
+    let f2 = d2.step_on_stroke(0, 0.0, &stroke, &current(0.5), h).force_n;
+    assert!(((f1 - f2) - m * acc).abs() < 1e-9, "{} against {}", f1 - f2, m * acc);
+    // And the states evolve alike: the inertia does no work on them.
+    assert_eq!(d1.state(), d2.state());
 }

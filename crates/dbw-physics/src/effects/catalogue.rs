@@ -153,6 +153,29 @@ effect_registry! {
                     .valid(0.0, 1e9).fit_log(10.0, 1e5).bench_log(300.0, 5e3),
             }
         }
+        /// `fluid_inertia` (bench library): the fluid and the rod move with the stroke and
+        /// add m·ẍ to the force (what broadband strokes at 10-15 Hz show; the fluid's share
+        /// is its mass times the square of the piston to orifice area ratio). Bench only for
+        /// now: on a rig the stroke, and so ẍ, is prescribed, while in the car the force
+        /// would feed back on the acceleration it depends on within the step, which the
+        /// exchange (force of step k from the stroke of step k) can only take a step late;
+        /// that lag is a numerical artefact, not the physics (docs/diagnosis.md).
+        fluid_inertia => FluidInertia {
+            block: Damper,
+            dampers: ALL_DAMPERS,
+            acts_on: "the damper's moving fluid and rod",
+            library: Bench,
+            separable: true,
+            drawn: false,
+            footprint: [Damper],
+            check: no_check,
+            definition: "the force gains m x'', x'' the stroke's acceleration (the fluid and rod that move with the stroke)",
+            parameters {
+                /// m [kg].
+                mass_kg: param("kg", "the effective mass that moves with the stroke")
+                    .valid(0.0, 1e3).fit_log(0.05, 200.0),
+            }
+        }
         /// `mount_compliance`: a rubber bush in series with the damper: the damper's own
         /// stroke is x − δ and the force through the mount is F = k_b·δ.
         mount_compliance => MountCompliance {
