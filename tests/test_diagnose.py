@@ -31,6 +31,21 @@ def diagnose_json(bag: Path) -> dict:
     return json.loads(cli("diagnose", str(bag), "--json").stdout)
 
 
+def command_lags(bag: Path) -> list[int]:
+    """Per damper record of `bag`, step - command_step: how many steps old the command it
+    answered was."""
+    from rosbags.highlevel import AnyReader
+    from rosbags.typesys import Stores, get_types_from_msg, get_typestore
+
+    store = get_typestore(Stores.ROS2_HUMBLE)
+    for f in sorted(Path(MSG_DIR).glob("*.msg")):
+        store.register(get_types_from_msg(f.read_text(), f"suspension_msgs/msg/{f.stem}"))
+    with AnyReader([bag], default_typestore=store) as r:
+        conns = [c for c in r.connections if c.topic == "/damper_state"]
+        return [m.step - m.command_step
+                for m in (r.deserialize(raw, c.msgtype) for c, _, raw in r.messages(connections=conns))]
+
+
 def rewrite_with_rosbags(src: Path, dst: Path) -> int:
     """Copies every message of `src` into a new rosbag2 MCAP bag written by rosbags, with
     the message definitions of msgs/ registered from the .msg files (rosbags' own types
@@ -87,24 +102,27 @@ def test_a_real_time_bag_shows_the_loop_latency_as_a_delay(launch, tmp_path):
         print("candidate", c["effect"], c["parameters"], c["holdout_nrmse_before"], c["holdout_nrmse_after"])
         first.setdefault(c["effect"], c)
     assert d["verdict"]["status"] != "none", "the real-time loop's latency went unseen"
-    # The command crosses DDS on its way to the damper: the latency enters the drive block
-    # (demand -> current), and there a timing effect must fit best, at the latency's size.
+    # The command crosses DDS on its way to the damper: its age enters the drive block
+    # (demand -> current), and there a timing effect must fit best, at that age's size.
     drive = {name: c for name, c in first.items() if c["block"] == "drive"}
     assert drive, f"the drive block was not searched: {sorted(first)}"
     best = min(drive.values(), key=lambda c: c["holdout_nrmse_after"] / c["holdout_nrmse_before"])
     assert best["effect"] in TIMING_EFFECTS, f"the drive block's best candidate is {best['effect']}, not a timing effect"
     assert best["holdout_nrmse_after"] < 0.95 * best["holdout_nrmse_before"], best
     found = best["parameters"][TIMING_EFFECTS[best["effect"]]]
-    # The loop latency (car state -> command -> force at the plant) spans the controller's
-    # and the damper's hops; what the drive replay sees is the part after the command, so
-    # it may lie below the whole loop but must be of its size.
-    assert 0.3 * latency["median_s"] <= found <= 1.5 * latency["median_s"], (best, latency)
-    # The real-time damper stamps its record with the command's source state but computes
-    # the force from the newest state it holds (one hop old), so force and stroke velocity
-    # in the bag are misaligned by a jittering few milliseconds. No library effect is that,
-    # and a damper effect fitted to it (mount_compliance's lag c/k fits it best when the
-    # jitter is large) would be a false attribution: the verdict may name timing effects
-    # only, or say unexplained.
+    # Each damper record carries the stroke it was computed from (its step and stamp) and
+    # the command it answered (command_step), and the reader pairs the damper's force with
+    # that stroke, the plant's with what had arrived (issue 20 part 3). What the drive then
+    # sees is the command's own age when the damper applied it, (step - command_step)
+    # steps, which the bag records: the timing effect must be of that size. The rest of the
+    # loop latency (the force's hop back to the plant) is the plant's input, which its
+    # replay takes as applied. Force and stroke are in step: a damper effect fitted here
+    # (mount_compliance's lag c/k fits a misalignment of force and stroke best) would be a
+    # false attribution, so the verdict may name timing effects only.
+    lags = command_lags(bag)
+    mean_lag_s = 0.001 * sum(lags) / len(lags)
+    print(f"recorded command age: mean {mean_lag_s * 1e3:.3f} ms over {len(lags)} records; loop latency median {latency['median_s'] * 1e3:.3f} ms")
+    assert 0.3 * mean_lag_s <= found <= 1.5 * mean_lag_s + 0.001, (best, mean_lag_s)
     named = [e["effect"] for e in d["verdict"]["effects"]]
     assert all(n in TIMING_EFFECTS for n in named), f"a real-time bag explained by {named}"
 

@@ -114,3 +114,67 @@ def test_realtime_no_false_mismatch_warning(ros, launch):
     assert rc == 0, run.diagnostics()
     assert len(kinds) > 100 and set(kinds) == {DamperCommand.KIND_CURRENT}, kinds[:5]
     assert "does not fit this damper" not in log, log
+
+
+def _busy_loops(n: int) -> list:
+    """`n` processes that spin, each pinned to its own core (the machine's first n)."""
+    import subprocess
+    import sys
+
+    cores = sorted(os.sched_getaffinity(0))
+    procs = []
+    for i in range(n):
+        code = f"import os; os.sched_setaffinity(0, {{{cores[i % len(cores)]}}})\nwhile True: pass"
+        procs.append(subprocess.Popen([sys.executable, "-c", code]))
+    return procs
+
+
+def test_under_load_the_loop_reads_the_newest_sample_and_the_recorder_keeps_every_one(ros, launch, tmp_path):
+    """Real time with every core busy (a spinning process pinned to each): the loop's own
+    readers (the plant's of /damper_state and /road_profile, the damper's of /damper_stroke
+    and /damper_command, the controller's of /car_state) ask for best effort, as ROS's
+    sensor-data QoS, so that none waits for the repair of a stale sample; the recorder
+    asks for reliable delivery and its bag holds every car state the plant published, one
+    per step, none missing. No wall-clock bound: the latency under load is reported, not
+    judged. The busy loops are killed by their own pids, also on failure."""
+    from rclpy.qos import ReliabilityPolicy
+
+    duration_s = 4
+    steps = round(duration_s / 0.001)
+    bag = tmp_path / "loaded"
+    busy = _busy_loops(len(os.sched_getaffinity(0)))
+    try:
+        probe = ros.node("qos_probe")
+        ros.start_spinning()
+        run = launch(["--mode", "realtime", "--duration-s", str(duration_s), "--record", str(bag)])
+        # Each loop topic has two readers: the loop's node and the recorder. rclpy does not
+        # always learn which RustDDS participant is which node (test_graph_names), so the
+        # readers are told apart by what they ask for.
+        loop_topics = ["/damper_state", "/road_profile", "/damper_stroke", "/damper_command", "/car_state"]
+        seen: dict[str, list] = {}
+
+        def endpoints_known() -> bool:
+            for topic in loop_topics:
+                seen[topic] = sorted(i.qos_profile.reliability
+                                     for i in probe.get_subscriptions_info_by_topic(topic))
+            return all(len(seen[t]) >= 2 for t in loop_topics)
+
+        assert run.wait_for(endpoints_known, interval_s=0.1), (seen, run.diagnostics())
+        rc = run.wait()
+        assert rc == 0, run.diagnostics()
+    finally:
+        for p in busy:
+            p.kill()
+            p.wait()
+    print("subscriptions:", seen)
+    for topic in loop_topics:
+        assert seen[topic] == sorted([ReliabilityPolicy.BEST_EFFORT, ReliabilityPolicy.RELIABLE]), (topic, seen[topic])
+    import yaml
+
+    meta = yaml.safe_load((bag / "metadata.yaml").read_text())["rosbag2_bagfile_information"]
+    counts = {t["topic_metadata"]["name"]: t["message_count"] for t in meta["topics_with_message_count"]}
+    print("message counts:", counts)
+    assert counts["/car_state"] == steps, counts
+    lat = json.loads((run.run_dir / "latency.json").read_text())
+    print("latency.json under load:", lat)
+    assert math.isfinite(lat["p99_s"]) and lat["samples"] > 0, lat

@@ -1,8 +1,13 @@
 # Damper force and drive state for one exchange step (published by damper).
-# header.stamp is the step's time t_k (sim time in lockstep mode).
+# header.stamp is the stamp of the damper_stroke the record was computed from (its t_k:
+# sim time in lockstep mode, the plant's wall clock in real time).
 std_msgs/Header header
 
-# Exchange step index k.
+# Exchange step index k: the step of the damper_stroke the force was computed from. In
+# lockstep, the step the damper advanced over; in real time, the newest stroke the damper
+# held at its tick (the plant applies the record over a later step, the latest that has
+# arrived: a bag reader pairs the two by arrival for the plant and by this step for the
+# damper).
 uint64 step
 
 uint8 KIND_PASSIVE = 0
@@ -36,3 +41,12 @@ float64 supply_pressure_pa
 # Mean drive power over the step [W]: MRD electrical (the coil driver's draw from its
 # supply), FD hydraulic (supply pressure P_s times the pump's flow).
 float64 drive_power_w
+
+# The command the drive answered over the step: the step of the car state the controller
+# computed it from (the command's own `step`) and that car state's stamp. In lockstep
+# step - simulation.command_delay_steps; in real time the newest command the damper held.
+# Before the first command (the idle demand): step and header.stamp. The plant measures
+# the real-time loop latency (car state -> command -> damper state back at the plant)
+# with command_stamp.
+uint64 command_step
+builtin_interfaces/Time command_stamp

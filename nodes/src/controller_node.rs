@@ -15,7 +15,7 @@ use ros2_client::log::LogLevel;
 
 use crate::harness::{self, NodeHooks, Port, Received, Tick};
 use crate::lockstep::{Shutdown, linger};
-use crate::runtime::{NodeRuntime, Out, data_qos, is_run_constant};
+use crate::runtime::{NodeRuntime, Out, data_qos, is_run_constant, loop_qos};
 use crate::step_trace::Event;
 
 fn live(key: &str) -> bool {
@@ -61,7 +61,7 @@ pub async fn run(args: Vec<String>) -> Result<()> {
     let h = cfg.shared.control_period_s;
     let n = cfg.shared.steps();
     let out = rt.publisher::<msg::DamperCommand>("damper_command", &data_qos())?;
-    let states = rt.subscription::<msg::CarState>("car_state", &data_qos())?;
+    let states = rt.subscription::<msg::CarState>("car_state", &loop_qos(cfg.graph.mode))?;
     let mut shutdown = Shutdown::new()?;
     rt.report_stalls_in(&cfg.graph.result_dir);
     let mut controller = Controller::new(&cfg.own);

@@ -4,13 +4,14 @@
 //! for stroke k and command k − d (d = `simulation.command_delay_steps`; a zero demand
 //! before step d), advances over the step and publishes damper state k (its mean force
 //! over the step). Real time: one step per wall-clock tick on the newest stroke and
-//! command, stamped with the stamp of the car state the command came from (the plant
-//! measures the loop latency with it).
+//! command. Either way the record carries the step and stamp of the stroke it was computed
+//! from, and the step and stamp of the car state its command came from (`command_step`,
+//! `command_stamp`: the plant measures the loop latency with it).
 
 use anyhow::Result;
 
 use dbw_msgs as msg;
-use dbw_msgs::convert::{command_from_wire, damper_to_wire, stroke_from_wire};
+use dbw_msgs::convert::{CommandSource, command_from_wire, damper_to_wire, stroke_from_wire};
 use dbw_physics::damper::Damper;
 use dbw_physics::params::DamperParams;
 use dbw_physics::schedule::{ActuatorInput, Lag};
@@ -19,7 +20,7 @@ use ros2_client::log::LogLevel;
 
 use crate::harness::{self, NodeHooks, Port, Received, Tick};
 use crate::lockstep::{Shutdown, linger};
-use crate::runtime::{Mode, NodeRuntime, Out, data_qos, is_run_constant};
+use crate::runtime::{NodeRuntime, Out, data_qos, is_run_constant, loop_qos};
 use crate::step_trace::{Event, StepTrace};
 
 fn live(key: &str) -> bool {
@@ -50,20 +51,26 @@ impl NodeHooks<Damper, Ports> for Hooks<'_> {
 
     fn emit(
         &mut self,
-        tick: Tick,
+        _: Tick,
         (stroke, command): &Values,
         _: &ActuatorInput,
         record: &DamperOutput,
     ) -> Result<()> {
-        let stamp = match tick.mode {
-            Mode::Lockstep => stroke.stamp,
-            // The stamp of the car state the command came from: the plant measures the loop
-            // latency with it.
-            Mode::Realtime => command.stamp.or(stroke.stamp),
+        // Stamped with the stroke the force was computed from (its step is the record's),
+        // answering the command it applied; before the first command, the idle demand
+        // answers nothing but the stroke's own step.
+        let stamp = stroke.stamp.unwrap_or_default();
+        let answered = match command.stamp {
+            Some(command_stamp) => CommandSource {
+                step: command.value.step,
+                stamp: command_stamp,
+            },
+            None => CommandSource {
+                step: record.step,
+                stamp,
+            },
         };
-        Ok(self
-            .out
-            .publish(damper_to_wire(record, stamp.unwrap_or_default()))?)
+        Ok(self.out.publish(damper_to_wire(record, stamp, answered))?)
     }
 
     fn retune(&mut self, damper: &mut Damper, k: u64) -> Result<()> {
@@ -99,8 +106,10 @@ pub async fn run(args: Vec<String>) -> Result<()> {
     let h = cfg.shared.control_period_s;
     let n = cfg.shared.steps();
     let out = rt.publisher::<msg::DamperState>("damper_state", &data_qos())?;
-    let strokes = rt.subscription::<msg::DamperStroke>("damper_stroke", &data_qos())?;
-    let commands = rt.subscription::<msg::DamperCommand>("damper_command", &data_qos())?;
+    let strokes =
+        rt.subscription::<msg::DamperStroke>("damper_stroke", &loop_qos(cfg.graph.mode))?;
+    let commands =
+        rt.subscription::<msg::DamperCommand>("damper_command", &loop_qos(cfg.graph.mode))?;
     let mut shutdown = Shutdown::new()?;
     rt.report_stalls_in(&cfg.graph.result_dir);
     let mut damper = Damper::new(&cfg.own)?;

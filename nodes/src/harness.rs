@@ -42,7 +42,7 @@ pub struct Port<M: 'static, T> {
     refused: String,
     event: Event,
     latest: Option<Received<T>>,
-    arrivals: Vec<Time>,
+    arrivals: Vec<M>,
 }
 
 impl<M: GraphMessage, T: Clone> Port<M, T> {
@@ -110,16 +110,16 @@ impl<M: GraphMessage, T: Clone> Port<M, T> {
     }
 
     /// Real time: takes every message waiting (each checked), keeping the newest, and
-    /// notes their stamps ([`Port::arrivals`]).
+    /// keeps them until the next drain ([`Port::arrivals`]).
     pub fn drain(&mut self) -> Result<()> {
         self.arrivals.clear();
         while let Some(m) = self.input.try_next()? {
             let value = (self.convert)(&m, self.h_s).context(self.refused.clone())?;
-            self.arrivals.push(m.stamp());
             self.latest = Some(Received {
                 value,
                 stamp: Some(m.stamp()),
             });
+            self.arrivals.push(m);
         }
         Ok(())
     }
@@ -134,8 +134,8 @@ impl<M: GraphMessage, T: Clone> Port<M, T> {
         })
     }
 
-    /// The stamps of the messages the last [`Port::drain`] took.
-    pub fn arrivals(&self) -> &[Time] {
+    /// The messages the last [`Port::drain`] took.
+    pub fn arrivals(&self) -> &[M] {
         &self.arrivals
     }
 }

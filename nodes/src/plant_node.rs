@@ -28,6 +28,7 @@ use crate::harness::{self, NodeHooks, Port, Received, Tick, Waiter};
 use crate::lockstep::{Shutdown, linger, seconds_between, wall_stamp};
 use crate::runtime::{
     GraphParams, Mode, NodeError, NodeRuntime, Out, clock_writer_qos, data_qos, is_run_constant,
+    loop_qos,
 };
 use crate::step_trace::{Event, StepTrace};
 
@@ -150,8 +151,9 @@ impl NodeHooks<PlantBlock, Ports> for Hooks<'_> {
             }
             Mode::Realtime => {
                 let now = wall_stamp();
-                for stamp in ports.1.arrivals() {
-                    self.latencies.add(seconds_between(stamp, &now));
+                // From the car state the command came from: the whole loop.
+                for m in ports.1.arrivals() {
+                    self.latencies.add(seconds_between(&m.command_stamp, &now));
                 }
                 // The plant's clock is its own step count; the road's sample is the newest.
                 PlantInput {
@@ -237,8 +239,8 @@ pub async fn run(args: Vec<String>) -> Result<()> {
     let clock = rt.publisher::<msg::Clock>("/clock", &clock_writer_qos())?;
     let state_out = rt.publisher::<msg::CarState>("car_state", &data_qos())?;
     let stroke_out = rt.publisher::<msg::DamperStroke>("damper_stroke", &data_qos())?;
-    let roads = rt.subscription::<msg::RoadProfile>("road_profile", &data_qos())?;
-    let dampers = rt.subscription::<msg::DamperState>("damper_state", &data_qos())?;
+    let roads = rt.subscription::<msg::RoadProfile>("road_profile", &loop_qos(cfg.graph.mode))?;
+    let dampers = rt.subscription::<msg::DamperState>("damper_state", &loop_qos(cfg.graph.mode))?;
     let mut shutdown = Shutdown::new()?;
     rt.report_stalls_in(&cfg.graph.result_dir);
     let t = cfg.graph.start_timeout_s;

@@ -775,6 +775,22 @@ pub fn data_qos() -> QosProfile {
         .durability(Durability::Volatile)
 }
 
+/// The QoS a node reads its loop inputs with. Lockstep: [`data_qos`], every step's message
+/// waited for. Real time: latest-value semantics, as ROS's sensor-data profile (best
+/// effort, keep last 5, volatile): a reader that falls behind under load takes the newest
+/// sample instead of waiting for the repair of an old one (a soak with reliable KEEP_LAST
+/// 10000 saw 1.7-3.6 s of lag). The writers stay reliable with a deep history, so the
+/// recorder, which reads with [`data_qos`], still keeps every message.
+pub fn loop_qos(mode: Mode) -> QosProfile {
+    match mode {
+        Mode::Lockstep => data_qos(),
+        Mode::Realtime => QosProfile::subscription_default()
+            .reliability_best_effort()
+            .history(History::KeepLast { depth: 5 })
+            .durability(Durability::Volatile),
+    }
+}
+
 /// The QoS of `/clock`: best effort, keep last 1, volatile, as ROS's own clock QoS. Sim
 /// time is a "latest value" signal: a reader that stalls (a paused `ros2 topic echo`) must
 /// not hold the plant back, and RustDDS would block a reliable writer after 8192

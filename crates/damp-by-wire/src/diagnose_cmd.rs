@@ -134,6 +134,7 @@ pub fn make_measured_cmd(args: &MakeMeasuredArgs) -> Result<()> {
             namespace: args.namespace.clone(),
             custom_data: custom,
             topics,
+            command_delay_steps: u64::from(truth.simulation.command_delay_steps),
             ..Default::default()
         },
     )?;
@@ -442,6 +443,7 @@ pub fn benchmark_cmd(args: &BenchmarkArgs) -> Result<()> {
                 )]
                 .into_iter()
                 .collect(),
+                command_delay_steps: u64::from(made.nominal.simulation.command_delay_steps),
                 ..Default::default()
             },
         )?;

@@ -8,8 +8,8 @@ use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 
 use dbw_msgs::convert::{
-    command_from_wire, command_to_wire, damper_from_wire, damper_to_wire, road_from_wire,
-    road_to_wire, state_from_wire, state_to_wire,
+    CommandSource, command_from_wire, command_to_wire, damper_from_wire, damper_to_wire,
+    road_from_wire, road_to_wire, state_from_wire, state_to_wire,
 };
 use dbw_msgs::topics::{CLOCK_WRITER_DEPTH, DATA_DEPTH, GraphTopic};
 use dbw_msgs::{self as msg, Time};
@@ -30,6 +30,10 @@ pub struct RunBagOptions {
     pub bag: BagOptions,
     /// The topics to write (None: every topic of the graph).
     pub topics: Option<Vec<GraphTopic>>,
+    /// The steps by which a command reaches the damper (`simulation.command_delay_steps`):
+    /// the damper record of step k answered the command of step k − d, which its
+    /// `command_step` says.
+    pub command_delay_steps: u64,
 }
 
 fn topic_name(namespace: &str, t: GraphTopic) -> String {
@@ -113,10 +117,16 @@ pub fn write_run(
                 i,
             )?,
         )?;
+        // The command the record answered, d steps back (the idle demand before: none).
+        let answered = r.state.step.saturating_sub(options.command_delay_steps);
+        let command = CommandSource {
+            step: answered,
+            stamp: Time::from_nanos((answered as f64 * period_s * 1e9).round() as i64),
+        };
         put(
             GraphTopic::Damper,
             encode(
-                &damper_to_wire(&r.damper, stamp),
+                &damper_to_wire(&r.damper, stamp, command),
                 &name(GraphTopic::Damper),
                 i,
             )?,
@@ -348,6 +358,33 @@ pub fn read_trace(path: &Path, namespace: Option<&str>) -> Result<TraceRead, Tra
         &full(GraphTopic::Command),
         &GraphTopic::Command.type_name(),
     )?;
+    // A bag of a writer from before DamperState gained `command_step` and `command_stamp`
+    // (appended at its end, 16 bytes of CDR) is read with them zero: nothing but the
+    // real-time latency reads them.
+    let mut legacy_dampers = 0usize;
+    let damper_raw = damper_raw.map(|raw| {
+        raw.into_iter()
+            .map(|d| {
+                if cdr::decode::<msg::DamperState>(&d).is_ok() {
+                    return d;
+                }
+                let mut padded = d.clone();
+                padded.extend_from_slice(&[0u8; 16]);
+                if cdr::decode::<msg::DamperState>(&padded).is_ok() {
+                    legacy_dampers += 1;
+                    padded
+                } else {
+                    d
+                }
+            })
+            .collect::<Vec<_>>()
+    });
+    if legacy_dampers > 0 {
+        notes.push(format!(
+            "{legacy_dampers} messages of {} lack command_step and command_stamp (an older DamperState): read with them zero",
+            full(GraphTopic::Damper)
+        ));
+    }
     let dampers: Vec<msg::DamperState> = all(
         &damper_raw,
         &full(GraphTopic::Damper),
@@ -463,13 +500,20 @@ pub fn read_trace(path: &Path, namespace: Option<&str>) -> Result<TraceRead, Tra
                 })
                 .collect()
         };
+        // The plant's block: what it applied. The damper's: each record with the stroke it
+        // was computed from (its own step), as in lockstep.
         for (k, i) in latest_before(&damper_arrivals) {
             if let Some(i) = i {
                 let mut d = damper_from_wire(&dampers[i], period_s).map_err(field)?;
                 d.step = k;
                 d.time_s = k as f64 * period_s;
-                entry(&mut by_step, k, period_s).damper = Some(d);
+                entry(&mut by_step, k, period_s).applied = Some(d);
             }
+        }
+        for m in &dampers {
+            let s = entry(&mut by_step, m.step, period_s);
+            repeats[3] += usize::from(s.damper.is_some());
+            s.damper = Some(damper_from_wire(m, period_s).map_err(field)?);
         }
         // The road the plant used replaces the road samples paired by step.
         for s in by_step.values_mut() {
@@ -483,7 +527,7 @@ pub fn read_trace(path: &Path, namespace: Option<&str>) -> Result<TraceRead, Tra
                 entry(&mut by_step, k, period_s).road = Some(r);
             }
         }
-        notes.push("real-time run: each step's road sample and damper state are the latest that reached the plant before its car state of that step (what it applied over the step); commands stay with the car state they answered, and the drive holds the latest".into());
+        notes.push("real-time run: each step's road sample and applied damper force are the latest that reached the plant before its car state of that step (what it applied over the step); each damper record stays with the stroke it was computed from and each command with the car state it answered".into());
     } else {
         for m in &dampers {
             let s = entry(&mut by_step, m.step, period_s);
@@ -519,6 +563,7 @@ pub fn read_trace(path: &Path, namespace: Option<&str>) -> Result<TraceRead, Tra
                     state: None,
                     command: None,
                     damper: None,
+                    applied: None,
                 });
             }
         }
@@ -548,5 +593,6 @@ fn entry(by_step: &mut BTreeMap<u64, TraceStep>, k: u64, period_s: f64) -> &mut 
         state: None,
         command: None,
         damper: None,
+        applied: None,
     })
 }

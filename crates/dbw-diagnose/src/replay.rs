@@ -411,7 +411,7 @@ pub fn plant(
     for i in start..(n - 1).min(until) {
         let road = s.road(i);
         let next = s.road(i + 1);
-        let damper = s.damper(i);
+        let damper = s.applied_damper(i);
         let ok = road.z0_m.is_finite()
             && road.z0_rate_m_s.is_finite()
             && next.z0_m.is_finite()

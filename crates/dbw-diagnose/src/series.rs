@@ -52,6 +52,18 @@ pub struct Series {
     pub spool: Vec<f64>,
     /// FD actuator pressure at t_k [Pa].
     pub pressure: Vec<f64>,
+    /// What the plant applied over each step where that is not the damper's record of the
+    /// step (a real-time run: the latest record that had reached it); None otherwise.
+    pub applied: Option<AppliedForce>,
+}
+
+/// The force a real-time plant applied over each step (NaN where none had arrived).
+#[derive(Debug, Clone, PartialEq)]
+pub struct AppliedForce {
+    /// Mean damper force [N], its static part included.
+    pub force: Vec<f64>,
+    /// Its static part [N].
+    pub static_force: Vec<f64>,
 }
 
 fn nan_or(v: Option<f64>) -> f64 {
@@ -85,6 +97,7 @@ impl Series {
             current: Vec::with_capacity(n),
             spool: Vec::with_capacity(n),
             pressure: Vec::with_capacity(n),
+            applied: None,
         };
         for t in &trace.steps {
             let r = t.road.as_ref();
@@ -113,6 +126,19 @@ impl Series {
             s.current.push(nan_or(d.map(|d| d.current_a)));
             s.spool.push(nan_or(d.map(|d| d.spool_position_m)));
             s.pressure.push(nan_or(d.map(|d| d.actuator_pressure_pa)));
+        }
+        if trace.steps.iter().any(|t| t.applied.is_some()) {
+            let a = |f: fn(&DamperOutput) -> f64| -> Vec<f64> {
+                trace
+                    .steps
+                    .iter()
+                    .map(|t| nan_or(t.applied.as_ref().map(f)))
+                    .collect()
+            };
+            s.applied = Some(AppliedForce {
+                force: a(|d| d.force_n),
+                static_force: a(|d| d.static_force_n),
+            });
         }
         s
     }
@@ -174,14 +200,18 @@ impl Series {
 
     /// The recorded damper output's fields at index i, as far as a replay reads them.
     pub fn damper(&self, i: usize) -> Option<DamperOutput> {
+        self.damper_fields(i, self.force[i], self.static_force[i])
+    }
+
+    fn damper_fields(&self, i: usize, force: f64, static_force: f64) -> Option<DamperOutput> {
         let kind = self.kind?;
-        self.force[i].is_finite().then(|| DamperOutput {
+        force.is_finite().then(|| DamperOutput {
             step: self.first_step + i as u64,
             time_s: self.time_s(i),
             kind,
-            force_n: self.force[i],
-            static_force_n: if self.static_force[i].is_finite() {
-                self.static_force[i]
+            force_n: force,
+            static_force_n: if static_force.is_finite() {
+                static_force
             } else {
                 0.0
             },
@@ -192,6 +222,16 @@ impl Series {
             supply_pressure_pa: f64::NAN,
             drive_power_w: f64::NAN,
         })
+    }
+
+    /// The damper output the plant applied over the step at index i, as far as its replay
+    /// reads it: the recorded damper output, or in a real-time run the one that had reached
+    /// the plant (None without one).
+    pub fn applied_damper(&self, i: usize) -> Option<DamperOutput> {
+        let Some(a) = &self.applied else {
+            return self.damper(i);
+        };
+        self.damper_fields(i, a.force[i], a.static_force[i])
     }
 
     /// The car-state channels, by name, for noise estimates and perturbations.

@@ -108,7 +108,12 @@ impl Basis {
         z: &[f64],
         drive: &[f64],
     ) -> Option<Basis> {
-        let n = x.len().min(v.len()).min(a.len()).min(z.len()).min(drive.len());
+        let n = x
+            .len()
+            .min(v.len())
+            .min(a.len())
+            .min(z.len())
+            .min(drive.len());
         let mut columns: Vec<Vec<f64>> = Vec::new();
         let mut rest = Vec::with_capacity(n);
         for k in 0..n {

@@ -277,8 +277,24 @@ pub fn command_from_wire(
     })
 }
 
-/// Model → wire.
-pub fn damper_to_wire(d: &model::DamperOutput, stamp: msg::Time) -> msg::DamperState {
+/// Which command a damper record answered: the step of the car state the controller
+/// computed it from, and that car state's stamp (`DamperState.command_step`,
+/// `command_stamp`).
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct CommandSource {
+    /// The command's step.
+    pub step: u64,
+    /// The stamp of the car state it was computed from.
+    pub stamp: msg::Time,
+}
+
+/// Model → wire: the record `d`, stamped `stamp` (its stroke's), answering the command of
+/// `command`.
+pub fn damper_to_wire(
+    d: &model::DamperOutput,
+    stamp: msg::Time,
+    command: CommandSource,
+) -> msg::DamperState {
     msg::DamperState {
         header: header(stamp),
         step: d.step,
@@ -295,6 +311,8 @@ pub fn damper_to_wire(d: &model::DamperOutput, stamp: msg::Time) -> msg::DamperS
         actuator_pressure_pa: d.actuator_pressure_pa,
         supply_pressure_pa: d.supply_pressure_pa,
         drive_power_w: d.drive_power_w,
+        command_step: command.step,
+        command_stamp: command.stamp,
     }
 }
 
@@ -401,7 +419,10 @@ mod tests {
             prop_assert_eq!(command_from_wire(&command_to_wire(&cmd, stamp), h).expect("valid"), cmd);
             let dk = [DamperKind::Passive, DamperKind::Mrd, DamperKind::Fd];
             let d = model::DamperOutput { step, time_s: step as f64 * h, kind: dk[kind as usize], force_n: a, static_force_n: b, hysteresis_z: 0.5, current_a: 1.0, spool_position_m: 1e-5, actuator_pressure_pa: 1e6, supply_pressure_pa: 3e6, drive_power_w: 24.0 };
-            prop_assert_eq!(damper_from_wire(&damper_to_wire(&d, stamp), h).expect("valid"), d);
+            let source = CommandSource { step: step / 2, stamp };
+            let wire = damper_to_wire(&d, stamp, source);
+            prop_assert_eq!((wire.command_step, wire.command_stamp), (step / 2, stamp));
+            prop_assert_eq!(damper_from_wire(&wire, h).expect("valid"), d);
         }
     }
 

@@ -1068,14 +1068,7 @@ impl DamperModel {
     ///
     /// The same equations as [`DamperModel::evaluate`]'s rigid mount, term by term (a test
     /// checks that the two agree): a fit solves θ by least squares from these.
-    pub fn linear_terms(
-        &self,
-        x: f64,
-        v: f64,
-        a: f64,
-        z: f64,
-        drive: f64,
-    ) -> Option<LinearTerms> {
+    pub fn linear_terms(&self, x: f64, v: f64, a: f64, z: f64, drive: f64) -> Option<LinearTerms> {
         if !matches!(self.mount, Mount::Rigid) || self.fade_energy_j.is_some() {
             return None;
         }

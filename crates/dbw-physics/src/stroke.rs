@@ -134,11 +134,23 @@ pub fn run_on_samples(
         let (a, b) = (&pair[0], &pair[1]);
         let h = b.time_s - a.time_s;
         if h <= 0.0 {
-            out.push(sample_output(model, damper.state(), a, last_acceleration, input));
+            out.push(sample_output(
+                model,
+                damper.state(),
+                a,
+                last_acceleration,
+                input,
+            ));
             continue;
         }
         let stroke = hermite(a, b);
-        out.push(sample_output(model, damper.state(), a, stroke.acceleration(0.0), input));
+        out.push(sample_output(
+            model,
+            damper.state(),
+            a,
+            stroke.acceleration(0.0),
+            input,
+        ));
         last_acceleration = stroke.acceleration(h);
         let state = *damper.state();
         let n = bouc_wen_substeps(model, &state, a.velocity_m_s, b.velocity_m_s, h, max_step);
@@ -159,7 +171,13 @@ pub fn run_on_samples(
         }
     }
     if let Some(last) = samples.last() {
-        out.push(sample_output(model, damper.state(), last, last_acceleration, input));
+        out.push(sample_output(
+            model,
+            damper.state(),
+            last,
+            last_acceleration,
+            input,
+        ));
     }
     out
 }

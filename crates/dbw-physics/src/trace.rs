@@ -24,8 +24,12 @@ pub struct TraceStep {
     pub state: Option<CarState>,
     /// The command for step k.
     pub command: Option<DamperCommand>,
-    /// The damper's record for step k.
+    /// The damper's record for step k: the one it computed from the stroke of step k.
     pub damper: Option<DamperOutput>,
+    /// The damper record the plant applied over step k, where that is not `damper`: in a
+    /// real-time run the latest that had reached the plant (computed from an earlier
+    /// stroke); None where it is `damper` (lockstep, in process).
+    pub applied: Option<DamperOutput>,
 }
 
 /// A recorded run: consecutive steps of one period.
@@ -68,6 +72,7 @@ impl Trace {
                     state: Some(r.state),
                     command: Some(r.command),
                     damper: Some(r.damper),
+                    applied: None,
                 })
                 .collect(),
             source: source.to_string(),

@@ -718,7 +718,9 @@ fn the_linear_split_of_the_force_is_the_evaluated_force_for_every_separable_effe
                 s.z = z;
                 s.current_a = drive;
                 s.actuator_pressure_pa = drive;
-                let evaluated = model.evaluate(&s, x, v, 0.0, 0.0, Some((drive, 0.0))).force_n;
+                let evaluated = model
+                    .evaluate(&s, x, v, 0.0, 0.0, Some((drive, 0.0)))
+                    .force_n;
                 match model.linear_terms(x, v, 0.0, z, drive) {
                     Some(t) => {
                         assert!(
@@ -811,7 +813,10 @@ fn an_inner_dashpot_is_spencers_series_element_and_its_stiff_limit_is_the_nomina
     let rest = model.evaluate(&s, x, 0.0, 0.0, 0.0, Some((i, 0.0)));
     assert!(rest.rates.z < 0.0, "{}", rest.rates.z);
     assert_eq!(
-        nominal.evaluate(&s, x, 0.0, 0.0, 0.0, Some((i, 0.0))).rates.z,
+        nominal
+            .evaluate(&s, x, 0.0, 0.0, 0.0, Some((i, 0.0)))
+            .rates
+            .z,
         0.0
     );
     // A very stiff inner dashpot is the nominal model.
@@ -904,7 +909,10 @@ fn backlash_leaves_no_force_across_its_gap_after_each_reversal() {
 #[test]
 fn fluid_inertia_adds_the_mass_times_the_stroke_acceleration() {
     let m = 12.0;
-    let with = damper_params("mrd", &[("damper", &format!("effects.fluid_inertia.mass_kg:={m}"))]);
+    let with = damper_params(
+        "mrd",
+        &[("damper", &format!("effects.fluid_inertia.mass_kg:={m}"))],
+    );
     let without = damper_params("mrd", &[]);
     let (a_model, b_model) = (
         dbw_physics::damper::DamperModel::new(&with).expect("builds"),
@@ -927,7 +935,12 @@ fn fluid_inertia_adds_the_mass_times_the_stroke_acceleration() {
     );
     let f1 = d1.step_on_stroke(0, 0.0, &stroke, &current(0.5), h).force_n;
     let f2 = d2.step_on_stroke(0, 0.0, &stroke, &current(0.5), h).force_n;
-    assert!(((f1 - f2) - m * acc).abs() < 1e-9, "{} against {}", f1 - f2, m * acc);
+    assert!(
+        ((f1 - f2) - m * acc).abs() < 1e-9,
+        "{} against {}",
+        f1 - f2,
+        m * acc
+    );
     // And the states evolve alike: the inertia does no work on them.
     assert_eq!(d1.state(), d2.state());
 }
