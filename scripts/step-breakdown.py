@@ -63,6 +63,8 @@ def main() -> None:
         raise SystemExit(f"no step trace in {a.run} (run with --set graph.trace_steps:=N)")
     steps = len(p["publish_begin"])
     delayed = a.delay_steps == 1
+    # The plant's arrival of damper state k, which it reads at step k + 1, under key k.
+    received_next = {k - 1: t for k, t in p["damper_received"].items() if k >= 1}
     # (name, sender events, receiver events, step shift, kind)
     specs = [
         ("step (car_state to the next car_state)", p["publish_begin"], p["publish_begin"], 1, "step"),
@@ -79,8 +81,10 @@ def main() -> None:
         ("damper publishes damper_state", d["publish_begin"], d["publish_end"], 0, "path"),
         # The plant reads step k's damper state at step k + 1 (after the road sample, which
         # leads the plant and is there already), advances and publishes car state k + 1.
-        ("damper_state reaches the plant", d["publish_end"], p["damper_received"], 1, "path"),
-        ("plant: damper_state to the next car_state", p["damper_received"], p["publish_begin"], 0, "path"),
+        # Both rows are indexed by the damper state's step k, so that each step's rows are a
+        # chain from car_state k to car_state k + 1 and their sum is that step exactly.
+        ("damper_state reaches the plant", d["publish_end"], received_next, 0, "path"),
+        ("plant: damper_state to the next car_state", received_next, p["publish_begin"], 1, "path"),
         ("plant publishes /clock (after car_state)", p["publish_end"], p["clock_published"], 0, "side"),
         ("  /clock reaches the road", p["clock_published"], r["clock_received"], 0, "side"),
         ("  road publishes its sample", r["clock_received"], r["publish_end"], 0, "side"),

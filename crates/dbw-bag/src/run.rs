@@ -365,17 +365,9 @@ pub fn read_trace(path: &Path, namespace: Option<&str>) -> Result<TraceRead, Tra
     let damper_raw = damper_raw.map(|raw| {
         raw.into_iter()
             .map(|d| {
-                if cdr::decode::<msg::DamperState>(&d).is_ok() {
-                    return d;
-                }
-                let mut padded = d.clone();
-                padded.extend_from_slice(&[0u8; 16]);
-                if cdr::decode::<msg::DamperState>(&padded).is_ok() {
-                    legacy_dampers += 1;
-                    padded
-                } else {
-                    d
-                }
+                let (d, legacy) = complete_damper_state(d);
+                legacy_dampers += usize::from(legacy);
+                d
             })
             .collect::<Vec<_>>()
     });
@@ -585,6 +577,28 @@ pub fn read_trace(path: &Path, namespace: Option<&str>) -> Result<TraceRead, Tra
     })
 }
 
+/// The CDR of a `DamperState`, completed with `command_step` and `command_stamp` zero when it
+/// comes from a writer older than those two fields (which were appended at the message's
+/// end: 16 bytes of CDR, aligned, so zeros in either byte order); true then. Anything else
+/// is returned as it is, for the decoder to judge.
+fn complete_damper_state(bytes: Vec<u8>) -> (Vec<u8>, bool) {
+    if cdr::decode::<msg::DamperState>(&bytes).is_ok() {
+        return (bytes, false);
+    }
+    let mut padded = bytes.clone();
+    padded.extend_from_slice(&[0u8; 16]);
+    // Exactly the two fields short: the completed message re-encodes to its own length.
+    let whole = cdr::decode::<msg::DamperState>(&padded)
+        .ok()
+        .and_then(|m| cdr::encode(&m).ok())
+        .is_some_and(|e| e.len() == padded.len());
+    if whole {
+        (padded, true)
+    } else {
+        (bytes, false)
+    }
+}
+
 fn entry(by_step: &mut BTreeMap<u64, TraceStep>, k: u64, period_s: f64) -> &mut TraceStep {
     by_step.entry(k).or_insert_with(|| TraceStep {
         step: k,
@@ -595,4 +609,38 @@ fn entry(by_step: &mut BTreeMap<u64, TraceStep>, k: u64, period_s: f64) -> &mut 
         damper: None,
         applied: None,
     })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Regression: a bag written before `DamperState` gained `command_step` and
+    /// `command_stamp` must still be read (other writers' bags are judged), with them zero.
+    #[test]
+    fn an_older_damper_state_without_its_command_fields_is_read_with_them_zero() {
+        let m = msg::DamperState {
+            step: 7,
+            kind: msg::DamperState::KIND_MRD,
+            force_n: 812.5,
+            current_a: 1.25,
+            drive_power_w: 3.0,
+            ..Default::default()
+        };
+        let full = cdr::encode(&m).expect("encodes");
+        let old = full[..full.len() - 16].to_vec();
+        assert!(cdr::decode::<msg::DamperState>(&old).is_err());
+        let (completed, legacy) = complete_damper_state(old);
+        assert!(legacy);
+        assert_eq!(
+            cdr::decode::<msg::DamperState>(&completed).expect("decodes"),
+            m
+        );
+        // A current message is left alone, and so is one that is broken some other way.
+        let (same, legacy) = complete_damper_state(full.clone());
+        assert!(!legacy);
+        assert_eq!(same, full);
+        let broken = full[..full.len() - 3].to_vec();
+        assert_eq!(complete_damper_state(broken.clone()), (broken, false));
+    }
 }
