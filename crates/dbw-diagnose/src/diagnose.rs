@@ -302,6 +302,9 @@ pub struct Diagnosis {
     pub shrink: Shrink,
     /// The corrected model's closed loop on the held-out part.
     pub corrected: Option<ClosedLoop>,
+    /// Each accelerometer against its velocity ([`crate::identity`]); empty where no
+    /// velocity is measured.
+    pub identities: Vec<crate::identity::ChannelIdentity>,
     /// What was noticed on the way.
     pub notes: Vec<String>,
     /// Wall time [s].
@@ -1328,6 +1331,30 @@ pub fn diagnose_with(
     } else {
         Status::of(true, kept, !unexplained_blocks.is_empty())
     };
+    // Each channel's own identity: an effect read from the accelerometers (the plant's and
+    // the sensors' blocks) is named only where they agree with their velocities. A scale
+    // error breaks the identity and no effect of the library is one: then unexplained (or
+    // partial, with what other blocks explain), never a payload or a spring.
+    let identities = crate::identity::check(&parts.train, parts.train_range.clone());
+    let broken: Vec<&crate::identity::ChannelIdentity> =
+        identities.iter().filter(|i| !i.agrees).collect();
+    let reads_accelerometers = |b: Block| matches!(b, Block::Plant | Block::Sensors);
+    let withheld: Vec<&'static str> = if broken.is_empty() {
+        Vec::new()
+    } else {
+        chosen
+            .iter()
+            .filter(|s| reads_accelerometers(s.info.block))
+            .map(|s| s.info.name)
+            .collect()
+    };
+    let status = if broken.is_empty() {
+        status
+    } else if chosen.iter().any(|s| !reads_accelerometers(s.info.block)) && status.names_effects() {
+        Status::Partial
+    } else {
+        Status::Unexplained
+    };
     let (nominal_hold, _) = holdout_score(&nominal, parts, &floors, &REPLAYED, from);
     let excess_before = significant_excess(&nominal_hold, &significant);
     let excess_final = significant_excess(&final_chi, &significant);
@@ -1338,6 +1365,7 @@ pub fn diagnose_with(
     };
     let names = chosen
         .iter()
+        .filter(|s| !withheld.contains(&s.info.name))
         .map(|s| s.spec())
         .collect::<Vec<_>>()
         .join(" and ");
@@ -1375,11 +1403,40 @@ pub fn diagnose_with(
             joined(&unexplained_blocks)
         ),
     };
+    let reason = if broken.is_empty() {
+        reason
+    } else {
+        let said = broken
+            .iter()
+            .map(|i| {
+                format!(
+                    "{} disagrees with {}: gain {:.3} ± {:.3} (v[i+w] - v[i] = h·Σa over {} windows)",
+                    i.channel, i.against, i.gain, i.gain_standard_error, i.windows
+                )
+            })
+            .collect::<Vec<_>>()
+            .join("; ");
+        let kept = if names.is_empty() {
+            String::new()
+        } else {
+            format!("; {names} is kept where the accelerometers are not read")
+        };
+        let held = if withheld.is_empty() {
+            String::new()
+        } else {
+            format!(
+                "; {} would fit but is not named while the identity is broken",
+                withheld.join(" and ")
+            )
+        };
+        format!("{said}: a sensor scale error, which no effect of the library is{kept}{held}")
+    };
     let mut excess_then = excess_before;
     let verdict_effects: Vec<VerdictEffect> = if status.names_effects() {
         chosen
             .iter()
             .enumerate()
+            .filter(|(_, s)| !withheld.contains(&s.info.name))
             .map(|(i, s)| {
                 let se = |j: usize| chosen_se.get(i).and_then(|v| v.get(j).copied().flatten());
                 let excess_now = excess_after_round.get(i).copied().unwrap_or(excess_final);
@@ -1456,15 +1513,24 @@ pub fn diagnose_with(
         },
         shrink,
         corrected,
+        identities,
         notes,
         wall_s: started.elapsed().as_secs_f64(),
         chosen_standard_errors: if status.names_effects() {
-            chosen_se
+            chosen
+                .iter()
+                .zip(chosen_se)
+                .filter(|(s, _)| !withheld.contains(&s.info.name))
+                .map(|(_, e)| e)
+                .collect()
         } else {
             Vec::new()
         },
         chosen: if status.names_effects() {
             chosen
+                .into_iter()
+                .filter(|s| !withheld.contains(&s.info.name))
+                .collect()
         } else {
             Vec::new()
         },

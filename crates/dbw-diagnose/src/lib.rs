@@ -18,6 +18,7 @@ pub mod closed_loop;
 pub mod diagnose;
 pub mod floor;
 pub mod hypothesis;
+pub mod identity;
 pub mod measured;
 pub mod noise;
 pub mod plot;

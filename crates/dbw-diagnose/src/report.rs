@@ -62,6 +62,7 @@ pub fn json(d: &Diagnosis, source: &str, holdout_source: Option<&str>) -> Value 
         "train_steps": d.train_steps,
         "holdout_steps": d.holdout_steps,
         "stroke_rebuilt_from": d.stroke_from,
+        "identities": d.identities,
         "noise": d.noise.iter().map(|n| json!({
             "channel": n.channel, "sigma": n.sigma, "signal_std": n.signal_std,
             "quantisation_step": n.quantisation_step,

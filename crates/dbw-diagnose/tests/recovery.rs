@@ -273,3 +273,53 @@ fn two_effects_are_found_one_after_the_other() {
     names.sort();
     assert_eq!(names, ["coil_lag", "payload"]);
 }
+
+/// Regression for the false attribution a tester's suite found: an accelerometer scale error
+/// of +8 % was named a payload of −23.7 kg, explained. The sprung accelerometer's identity
+/// against its velocity breaks at the error's size, so nothing read from the accelerometers
+/// is named, and the verdict is never explained (the error is outside the library).
+#[test]
+fn an_accelerometer_scale_error_is_no_payload() {
+    for damper in ["mrd", "fd"] {
+        let d = diagnosed(damper, &["accel_scale:scale_error=0.08"], &[]);
+        let id = d
+            .identities
+            .iter()
+            .find(|i| i.channel == "car_state.sprung_acceleration_m_s2")
+            .expect("the sprung accelerometer is checked");
+        assert!(
+            !id.agrees && (id.gain - 1.08).abs() < 0.01,
+            "{damper}: {id:?}"
+        );
+        assert_ne!(
+            d.verdict.status,
+            Status::Explained,
+            "{damper}: {}",
+            d.verdict.reason
+        );
+        assert_ne!(
+            d.verdict.status,
+            Status::None,
+            "{damper}: {}",
+            d.verdict.reason
+        );
+        assert!(
+            d.verdict
+                .effects
+                .iter()
+                .all(|e| !matches!(e.block, Block::Plant | Block::Sensors)),
+            "{damper}: {:?}",
+            d.verdict.effects
+        );
+    }
+}
+
+/// And its other side: a payload leaves every identity intact, and is still named.
+#[test]
+fn a_payload_keeps_the_accelerometers_identities() {
+    let d = diagnosed("mrd", &["payload:mass_kg=40"], &[]);
+    assert_eq!(d.identities.len(), 2, "{:?}", d.identities);
+    assert!(d.identities.iter().all(|i| i.agrees), "{:?}", d.identities);
+    assert_eq!(d.verdict.status, Status::Explained, "{}", d.verdict.reason);
+    assert_eq!(d.chosen.first().map(|s| s.info.name), Some("payload"));
+}

@@ -39,6 +39,8 @@ struct Sensors {
     lowpass_rad_s: Option<f64>,
     /// `accel_bias` [m/s²].
     bias_m_s2: f64,
+    /// `accel_scale`: the sprung accelerometer's gain error [-].
+    scale_error: f64,
     /// `state_delay` [s].
     delay_s: Option<f64>,
     /// The low-pass's output a_f at the current time [m/s²].
@@ -53,7 +55,10 @@ struct Sensors {
 
 impl Sensors {
     fn any(&self) -> bool {
-        self.lowpass_rad_s.is_some() || self.bias_m_s2 != 0.0 || self.delay_s.is_some()
+        self.lowpass_rad_s.is_some()
+            || self.bias_m_s2 != 0.0
+            || self.scale_error != 0.0
+            || self.delay_s.is_some()
     }
 }
 
@@ -107,6 +112,7 @@ impl QuarterCar {
             sensors: Sensors {
                 lowpass_rad_s: None,
                 bias_m_s2: 0.0,
+                scale_error: 0.0,
                 delay_s: None,
                 filtered_m_s2: 0.0,
                 filtered_mean_m_s2: 0.0,
@@ -158,6 +164,7 @@ impl QuarterCar {
             .as_ref()
             .map(|e| std::f64::consts::TAU * e.cutoff_hz);
         self.sensors.bias_m_s2 = fx.accel_bias.as_ref().map_or(0.0, |e| e.bias_m_s2);
+        self.sensors.scale_error = fx.accel_scale.as_ref().map_or(0.0, |e| e.scale_error);
         self.sensors.delay_s = fx.state_delay.as_ref().map(|e| e.delay_s);
     }
 
@@ -269,7 +276,9 @@ impl QuarterCar {
             }
             Some(d) => self.delayed_output(road, d),
         };
-        out.sprung_acceleration_m_s2 += self.sensors.bias_m_s2;
+        out.sprung_acceleration_m_s2 = (1.0 + self.sensors.scale_error)
+            * out.sprung_acceleration_m_s2
+            + self.sensors.bias_m_s2;
         out
     }
 

@@ -494,6 +494,25 @@ effect_registry! {
                     .valid(0.0, 1e12).fit_log(1e5, 1e10).bench_log(1e7, 3e7),
             }
         }
+        /// `accel_scale` (outside the diagnosis library): the sprung accelerometer's gain is
+        /// off by a fraction, a calibration error. Its own identity against the velocity
+        /// breaks (crate dbw-diagnose, `identity`), which no payload or spring does.
+        accel_scale => AccelScale {
+            block: Sensors,
+            dampers: ALL_DAMPERS,
+            acts_on: "the sprung accelerometer",
+            library: OutsideLibrary,
+            separable: false,
+            drawn: false,
+            footprint: [Plant],
+            check: no_check,
+            definition: "the sprung acceleration in car_state is (1 + e) times the true one (outside the diagnosis library)",
+            parameters {
+                /// e [-].
+                scale_error: param("-", "e: the sprung accelerometer reports (1 + e) a")
+                    .valid(-0.5, 0.5).fit(-0.2, 0.2).bench(0.05, 0.1),
+            }
+        }
         /// `tyre_stiffness` (outside the diagnosis library): k_t differs from the nominal
         /// value.
         tyre_stiffness => TyreStiffness {
