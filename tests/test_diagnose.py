@@ -139,3 +139,38 @@ def test_a_lockstep_graph_bag_has_no_gap(launch, tmp_path):
     assert d["located_block"] is None
     assert {b["block"] for b in d["blocks"]} >= {"controller", "drive", "damper", "plant"}
     assert not any(b["significant"] for b in d["blocks"]), d["blocks"]
+
+
+def test_a_production_bag_is_read_and_says_what_its_sensors_leave_out(tmp_path):
+    """make-measured --sensors production writes what a production car logs (issue 21): no
+    /road_profile, NaN in the fields no production sensor measures. diagnose reads it
+    without refusing it, names the sensor set, says which blocks it cannot replay and why,
+    and prints no NaN where it cannot compute a figure."""
+    bag = tmp_path / "production"
+    cli("make-measured", "--sensors", "production", "--duration-s", "8", "--damper", "mrd", "--out", str(bag))
+    topics = {t["topic_metadata"]["name"] for t in metadata(bag)["topics_with_message_count"]}
+    assert "/road_profile" not in topics and "/car_state" in topics and "/damper_state" in topics, topics
+    d = diagnose_json(bag)
+    print("sensors:", d["sensors"], "\nverdict:", d["verdict"])
+    assert d["sensors"]["set"] == "production", d["sensors"]
+    for channel in ("road_profile", "damper_state.force_n", "car_state.sprung_velocity_m_s",
+                    "car_state.tyre_deflection_m", "car_state.suspension_velocity_m_s"):
+        assert channel in d["sensors"]["unmeasured"], (channel, d["sensors"])
+    for channel in ("car_state.sprung_acceleration_m_s2", "car_state.suspension_deflection_m",
+                    "damper_state.current_a", "damper_command"):
+        assert channel not in d["sensors"]["unmeasured"], (channel, d["sensors"])
+    not_replayed = {n["block"]: n["missing"] for n in d["sensors"]["not_replayed"]}
+    assert "road_profile" in not_replayed.get("plant", []), not_replayed
+    assert "damper_state.force_n" in not_replayed.get("damper", []), not_replayed
+    assert "drive" not in not_replayed, not_replayed
+    assert not any(b["block"] in not_replayed for b in d["blocks"]), (d["blocks"], not_replayed)
+    assert d["verdict"]["status"] != "explained", d["verdict"]
+    assert "not replayed: controller, damper, plant" in d["verdict"]["reason"], d["verdict"]
+    text = cli("diagnose", str(bag)).stdout
+    print(text)
+    assert "sensors: production" in text, text
+    assert "closed loop not run" in text and "NaN" not in text, text
+    # The full set, for contrast, is said to be full.
+    full = tmp_path / "full"
+    cli("make-measured", "--duration-s", "8", "--damper", "mrd", "--out", str(full))
+    assert diagnose_json(full)["sensors"] == {"set": "full", "unmeasured": [], "not_replayed": []}

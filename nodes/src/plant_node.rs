@@ -16,7 +16,7 @@ use serde::{Deserialize, Serialize};
 
 use dbw_msgs as msg;
 use dbw_msgs::convert::{
-    DamperForceBound, damper_from_wire, road_from_wire, state_to_wire, stroke_to_wire,
+    DamperForceBound, applied_damper_from_wire, road_from_wire, state_to_wire, stroke_to_wire,
 };
 use dbw_physics::indices::{IndexAccumulator, Indices};
 use dbw_physics::params::{DamperParams, VehicleParams};
@@ -102,7 +102,7 @@ fn some_damper(
     m: &msg::DamperState,
     h_s: f64,
 ) -> Result<Option<DamperOutput>, dbw_msgs::convert::WireError> {
-    damper_from_wire(m, h_s).map(Some)
+    applied_damper_from_wire(m, h_s).map(Some)
 }
 
 struct Hooks<'a> {

@@ -15,6 +15,7 @@ use dbw_physics::effects::{CATALOGUE, EffectInfo, Library, effect, parse_effect_
 use dbw_physics::measurement::SensorNoise;
 use dbw_physics::params::{DamperKind, node};
 use dbw_physics::runner::Scenario;
+use dbw_physics::sensor_set::SensorSet;
 
 use crate::scenario_args::{ScenarioArgs, default_params_dir};
 
@@ -52,12 +53,27 @@ pub struct MakeMeasuredArgs {
     /// damper_state, /clock) [default: all of them]: a car that logs fewer.
     #[arg(long, value_delimiter = ',')]
     pub topics: Vec<String>,
+    /// The sensor set the bag is written with: `full` (every field the graph publishes)
+    /// or `production` (no road profile; NaN in the fields a production car does not
+    /// measure: the absolute displacements and velocities, the tyre deflection, the
+    /// suspension velocity, the damper force; docs/diagnosis.md).
+    #[arg(long, default_value = "full", value_parser = parse_sensor_set)]
+    pub sensors: SensorSet,
     /// The bag directory to write (must not exist, or be empty).
     #[arg(long)]
     pub out: PathBuf,
     /// Print one JSON object.
     #[arg(long)]
     pub json: bool,
+}
+
+fn parse_sensor_set(text: &str) -> std::result::Result<SensorSet, String> {
+    SensorSet::parse(text).ok_or_else(|| {
+        format!(
+            "unknown sensor set `{text}`; the sets are {}",
+            SensorSet::ALL.map(|s| s.as_str()).join(", ")
+        )
+    })
 }
 
 /// The sensor noise of `--noise`.
@@ -115,7 +131,21 @@ pub fn make_measured_cmd(args: &MakeMeasuredArgs) -> Result<()> {
                 .collect::<Result<Vec<_>>>()?,
         )
     };
-    let records = make_measured(&truth, &opts)?;
+    let mut records = make_measured(&truth, &opts)?;
+    for r in &mut records {
+        args.sensors.blank_state(&mut r.state);
+        args.sensors.blank_damper(&mut r.damper);
+    }
+    let topics = if args.sensors.records_road() {
+        topics
+    } else {
+        let all = topics.unwrap_or_else(|| dbw_msgs::topics::GraphTopic::ALL.to_vec());
+        Some(
+            all.into_iter()
+                .filter(|t| *t != dbw_msgs::topics::GraphTopic::Road)
+                .collect(),
+        )
+    };
     let mut custom = std::collections::BTreeMap::new();
     // Only what a car's logger would know: nothing of the truth's effects.
     custom.insert(

@@ -305,6 +305,8 @@ pub struct Diagnosis {
     /// Each accelerometer against its velocity ([`crate::identity`]); empty where no
     /// velocity is measured.
     pub identities: Vec<crate::identity::ChannelIdentity>,
+    /// The record's sensor set and the blocks it leaves unreplayed ([`crate::sensors`]).
+    pub sensors: crate::sensors::SensorSummary,
     /// What was noticed on the way.
     pub notes: Vec<String>,
     /// Wall time [s].
@@ -1431,6 +1433,22 @@ pub fn diagnose_with(
         };
         format!("{said}: a sensor scale error, which no effect of the library is{kept}{held}")
     };
+    // What could not be looked at is said with what was: "no gap" holds for the replayed
+    // blocks only.
+    let sensors = crate::sensors::summary(&parts.train);
+    let reason = if sensors.not_replayed.is_empty() {
+        reason
+    } else {
+        format!(
+            "{reason} (of the blocks these sensors let it replay; not replayed: {})",
+            sensors
+                .not_replayed
+                .iter()
+                .map(|n| n.block.as_str())
+                .collect::<Vec<_>>()
+                .join(", ")
+        )
+    };
     let mut excess_then = excess_before;
     let verdict_effects: Vec<VerdictEffect> = if status.names_effects() {
         chosen
@@ -1514,6 +1532,7 @@ pub fn diagnose_with(
         shrink,
         corrected,
         identities,
+        sensors,
         notes,
         wall_s: started.elapsed().as_secs_f64(),
         chosen_standard_errors: if status.names_effects() {

@@ -24,6 +24,7 @@ pub mod noise;
 pub mod plot;
 pub mod replay;
 pub mod report;
+pub mod sensors;
 pub mod series;
 pub mod stats;
 pub mod verdict;

@@ -63,6 +63,7 @@ pub fn json(d: &Diagnosis, source: &str, holdout_source: Option<&str>) -> Value 
         "holdout_steps": d.holdout_steps,
         "stroke_rebuilt_from": d.stroke_from,
         "identities": d.identities,
+        "sensors": d.sensors,
         "noise": d.noise.iter().map(|n| json!({
             "channel": n.channel, "sigma": n.sigma, "signal_std": n.signal_std,
             "quantisation_step": n.quantisation_step,
@@ -119,6 +120,35 @@ pub fn text(d: &Diagnosis, source: &str) -> String {
         },
         d.stroke_from
     );
+    let _ = writeln!(
+        s,
+        "  sensors: {}{}",
+        d.sensors.set,
+        if d.sensors.unmeasured.is_empty() {
+            String::new()
+        } else {
+            format!(" (not in the record: {})", d.sensors.unmeasured.join(", "))
+        }
+    );
+    for n in &d.sensors.not_replayed {
+        let _ = writeln!(
+            s,
+            "  {} not replayed: it needs {}",
+            n.block,
+            n.missing.join(", ")
+        );
+    }
+    if !d.gap.ran {
+        let _ = writeln!(
+            s,
+            "  closed loop not run: {}",
+            if d.sensors.unmeasured.contains(&"road_profile") {
+                "it runs the model on the recorded road, and the record has none"
+            } else {
+                "the record lacks a channel it needs"
+            }
+        );
+    }
     if d.gap.ran {
         let (m, n) = (&d.gap.indices.measured, &d.gap.indices.model);
         let _ = writeln!(s, "\ngap, closed loop on the recorded road:");
@@ -204,7 +234,7 @@ pub fn text(d: &Diagnosis, source: &str) -> String {
             parameter_list(&e.parameters, &e.standard_errors)
         );
     }
-    if d.corrected.is_some() {
+    if d.corrected.is_some() && d.gap.ran {
         let _ = writeln!(
             s,
             "\nhow far, closed loop on the held-out part: signal NRMSE {:.4} -> {:.4} (noise floor {:.4}), index gap {:.2}% -> {:.2}%; {:.0}% of the gap above the noise removed",

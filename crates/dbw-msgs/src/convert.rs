@@ -167,7 +167,15 @@ pub fn state_to_wire(s: &model::CarState, stamp: msg::Time) -> msg::CarState {
 
 /// Wire → model, with model time `step × h`; every number checked ([`WireError::BadValue`]).
 pub fn state_from_wire(m: &msg::CarState, h_s: f64) -> Result<model::CarState, WireError> {
-    let c = |field, unit, v| checked("CarState", m.step, field, unit, v);
+    // NaN where the sensor set does not measure the field (a production car's record:
+    // dbw_physics::sensor_set); any other non-finite value is refused.
+    let c = |field, unit, v: f64| {
+        if v.is_nan() && dbw_physics::sensor_set::state_field_may_be_unmeasured(field) {
+            Ok(v)
+        } else {
+            checked("CarState", m.step, field, unit, v)
+        }
+    };
     Ok(model::CarState {
         step: m.step,
         time_s: m.step as f64 * h_s,
@@ -288,6 +296,16 @@ pub struct CommandSource {
     pub stamp: msg::Time,
 }
 
+/// As [`damper_from_wire`], for a reader that applies the force (the plant): there the
+/// force must be measured, and a NaN is refused like any non-finite value.
+pub fn applied_damper_from_wire(
+    m: &msg::DamperState,
+    h_s: f64,
+) -> Result<model::DamperOutput, WireError> {
+    checked("DamperState", m.step, "force_n", "N", m.force_n)?;
+    damper_from_wire(m, h_s)
+}
+
 /// Model → wire: the record `d`, stamped `stamp` (its stroke's), answering the command of
 /// `command`.
 pub fn damper_to_wire(
@@ -330,19 +348,22 @@ pub fn damper_from_wire(m: &msg::DamperState, h_s: f64) -> Result<model::DamperO
             });
         }
     };
-    let c = |field, unit, v| checked("DamperState", m.step, field, unit, v);
+    // NaN where nothing measures the field (the Bouc-Wen z in a rig's or make-measured's
+    // bag; the force and the spool in a production car's: dbw_physics::sensor_set).
+    let c = |field, unit, v: f64| {
+        if v.is_nan() && dbw_physics::sensor_set::damper_field_may_be_unmeasured(field) {
+            Ok(v)
+        } else {
+            checked("DamperState", m.step, field, unit, v)
+        }
+    };
     Ok(model::DamperOutput {
         step: m.step,
         time_s: m.step as f64 * h_s,
         kind,
         force_n: c("force_n", "N", m.force_n)?,
         static_force_n: c("static_force_n", "N", m.static_force_n)?,
-        // NaN where nothing measures it (a rig's bag, make-measured's): DamperState.msg.
-        hysteresis_z: if m.hysteresis_z.is_nan() {
-            m.hysteresis_z
-        } else {
-            c("hysteresis_z", "-", m.hysteresis_z)?
-        },
+        hysteresis_z: c("hysteresis_z", "-", m.hysteresis_z)?,
         current_a: c("current_a", "A", m.current_a)?,
         spool_position_m: c("spool_position_m", "m", m.spool_position_m)?,
         actuator_pressure_pa: c("actuator_pressure_pa", "Pa", m.actuator_pressure_pa)?,
@@ -514,6 +535,49 @@ mod tests {
             ..Default::default()
         };
         assert!(damper_from_wire(&m, 0.001).is_ok());
+    }
+
+    /// The production sensor set's contract: NaN in an unmeasured field is no error, in a
+    /// measured one it is, and an infinity always is; the plant refuses a NaN force.
+    #[test]
+    fn nan_is_allowed_only_where_a_sensor_set_leaves_the_field_unmeasured() {
+        for f in dbw_physics::sensor_set::PRODUCTION_UNMEASURED_STATE {
+            let mut m = msg::CarState::default();
+            match f {
+                "sprung_displacement_m" => m.sprung_displacement_m = f64::NAN,
+                "sprung_velocity_m_s" => m.sprung_velocity_m_s = f64::NAN,
+                "unsprung_displacement_m" => m.unsprung_displacement_m = f64::NAN,
+                "unsprung_velocity_m_s" => m.unsprung_velocity_m_s = f64::NAN,
+                "tyre_deflection_m" => m.tyre_deflection_m = f64::NAN,
+                "suspension_velocity_m_s" => m.suspension_velocity_m_s = f64::NAN,
+                other => panic!("a field the test does not know: {other}"),
+            }
+            assert!(state_from_wire(&m, 0.001).is_ok(), "{f}");
+        }
+        let m = msg::CarState {
+            sprung_acceleration_m_s2: f64::NAN,
+            ..Default::default()
+        };
+        assert!(state_from_wire(&m, 0.001).is_err());
+        let m = msg::CarState {
+            sprung_velocity_m_s: f64::INFINITY,
+            ..Default::default()
+        };
+        assert!(state_from_wire(&m, 0.001).is_err());
+        let m = msg::DamperState {
+            kind: msg::DamperState::KIND_MRD,
+            force_n: f64::NAN,
+            spool_position_m: f64::NAN,
+            ..Default::default()
+        };
+        assert!(damper_from_wire(&m, 0.001).is_ok());
+        let err = applied_damper_from_wire(&m, 0.001).expect_err("the plant needs the force");
+        assert!(err.to_string().contains("`force_n`"), "{err}");
+        let m = msg::DamperState {
+            current_a: f64::NAN,
+            ..m
+        };
+        assert!(damper_from_wire(&m, 0.001).is_err());
     }
 
     #[test]

@@ -28,6 +28,7 @@ pub mod quarter_car;
 pub mod road;
 pub mod runner;
 pub mod schedule;
+pub mod sensor_set;
 pub mod signals;
 pub mod spectral;
 pub mod stroke;
