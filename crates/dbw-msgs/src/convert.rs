@@ -456,7 +456,10 @@ mod tests {
     }
 
     /// Regression: a DamperState with force NaN made the plant integrate NaN for 2000 steps,
-    /// and one of 1e12 N gave exit 0 with a comfort index of 5.8e7 m/s².
+    /// and one of 1e12 N gave exit 0 with a comfort index of 5.8e7 m/s². The plant reads
+    /// the force with [`applied_damper_from_wire`]; since the production sensor set (a NaN
+    /// force is an unmeasured one in a bag), only an infinite or unphysical force is refused
+    /// by every reader, and a NaN one by the plant's.
     #[test]
     fn nan_infinite_and_unphysical_values_are_refused_naming_step_field_and_value() {
         for bad in [f64::NAN, f64::INFINITY, 1e12] {
@@ -466,7 +469,8 @@ mod tests {
                 force_n: bad,
                 ..Default::default()
             };
-            let err = damper_from_wire(&m, 0.001).expect_err("refused");
+            assert_eq!(damper_from_wire(&m, 0.001).is_ok(), bad.is_nan());
+            let err = applied_damper_from_wire(&m, 0.001).expect_err("refused");
             let text = err.to_string();
             assert!(
                 text.contains("step 4000")
@@ -475,15 +479,17 @@ mod tests {
                 "{text}"
             );
         }
+        // A NaN in a field every sensor set measures is refused (an unmeasured field's NaN:
+        // nan_is_allowed_only_where_a_sensor_set_leaves_the_field_unmeasured).
         let m = msg::CarState {
             step: 7,
-            tyre_deflection_m: f64::NAN,
+            suspension_deflection_m: f64::NAN,
             ..Default::default()
         };
         assert!(matches!(
             state_from_wire(&m, 0.001),
             Err(WireError::BadValue {
-                field: "tyre_deflection_m",
+                field: "suspension_deflection_m",
                 step: 7,
                 ..
             })
