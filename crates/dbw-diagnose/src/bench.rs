@@ -590,7 +590,7 @@ pub fn diagnose_bench_with(
             current_fit.estimates[at..at + k]
                 .iter()
                 .map(|est| est.standard_error)
-                .collect(),
+                .collect::<Vec<Option<f64>>>(),
         );
         at += k;
     }
@@ -663,31 +663,14 @@ pub fn diagnose_bench_with(
     for ((setting, se), (per_test, metrics)) in effects.iter().zip(&effect_se).zip(&kept_rounds) {
         let gap_now = validation_gap(metrics, &floor_nrmse);
         let info = setting.info;
+        let [parameters, standard_errors, interval_95] =
+            crate::verdict::parameter_maps(info, &setting.values, se);
         kept.push(KeptEffect {
             effect: info.name,
             block: info.block,
-            parameters: map_of(info, &setting.values),
-            standard_errors: info
-                .parameters
-                .iter()
-                .zip(se)
-                .map(|(p, v)| (p.name.to_string(), serde_json::json!(v)))
-                .collect(),
-            interval_95: info
-                .parameters
-                .iter()
-                .zip(&setting.values)
-                .zip(se)
-                .map(|((p, v), se): ((_, &f64), &Option<f64>)| {
-                    (
-                        p.name.to_string(),
-                        match *se {
-                            Some(se) => serde_json::json!([v - 1.96 * se, v + 1.96 * se]),
-                            None => serde_json::Value::Null,
-                        },
-                    )
-                })
-                .collect(),
+            parameters,
+            standard_errors,
+            interval_95,
             removed_fraction: if gap_before > 0.0 {
                 (gap_then - gap_now) / gap_before
             } else {

@@ -1456,7 +1456,6 @@ pub fn diagnose_with(
             .enumerate()
             .filter(|(_, s)| !withheld.contains(&s.info.name))
             .map(|(i, s)| {
-                let se = |j: usize| chosen_se.get(i).and_then(|v| v.get(j).copied().flatten());
                 let excess_now = excess_after_round.get(i).copied().unwrap_or(excess_final);
                 let removed = if excess_before > 0.0 {
                     (excess_then - excess_now) / excess_before
@@ -1464,34 +1463,17 @@ pub fn diagnose_with(
                     0.0
                 };
                 excess_then = excess_now;
+                let [parameters, standard_errors, interval_95] = crate::verdict::parameter_maps(
+                    s.info,
+                    &s.values,
+                    chosen_se.get(i).map_or(&[], Vec::as_slice),
+                );
                 VerdictEffect {
                     effect: s.info.name,
                     block: s.info.block,
-                    parameters: json_map(
-                        s.info
-                            .parameters
-                            .iter()
-                            .zip(&s.values)
-                            .map(|(p, v)| (p.name.to_string(), serde_json::json!(v))),
-                    ),
-                    standard_errors: json_map(
-                        s.info
-                            .parameters
-                            .iter()
-                            .enumerate()
-                            .map(|(j, p)| (p.name.to_string(), serde_json::json!(se(j)))),
-                    ),
-                    interval_95: json_map(s.info.parameters.iter().zip(&s.values).enumerate().map(
-                        |(j, (p, v))| {
-                            (
-                                p.name.to_string(),
-                                match se(j) {
-                                    Some(e) => serde_json::json!([v - 1.96 * e, v + 1.96 * e]),
-                                    None => serde_json::Value::Null,
-                                },
-                            )
-                        },
-                    )),
+                    parameters,
+                    standard_errors,
+                    interval_95,
                     removed_fraction: removed,
                     per_segment: chosen_segments.get(i).cloned().unwrap_or_default(),
                 }

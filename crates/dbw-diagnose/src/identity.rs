@@ -25,6 +25,7 @@
 
 use std::ops::Range;
 
+use nalgebra::{Matrix3, Vector3};
 use serde::Serialize;
 
 use crate::series::Series;
@@ -123,21 +124,15 @@ fn fit(a: &[f64], v: &[f64], h: f64, range: Range<usize>) -> Option<ChannelIdent
     }
     // Least squares L = p·M + q·D + c, by the normal equations (3 unknowns, well scaled:
     // M and L in m/s², D in m/s³ times a window of tens of ms).
-    let mut ata = [[0.0; 3]; 3];
-    let mut atb = [0.0; 3];
+    let mut ata = Matrix3::zeros();
+    let mut atb = Vector3::zeros();
     for r in &rows {
-        let x = [r[1], r[2], r[3]];
-        for j in 0..3 {
-            atb[j] += x[j] * r[0];
-            for k in 0..3 {
-                ata[j][k] += x[j] * x[k];
-            }
-        }
+        let x = Vector3::new(r[1], r[2], r[3]);
+        ata += x * x.transpose();
+        atb += x * r[0];
     }
-    let inv = invert3(&ata)?;
-    let theta: Vec<f64> = (0..3)
-        .map(|j| (0..3).map(|k| inv[j][k] * atb[k]).sum())
-        .collect();
+    let inv = ata.try_inverse()?;
+    let theta = inv * atb;
     let (p, q, c) = (theta[0], theta[1], theta[2]);
     if !(p.is_finite() && p.abs() > 1e-9) {
         return None;
@@ -151,7 +146,7 @@ fn fit(a: &[f64], v: &[f64], h: f64, range: Range<usize>) -> Option<ChannelIdent
         })
         .sum();
     let sigma2 = sse / dof;
-    let se_p = (sigma2 * inv[0][0]).max(0.0).sqrt();
+    let se_p = (sigma2 * inv[(0, 0)]).max(0.0).sqrt();
     let gain = 1.0 / p;
     let gain_standard_error = se_p / (p * p);
     let off = (gain - 1.0).abs();
@@ -166,26 +161,6 @@ fn fit(a: &[f64], v: &[f64], h: f64, range: Range<usize>) -> Option<ChannelIdent
         windows: rows.len(),
         agrees,
     })
-}
-
-fn invert3(m: &[[f64; 3]; 3]) -> Option<[[f64; 3]; 3]> {
-    let det = m[0][0] * (m[1][1] * m[2][2] - m[1][2] * m[2][1])
-        - m[0][1] * (m[1][0] * m[2][2] - m[1][2] * m[2][0])
-        + m[0][2] * (m[1][0] * m[2][1] - m[1][1] * m[2][0]);
-    let scale = m.iter().flatten().map(|x| x.abs()).fold(0.0, f64::max);
-    if !det.is_finite() || det.abs() <= 1e-14 * scale.powi(3) {
-        return None;
-    }
-    let mut r = [[0.0; 3]; 3];
-    for (i, row) in r.iter_mut().enumerate() {
-        for (j, cell) in row.iter_mut().enumerate() {
-            // The cofactor of (j, i), for the adjugate.
-            let (a0, a1) = ((j + 1) % 3, (j + 2) % 3);
-            let (b0, b1) = ((i + 1) % 3, (i + 2) % 3);
-            *cell = (m[a0][b0] * m[a1][b1] - m[a0][b1] * m[a1][b0]) / det;
-        }
-    }
-    Some(r)
 }
 
 #[cfg(test)]

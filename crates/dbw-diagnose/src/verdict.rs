@@ -71,6 +71,34 @@ pub fn remaining_share(before: f64, after: f64) -> f64 {
     }
 }
 
+/// A kept effect's fitted parameters as the verdict reports them, bench and car alike: the
+/// values, their standard errors (None where unknown, as on a bound) and their 95 %
+/// intervals (value ± 1.96 SE), each by parameter name in the library's units. `se[j]`
+/// belongs to parameter j; a missing entry counts as unknown.
+pub fn parameter_maps(
+    info: &dbw_physics::effects::EffectInfo,
+    values: &[f64],
+    se: &[Option<f64>],
+) -> [serde_json::Map<String, serde_json::Value>; 3] {
+    let se_of = |j: usize| se.get(j).copied().flatten();
+    let named = |f: &dyn Fn(usize, f64) -> serde_json::Value| {
+        info.parameters
+            .iter()
+            .zip(values)
+            .enumerate()
+            .map(|(j, (p, v))| (p.name.to_string(), f(j, *v)))
+            .collect()
+    };
+    [
+        named(&|_, v| serde_json::json!(v)),
+        named(&|j, _| serde_json::json!(se_of(j))),
+        named(&|j, v| match se_of(j) {
+            Some(e) => serde_json::json!([v - 1.96 * e, v + 1.96 * e]),
+            None => serde_json::Value::Null,
+        }),
+    ]
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
