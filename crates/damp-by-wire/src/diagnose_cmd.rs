@@ -785,7 +785,13 @@ fn bench_text(d: &dbw_diagnose::bench::BenchDiagnosis) -> String {
             c.validation_cost.0,
             c.validation_cost.1,
             dbw_diagnose::report::parameter_list(&c.parameters, &c.standard_errors),
-            if c.on_bound { " (on a bound)" } else { "" }
+            if c.on_bound {
+                " (on a bound)"
+            } else if !c.implausible.is_empty() {
+                " (implausible)"
+            } else {
+                ""
+            }
         );
     }
     let _ = writeln!(s, "\nverdict: {} — {}", d.status, d.reason);

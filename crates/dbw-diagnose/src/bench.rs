@@ -101,6 +101,9 @@ pub struct BenchCandidate {
     pub validation_cost: (f64, f64),
     /// Whether a parameter of the effect ended on the edge of its range.
     pub on_bound: bool,
+    /// Parameters outside the range a physical cause of the effect's name gives (empty:
+    /// plausible); such a fit is never kept.
+    pub implausible: Vec<String>,
     /// The round of the search.
     pub round: usize,
     /// Whether its fit was carried on to convergence (false: its fit is the screen, the
@@ -541,6 +544,7 @@ pub fn diagnose_bench_with(
                 .map(|t| t.test.clone())
                 .collect();
             let worse_on_most = 2 * worse_on.len() > per_test.len();
+            let implausible = e.implausible(new_values);
             candidates.push(BenchCandidate {
                 effect: e.name,
                 block: e.block,
@@ -555,13 +559,17 @@ pub fn diagnose_bench_with(
                 validation_nrmse_median: med,
                 validation_cost: (base_cost, cost),
                 on_bound,
+                implausible: implausible.clone(),
                 round,
                 joint_fit: joint_fitted,
                 worse_on,
                 wall_s: t0.elapsed().as_secs_f64(),
             });
             let penalised = cost * penalty;
-            let clear = penalised < (1.0 - CLEAR_MARGIN) * base_cost && !on_bound && !worse_on_most;
+            let clear = penalised < (1.0 - CLEAR_MARGIN) * base_cost
+                && !on_bound
+                && !worse_on_most
+                && implausible.is_empty();
             if clear && best.as_ref().is_none_or(|(c, _, _, _, _)| penalised < *c) {
                 best = Some((penalised, e, result, judged, per_test));
             }

@@ -201,6 +201,9 @@ pub struct Candidate {
     pub explained_fraction: f64,
     /// Whether a parameter ended on the edge of its physical range.
     pub on_bound: bool,
+    /// Parameters outside the range a physical cause of the effect's name gives, each
+    /// with what the value points at instead (empty: plausible). Such a fit is never kept.
+    pub implausible: Vec<String>,
     /// Which round of the search it belongs to (1: the first effect).
     pub round: usize,
     /// The training cost before and after (χ² sums).
@@ -1148,6 +1151,9 @@ pub fn diagnose_with(
     let mut chosen_se: Vec<Vec<Option<f64>>> = Vec::new();
     let mut chosen_segments: Vec<Vec<SegmentChange>> = Vec::new();
     let mut excess_after_round: Vec<f64> = Vec::new();
+    // Fits that would have been kept but for a value no physical cause of the effect's
+    // name gives: said in the verdict, never named.
+    let mut implausible_fits: Vec<String> = Vec::new();
     let mut current = nominal.clone();
     let threshold_of = |b: Block| {
         blocks
@@ -1238,8 +1244,17 @@ pub fn diagnose_with(
             let fraction = if excess > 0.0 { gain / excess } else { 0.0 };
             let n_eff = (parts.holdout_range.len() as f64 / 10.0).max(1.0);
             let penalty = info.parameters.len() as f64 * n_eff.ln() / n_eff;
-            let acceptable =
-                fraction >= CLEAR_MARGIN && gain > penalty && !fit.on_bound && !worse_on_most;
+            let implausible = info.implausible(&fit.setting.values);
+            let clear = fraction >= CLEAR_MARGIN && gain > penalty && !fit.on_bound;
+            if clear && !worse_on_most && !implausible.is_empty() {
+                implausible_fits.push(format!(
+                    "{} would remove {:.0} % of the held-out gap, but {}",
+                    info.name,
+                    100.0 * fraction,
+                    implausible.join("; ")
+                ));
+            }
+            let acceptable = clear && !worse_on_most && implausible.is_empty();
             candidates.push(Candidate {
                 effect: info.name,
                 block: info.block,
@@ -1259,6 +1274,7 @@ pub fn diagnose_with(
                 holdout_nrmse_after: after_nrmse,
                 explained_fraction: fraction,
                 on_bound: fit.on_bound,
+                implausible,
                 round,
                 training_cost: (fit.cost_before, fit.cost_after),
                 wall_s: fit.wall_s,
@@ -1432,6 +1448,11 @@ pub fn diagnose_with(
             )
         };
         format!("{said}: a sensor scale error, which no effect of the library is{kept}{held}")
+    };
+    let reason = if implausible_fits.is_empty() {
+        reason
+    } else {
+        format!("{reason}; not named: {}", implausible_fits.join("; "))
     };
     // What could not be looked at is said with what was: "no gap" holds for the replayed
     // blocks only.

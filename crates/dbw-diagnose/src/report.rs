@@ -217,7 +217,13 @@ pub fn text(d: &Diagnosis, source: &str) -> String {
                 c.holdout_nrmse_after,
                 100.0 * c.explained_fraction,
                 parameter_list(&c.parameters, &c.standard_errors),
-                if c.on_bound { " (on a bound)" } else { "" }
+                if c.on_bound {
+                    " (on a bound)"
+                } else if !c.implausible.is_empty() {
+                    " (implausible)"
+                } else {
+                    ""
+                }
             );
         }
     }

@@ -323,3 +323,33 @@ fn a_payload_keeps_the_accelerometers_identities() {
     assert_eq!(d.verdict.status, Status::Explained, "{}", d.verdict.reason);
     assert_eq!(d.chosen.first().map(|s| s.info.name), Some("payload"));
 }
+
+/// A car lighter than its model fits as a negative payload, which no payload is: the fit is
+/// reported with what it points at (the model's sprung mass), and no effect is named.
+#[test]
+fn a_car_lighter_than_its_model_is_no_negative_payload() {
+    let d = diagnosed("mrd", &["payload:mass_kg=-40"], &[]);
+    let payload = d
+        .candidates
+        .iter()
+        .find(|c| c.effect == "payload")
+        .expect("payload is tried on a plant gap");
+    let fitted = payload.parameters["mass_kg"].as_f64().expect("a number");
+    assert!(
+        fitted < -30.0,
+        "the fit still measures the change: {fitted}"
+    );
+    assert!(!payload.implausible.is_empty(), "{payload:?}");
+    assert!(
+        d.chosen.iter().all(|s| s.info.name != "payload"),
+        "{:?}",
+        d.chosen
+    );
+    assert_ne!(d.verdict.status, Status::Explained, "{}", d.verdict.reason);
+    assert!(
+        d.verdict.reason.contains("not named: payload")
+            && d.verdict.reason.contains("sprung_mass_kg"),
+        "{}",
+        d.verdict.reason
+    );
+}

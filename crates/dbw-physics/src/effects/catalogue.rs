@@ -367,7 +367,8 @@ effect_registry! {
             parameters {
                 /// Δm [kg].
                 mass_kg: param("kg", "delta m: the sprung mass is m1 + delta m")
-                    .valid(-1e5, 1e5).fit(-150.0, 1000.0).bench(20.0, 150.0),
+                    .valid(-1e5, 1e5).fit(-150.0, 1000.0).bench(20.0, 150.0)
+                    .plausible(0.0, 1000.0, "a payload adds mass; a car lighter than its model says points at quarter_car.sprung_mass_kg or at an accelerometer's scale, not at a payload"),
             }
         }
         /// `bump_stop`: a force k_bs·(|x| − clearance)·sign(x) opposing the deflection

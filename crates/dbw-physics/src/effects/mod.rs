@@ -274,6 +274,22 @@ pub struct EffectParameter {
     pub log_scale: bool,
     /// The blind benchmark's range (None: never drawn).
     pub bench: Option<Draw>,
+    /// Where the fit range deliberately spans values no physical cause gives (a payload
+    /// that takes mass off the car), the range a cause of this name gives and why: a fit
+    /// outside it is reported, never named as the effect.
+    pub plausible: Option<Plausible>,
+}
+
+/// The range of values a physical cause of an effect's name gives (see
+/// [`EffectParameter::plausible`]).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Plausible {
+    /// Lowest plausible value.
+    pub lo: f64,
+    /// Highest plausible value.
+    pub hi: f64,
+    /// What a value outside says instead, in words.
+    pub otherwise: &'static str,
 }
 
 /// A parameter of `unit` meaning `doc`, any finite value, no fit range yet (NaN: a
@@ -289,6 +305,7 @@ const fn param(unit: &'static str, doc: &'static str) -> EffectParameter {
         fit_hi: f64::NAN,
         log_scale: false,
         bench: None,
+        plausible: None,
     }
 }
 
@@ -335,6 +352,24 @@ impl EffectParameter {
             mirror: Mirror::None,
         });
         self
+    }
+
+    /// A physical cause of this name gives a value in [lo, hi]; outside, the fit says
+    /// `otherwise`.
+    const fn plausible(mut self, lo: f64, hi: f64, otherwise: &'static str) -> Self {
+        self.plausible = Some(Plausible { lo, hi, otherwise });
+        self
+    }
+
+    /// Why `value` is not what a physical cause of this name gives (None: it is).
+    pub fn implausible(&self, value: f64) -> Option<String> {
+        let p = self.plausible?;
+        (!(p.lo..=p.hi).contains(&value)).then(|| {
+            format!(
+                "{} = {value:.4} {} lies outside [{}, {}]: {}",
+                self.name, self.unit, p.lo, p.hi, p.otherwise
+            )
+        })
     }
 
     const fn mirrored(mut self, mirror: Mirror) -> Self {
@@ -430,6 +465,16 @@ impl PartialEq for EffectInfo {
 }
 
 impl EffectInfo {
+    /// Why `values` are not what a physical cause of this effect's name gives, one line per
+    /// parameter outside its plausible range (empty: all plausible).
+    pub fn implausible(&self, values: &[f64]) -> Vec<String> {
+        self.parameters
+            .iter()
+            .zip(values)
+            .filter_map(|(p, v)| p.implausible(*v).map(|why| format!("{}.{why}", self.name)))
+            .collect()
+    }
+
     /// The dotted keys below the node that set this effect to `values` (one per parameter,
     /// or `enabled` for a switch).
     pub fn keys(&self, values: &[f64]) -> Vec<(String, String)> {
@@ -951,5 +996,20 @@ mod tests {
         fx.validate_for(DamperKind::Mrd, &mut c);
         assert_eq!(c.problems().len(), 1);
         assert_eq!(c.problems()[0].key, "stribeck");
+    }
+
+    #[test]
+    fn a_negative_payload_is_implausible_and_says_what_it_points_at() {
+        let payload = effect("payload").expect("in the library");
+        assert!(payload.implausible(&[40.0]).is_empty());
+        let why = payload.implausible(&[-23.7]);
+        assert_eq!(why.len(), 1, "{why:?}");
+        assert!(
+            why[0].starts_with("payload.mass_kg = -23.7") && why[0].contains("sprung_mass_kg"),
+            "{why:?}"
+        );
+        // An effect without a declared plausible range takes every fitted value.
+        let delay = effect("command_delay").expect("in the library");
+        assert!(delay.implausible(&[1e-9]).is_empty());
     }
 }
