@@ -740,7 +740,11 @@ fn bench_json(d: &dbw_diagnose::bench::BenchDiagnosis) -> serde_json::Value {
             // clear, consistent share of it (partial), with what remains.
             "effects": d.kept,
             "remaining_fraction": d.remaining_fraction,
-            "remainder": {"pattern": d.remainder_pattern},
+            "remainder": {
+                "pattern": d.remainder_pattern,
+                "where": d.remainder_where,
+                "sparse_term": d.remainder_sparse_term,
+            },
         },
         "final": {"parameters": params(&d.final_fit), "standard_errors": ses(&d.final_fit)},
         "tests": d.tests,
@@ -795,6 +799,16 @@ fn bench_text(d: &dbw_diagnose::bench::BenchDiagnosis) -> String {
         );
     }
     let _ = writeln!(s, "\nverdict: {} — {}", d.status, d.reason);
+    for line in d
+        .remainder_pattern
+        .iter()
+        .chain(&dbw_diagnose::remainder::lines(
+            d.remainder_where.as_ref(),
+            d.remainder_sparse_term.as_ref(),
+        ))
+    {
+        let _ = writeln!(s, "  remains: {line}");
+    }
     let w = d
         .tests
         .iter()
@@ -828,6 +842,130 @@ fn bench_text(d: &dbw_diagnose::bench::BenchDiagnosis) -> String {
     }
     let _ = writeln!(s, "({:.1} s)", d.wall_s);
     s
+}
+
+/// The residual map of `--out`: the validation residual by speed, position, stroke since
+/// reversal and drive (rms residual / rms force per bin), and by frequency band against the
+/// force's spectrum.
+fn remainder_map(dir: &std::path::Path, w: &dbw_diagnose::remainder::Where) -> Result<()> {
+    let label = |axis: &str, b: &dbw_diagnose::remainder::Bin, unit: &str| {
+        let range = if b.lo == b.hi {
+            format!("{}{unit}", b.lo)
+        } else if b.hi.is_infinite() {
+            format!("> {}{unit}", b.lo)
+        } else if b.lo.is_infinite() {
+            format!("< {}{unit}", b.hi)
+        } else {
+            format!("{}-{}{unit}", b.lo, b.hi)
+        };
+        format!("{axis}\n{range}")
+    };
+    let mut groups: Vec<(String, Vec<f64>)> = Vec::new();
+    for (axis, bins, unit) in [
+        ("|v|/peak", &w.speed, ""),
+        ("position", &w.position, ""),
+        ("since reversal", &w.since_reversal_mm, " mm"),
+        ("drive", &w.drive, w.drive_unit),
+    ] {
+        for b in bins.iter().filter(|b| b.samples > 0) {
+            groups.push((label(axis, b, unit), vec![b.nrmse, b.share]));
+        }
+    }
+    dbw_diagnose::plot::bars(
+        &dir.join("remainder-map.svg"),
+        "Where the validation residual lies (after the kept effects)",
+        "rms residual / rms force; share of residual energy",
+        &[
+            "rms residual / rms force (all samples)",
+            "share of the residual energy",
+        ],
+        &groups,
+    )?;
+    let bands: Vec<(String, Vec<f64>)> = w
+        .frequency
+        .iter()
+        .map(|b| {
+            (
+                if b.hi_hz.is_infinite() {
+                    format!("> {} Hz", b.lo_hz)
+                } else {
+                    format!("{}-{} Hz", b.lo_hz, b.hi_hz)
+                },
+                vec![b.residual_share, b.force_share],
+            )
+        })
+        .collect();
+    dbw_diagnose::plot::bars(
+        &dir.join("remainder-spectrum.svg"),
+        "The validation residual's spectrum against the force's",
+        "share of the energy",
+        &["residual", "measured force"],
+        &bands,
+    )?;
+    Ok(())
+}
+
+/// Time windows of a record (test `k`): measured force, nominal, with the effects, and the
+/// residual, over 2 s where the residual is largest and 2 s at the record's middle.
+fn record_windows(
+    dir: &std::path::Path,
+    d: &dbw_diagnose::bench::BenchDiagnosis,
+    k: usize,
+) -> Result<()> {
+    use dbw_diagnose::plot::{Curve, curves};
+    let t = &d.test_data[k];
+    let from = t.warmup_samples();
+    let n = t.len().min(d.forces_after[k].len());
+    if n <= from + 2 {
+        return Ok(());
+    }
+    let dt = (t.time_s[n - 1] - t.time_s[from]) / (n - 1 - from) as f64;
+    let half = ((1.0 / dt.max(1e-9)) as usize).max(1);
+    let worst = (from..n)
+        .max_by(|a, b| {
+            let r = |i: usize| (d.forces_after[k][i] - t.force_n[i]).abs();
+            r(*a).total_cmp(&r(*b))
+        })
+        .unwrap_or(from);
+    for (name, centre) in [("largest-residual", worst), ("middle", (from + n) / 2)] {
+        let lo = centre.saturating_sub(half).max(from);
+        let hi = (centre + half).min(n);
+        let pts = |f: &dyn Fn(usize) -> f64| -> Vec<(f64, f64)> {
+            (lo..hi).map(|i| (t.time_s[i], f(i) * 1e-3)).collect()
+        };
+        let mut cs = vec![
+            Curve {
+                name: "measured",
+                points: pts(&|i| t.force_n[i]),
+                dots: true,
+            },
+            Curve {
+                name: "nominal model",
+                points: pts(&|i| d.forces_before[k][i]),
+                dots: false,
+            },
+        ];
+        if !d.effects.is_empty() {
+            cs.push(Curve {
+                name: "with the effects",
+                points: pts(&|i| d.forces_after[k][i]),
+                dots: false,
+            });
+        }
+        cs.push(Curve {
+            name: "residual (model - measured)",
+            points: pts(&|i| d.forces_after[k][i] - t.force_n[i]),
+            dots: false,
+        });
+        curves(
+            &dir.join(format!("worst-record-window-{name}.svg")),
+            &format!("{} (validation record), {name} window", t.name),
+            "time [s]",
+            "force [kN]",
+            &cs,
+        )?;
+    }
+    Ok(())
 }
 
 fn bench_file_keys(
@@ -870,6 +1008,9 @@ fn write_bench_dir(
         serde_json::to_string_pretty(value)?,
     )
     .with_context(|| format!("writing {}", dir.join("diagnosis.json").display()))?;
+    if let Some(w) = &d.remainder_where {
+        remainder_map(dir, w)?;
+    }
     // The worst validation test after the effects, before and after.
     let Some((k, _)) = d
         .tests
@@ -887,6 +1028,11 @@ fn write_bench_dir(
             .map(|i| (x[i] * xs, f[i] * 1e-3))
             .collect()
     };
+    if t.excitation == dbw_ident::data::Excitation::Record {
+        // A whole record drawn as one loop is a hairball: time windows instead, where the
+        // residual is largest and at the middle.
+        record_windows(dir, d, k)?;
+    }
     for (name, x, xs, label) in [
         (
             "force-displacement",

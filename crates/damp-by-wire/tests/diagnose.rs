@@ -367,6 +367,51 @@ fn a_data_set_converted_to_the_generic_format_diagnoses_as_the_original() {
         }
     }
 
+    // The friction damper's residual is not explained by seal friction alone: what remains
+    // is described, binned and as a sparse term of the documented basis.
+    let verdict = &converted["verdict"];
+    let status = verdict["status"].as_str().expect("status");
+    assert!(matches!(status, "partial" | "unexplained"), "{verdict}");
+    let found = &verdict["remainder"]["where"];
+    for axis in [
+        "speed",
+        "position",
+        "since_reversal_mm",
+        "drive",
+        "frequency",
+    ] {
+        let bins = found[axis]
+            .as_array()
+            .unwrap_or_else(|| panic!("no `{axis}` in {found}"));
+        assert!(!bins.is_empty(), "{found}");
+    }
+    let shares: f64 = found["speed"]
+        .as_array()
+        .expect("speed")
+        .iter()
+        .map(|b| b["share"].as_f64().expect("share"))
+        .sum();
+    assert!((shares - 1.0).abs() < 1e-6, "{found}");
+    let term = &verdict["remainder"]["sparse_term"];
+    let basis = dbw_diagnose::remainder::basis_names();
+    let terms = term["terms"].as_array().expect("sparse_term.terms");
+    assert!(!terms.is_empty(), "{term}");
+    for t in terms {
+        assert!(
+            basis.contains(&t.as_str().expect("a name")),
+            "{t} in {basis:?}"
+        );
+    }
+    assert_eq!(
+        term["coefficients"].as_array().map(Vec::len),
+        Some(terms.len())
+    );
+    assert!(
+        term["holdout_removed_fraction"].as_f64().is_some(),
+        "{term}"
+    );
+    assert!(out.join("remainder-map.svg").exists());
+    assert!(out.join("remainder-spectrum.svg").exists());
     assert!(out.join("diagnosis.json").exists());
     let plots: Vec<_> = std::fs::read_dir(&out)
         .expect("the report directory")

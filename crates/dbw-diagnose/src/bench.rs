@@ -177,6 +177,11 @@ pub struct BenchDiagnosis {
     pub remaining_fraction: f64,
     /// Where the residual the kept effects leave lies (in words).
     pub remainder_pattern: Vec<String>,
+    /// Where it lies, binned (None when nothing remains to describe).
+    pub remainder_where: Option<crate::remainder::Where>,
+    /// A sparse term fitted to it on the training tests, judged on the validation tests
+    /// (None when nothing remains, or no term of the basis carries a share of it).
+    pub remainder_sparse_term: Option<crate::remainder::SparseTerm>,
     /// The chosen effects with their parameters.
     #[serde(skip)]
     pub effects: Vec<EffectSetting>,
@@ -691,10 +696,70 @@ pub fn diagnose_bench_with(
     if !status.names_effects() {
         kept.clear();
     }
-    let remainder_pattern = if matches!(status, Status::Partial | Status::Unexplained) {
+    let describe = matches!(status, Status::Partial | Status::Unexplained);
+    let remainder_pattern = if describe {
         residual_pattern(&all, &current_judged.metrics)
     } else {
         Vec::new()
+    };
+    // The final model's sensitivities to its fitted parameters (central differences in
+    // their unit coordinates), for the sparse term's linearised joint refit.
+    let sensitivities: Vec<Vec<Vec<f64>>> = if describe {
+        let specs = final_model.as_dyn().params();
+        let mut per_test: Vec<Vec<Vec<f64>>> = vec![Vec::new(); all.len()];
+        for (j, spec) in specs.iter().enumerate() {
+            if spec.is_fixed() {
+                continue;
+            }
+            let u = spec.to_unit(current_params[j]);
+            let h = 1e-3;
+            let at = |uu: f64| {
+                let mut p = current_params.clone();
+                p[j] = spec.from_unit(uu.clamp(0.0, 1.0));
+                simulate_all(final_model.as_dyn(), &p, &all, opts.fit.threads)
+            };
+            let (lo, hi) = ((u - h).max(0.0), (u + h).min(1.0));
+            let (f_lo, f_hi) = (at(lo), at(hi));
+            for (k, (a, b)) in f_lo.iter().zip(&f_hi).enumerate() {
+                per_test[k].push(a.iter().zip(b).map(|(x, y)| (y - x) / (hi - lo)).collect());
+            }
+        }
+        per_test
+    } else {
+        vec![Vec::new(); all.len()]
+    };
+    let judged_tests: Vec<crate::remainder::Judged<'_>> = all
+        .iter()
+        .zip(&current_judged.forces)
+        .zip(&current_judged.metrics)
+        .zip(&floor_nrmse)
+        .zip(&sensitivities)
+        .map(|((((t, f), m), fl), sens)| crate::remainder::Judged {
+            test: t,
+            force: f,
+            side: m.set,
+            floor_nrmse: *fl,
+            sensitivities: sens,
+        })
+        .collect();
+    let (remainder_where, remainder_sparse_term) = if describe {
+        let gap = |m: &[(f64, f64)]| {
+            m.iter()
+                .map(|(n, f)| {
+                    if n.is_finite() {
+                        (n * n - f * f).max(0.0)
+                    } else {
+                        1e6
+                    }
+                })
+                .sum::<f64>()
+        };
+        (
+            crate::remainder::locate(&judged_tests),
+            crate::remainder::sparse_term(&judged_tests, &gap),
+        )
+    } else {
+        (None, None)
     };
     let tests_out = before_metrics
         .metrics
@@ -725,6 +790,8 @@ pub fn diagnose_bench_with(
         kept,
         remaining_fraction,
         remainder_pattern,
+        remainder_where,
+        remainder_sparse_term,
         effects,
         effect_standard_errors: effect_se,
         final_fit: current_fit,

@@ -22,6 +22,7 @@ pub mod identity;
 pub mod measured;
 pub mod noise;
 pub mod plot;
+pub mod remainder;
 pub mod replay;
 pub mod report;
 pub mod sensors;

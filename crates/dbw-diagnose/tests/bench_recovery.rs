@@ -344,3 +344,50 @@ fn bench_presliding_stiffness() {
 fn bench_backlash() {
     fd_case("backlash", &[0.003]);
 }
+
+/// A force outside the bench library (a progressive spring k₃·x³ in parallel with the
+/// damper) is never `explained`; the remainder is described: the sparse term holds x³ at
+/// k₃'s size (refitted beside the nominal parameters, which absorbed part of it), and
+/// adding it removes most of the held-out gap.
+#[test]
+fn bench_outside_the_library_has_its_form_pointed_at() {
+    let k3_n_per_m3 = 2e8;
+    let model = MrdIdent::new(&template().mrd);
+    let mut tests = mrd_tests(false);
+    synthesise(&model, &MRD_TRUE, &mut tests);
+    for t in &mut tests {
+        for (f, x) in t.force_n.iter_mut().zip(&t.displacement_m) {
+            *f += k3_n_per_m3 * x.powi(3);
+        }
+    }
+    let tests = tests
+        .into_iter()
+        .map(|mut t| {
+            if t.name.contains("-0.25A") || t.name.contains("-0.75A") {
+                t.name = t.name.replace('-', "_");
+            }
+            t
+        })
+        .collect();
+    let d = diagnose(Family::Mrd, tests, "rest");
+    assert_ne!(d.status, Status::Explained, "{}", d.reason);
+    assert_ne!(d.status, Status::None, "{}", d.reason);
+    let term = d.remainder_sparse_term.as_ref().expect("a sparse term");
+    let k = term
+        .terms
+        .iter()
+        .position(|t| t == "x³")
+        .unwrap_or_else(|| panic!("x³ among {term:?}"));
+    let rel = (term.coefficients[k] - k3_n_per_m3).abs() / k3_n_per_m3;
+    assert!(
+        rel < 0.15,
+        "k₃ {} against {k3_n_per_m3}: {term:?}",
+        term.coefficients[k]
+    );
+    assert!(term.holdout_removed_fraction > 0.5, "{term:?}");
+    let found = d.remainder_where.as_ref().expect("where it lies");
+    // A cubic spring acts at the ends of the stroke.
+    let ends =
+        found.position.first().expect("bins").share + found.position.last().expect("bins").share;
+    assert!(ends > 0.5, "{:?}", found.position);
+}
