@@ -262,6 +262,40 @@ reap_all() {
 ticker=""
 start_ticker() { sleep 1 & ticker=$!; }
 
+# Bash runs a trap only once a foreground command ends, and it drops a SIGINT altogether
+# when that command exits normally (it assumes the command handled it: "wait and
+# cooperative exit"). A `kill -INT` of this script's pid alone (a supervisor's, or a test's)
+# was lost that way while the watch loop read the plant's log in a command substitution.
+# So while the graph runs, this script runs no foreground command: it waits with the `wait`
+# builtin on background jobs only, which a trapped signal interrupts at once, and reads
+# files with builtins.
+progress_line=""
+read_progress() {
+  progress_line=""
+  local l
+  [ -r "$run_dir/quarter_car.log" ] || return 0
+  while IFS= read -r l || [ -n "$l" ]; do
+    [[ $l == *"progress: "* ]] && progress_line=$l
+  done <"$run_dir/quarter_car.log"
+  return 0
+}
+pause() { sleep "$1" & wait $!; }
+
+# What the watch loop says when node $1 (pid $2) ended with status $3: the graph is
+# stopped next, so these may run foreground commands.
+report_failure() {
+  local why cause
+  if [ "$3" -gt 128 ]; then why="was killed by signal $(($3 - 128))"; else why="exited with status $3"; fi
+  cause="$(root_cause "$1")"
+  [ -n "$cause" ] && echo "sim.sh: root cause: $cause" >&2
+  echo "sim.sh: node $1 (pid $2) $why; stopping the graph. Its last log lines ($run_dir/$1.log):" >&2
+  tail -n 15 "$run_dir/$1.log" | sed 's/^/  | /' >&2
+}
+report_recorder_failure() {
+  echo "sim.sh: node recorder (pid $1) exited with status $2; its last log lines ($run_dir/recorder.log):" >&2
+  tail -n 15 "$run_dir/recorder.log" | sed 's/^/  | /' >&2
+}
+
 # --- The root cause of a stopped graph ------------------------------------------------
 # Every node says what it waits for once a wait lasts a second (RUN_DIR/NODE.waiting, see
 # nodes/src/lockstep.rs), and its fatal log line says what it waited for when it gave up.
@@ -417,10 +451,10 @@ while [ "$remaining" -gt 0 ]; do
   [ -z "${done_pid:-}" ] && continue
   if [ "$done_pid" = "$ticker" ]; then
     # The plant logs "progress: ..." every few seconds of a long run; show the newest.
-    line="$(grep -a 'progress: ' "$run_dir/quarter_car.log" 2>/dev/null | tail -n 1)"
-    if [ -n "$line" ] && [ "$line" != "$shown_progress" ]; then
-      shown_progress="$line"
-      echo "sim.sh: ${line#*progress: }" >&2
+    read_progress
+    if [ -n "$progress_line" ] && [ "$progress_line" != "$shown_progress" ]; then
+      shown_progress="$progress_line"
+      echo "sim.sh: ${progress_line#*progress: }" >&2
     fi
     start_ticker
     continue
@@ -429,12 +463,8 @@ while [ "$remaining" -gt 0 ]; do
   unset "NAME_OF[$done_pid]"
   remaining=$((remaining - 1))
   if [ "$status" -ne 0 ]; then
-    if [ "$status" -gt 128 ]; then why="was killed by signal $((status - 128))"; else why="exited with status $status"; fi
     failed="$node"
-    cause="$(root_cause "$node")"
-    [ -n "$cause" ] && echo "sim.sh: root cause: $cause" >&2
-    echo "sim.sh: node $node (pid $done_pid) $why; stopping the graph. Its last log lines ($run_dir/$node.log):" >&2
-    tail -n 15 "$run_dir/$node.log" | sed 's/^/  | /' >&2
+    report_failure "$node" "$done_pid" "$status"
     break
   fi
   if [ "$node" = quarter_car ]; then
@@ -446,7 +476,7 @@ while [ "$remaining" -gt 0 ]; do
       # In lockstep the recorder stops by itself once every step is in; in real time
       # nothing marks the last message, so it gets the others' linger time, then SIGTERM.
       if [ "$mode" = realtime ]; then deadline=$((SECONDS + 2)); else deadline=$((SECONDS + 60)); fi
-      while kill -0 "$rec_pid" 2>/dev/null && [ "$SECONDS" -lt "$deadline" ]; do sleep 0.05; done
+      while kill -0 "$rec_pid" 2>/dev/null && [ "$SECONDS" -lt "$deadline" ]; do pause 0.05; done
       kill -TERM "$rec_pid" 2>/dev/null
       wait "$rec_pid"
       rstatus=$?
@@ -454,8 +484,7 @@ while [ "$remaining" -gt 0 ]; do
       remaining=$((remaining - 1))
       if [ "$rstatus" -ne 0 ]; then
         failed=recorder
-        echo "sim.sh: node recorder (pid $rec_pid) exited with status $rstatus; its last log lines ($run_dir/recorder.log):" >&2
-        tail -n 15 "$run_dir/recorder.log" | sed 's/^/  | /' >&2
+        report_recorder_failure "$rec_pid" "$rstatus"
         break
       fi
     fi

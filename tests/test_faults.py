@@ -4,8 +4,10 @@ name the culprit, and leave no process behind."""
 from __future__ import annotations
 
 import os
+import re
 import signal
 import time
+from pathlib import Path
 
 from helpers.procs import NODES, STOPPED_BY_SIGNAL, ProcessHandle, is_alive, wait_until
 
@@ -173,3 +175,27 @@ def test_a_misspelled_section_is_refused_before_any_node_starts(launch, tmp_path
         assert needle in err, f"{needle!r} not in:\n{err}"
     assert run.pids() == {}, run.pids()
     assert not any((run.run_dir / f"{n}.log").exists() for n in NODES)
+
+
+def test_the_watch_loop_runs_no_foreground_command_that_could_swallow_a_sigint():
+    """Regression: CI's test_sigint found the launcher running to the end after a SIGINT to
+    its pid. Bash defers a trap while a foreground command runs and drops a SIGINT for good
+    when that command exits normally ("wait and cooperative exit"); the watch loop read the
+    plant's log in a command substitution every second, a window that grows on a loaded
+    machine. While the graph runs, the loop may only wait on background jobs (the `wait`
+    builtin returns at once on a trapped signal) and read with builtins: no command
+    substitution, no pipeline, no foreground sleep."""
+    script = (Path(__file__).resolve().parent.parent / "launch-scripts" / "sim.sh").read_text()
+    start = script.index('start_ticker\nwhile [ "$remaining" -gt 0 ]; do')
+    end = script.index("\ndone\nstop_ticker", start)
+    loop = script[start:end]
+    body = "\n".join(line for line in loop.splitlines() if not line.lstrip().startswith("#"))
+    # A command substitution (arithmetic $((...)) is no command), a pipeline, a sleep.
+    # (After a node failed, report_failure may run them: the graph is being stopped.)
+    assert not re.search(r"\$\((?!\()", body) and "`" not in body, body
+    assert not re.search(r"[^|]\|[^|]", body), body
+    assert not re.search(r"(^|[;\s])sleep\s", body), body
+    helper = script[script.index("read_progress() {"):script.index("pause() {")]
+    assert "$(" not in helper and "|" not in helper.replace("||", ""), helper
+    assert re.search(r"pause\(\) \{ sleep \"\$1\" & wait \$!; \}", script)
+
