@@ -213,11 +213,9 @@ pub fn make_measured_cmd(args: &MakeMeasuredArgs) -> Result<()> {
     Ok(())
 }
 
-/// Flags of `diagnose`.
+/// The model and search flags of `diagnose`, shared with `diagnose-many`.
 #[derive(Debug, Clone, Args)]
-pub struct DiagnoseArgs {
-    /// The measured run: a rosbag2 bag directory (or its metadata.yaml), or an .mcap file.
-    pub bag: PathBuf,
+pub struct DiagnoseModelArgs {
     /// Extra parameter files of the model, read after the project's own.
     #[arg(long, num_args = 1..)]
     pub params: Vec<PathBuf>,
@@ -227,9 +225,6 @@ pub struct DiagnoseArgs {
     /// The share of the run held out at its end for judging.
     #[arg(long, default_value_t = 0.3)]
     pub holdout: f64,
-    /// A second run to judge on (then the first is all training).
-    #[arg(long = "holdout-bag")]
-    pub holdout_bag: Option<PathBuf>,
     /// The effects that may be tried, comma-separated [default: the whole library].
     #[arg(long, value_delimiter = ',')]
     pub effects: Vec<String>,
@@ -239,6 +234,19 @@ pub struct DiagnoseArgs {
     /// The graph's namespace in the bag [default: wherever its topics are].
     #[arg(long)]
     pub namespace: Option<String>,
+}
+
+/// Flags of `diagnose`.
+#[derive(Debug, Clone, Args)]
+pub struct DiagnoseArgs {
+    /// The measured run: a rosbag2 bag directory (or its metadata.yaml), or an .mcap file.
+    pub bag: PathBuf,
+    /// The model and the search.
+    #[command(flatten)]
+    pub model: DiagnoseModelArgs,
+    /// A second run to judge on (then the first is all training).
+    #[arg(long = "holdout-bag")]
+    pub holdout_bag: Option<PathBuf>,
     /// Write a report (plots, report.md, diagnosis.json) into this directory.
     #[arg(long)]
     pub out: Option<PathBuf>,
@@ -284,20 +292,43 @@ pub fn effects_of(names: &[String], bench: bool) -> Result<Option<Vec<&'static E
     Ok(Some(out))
 }
 
-/// `diagnose`.
-pub fn diagnose_cmd(args: &DiagnoseArgs) -> Result<()> {
-    if !(0.05..=0.9).contains(&args.holdout) {
+/// One bag diagnosed: the diagnosis, its `--json` object and its text, with the model and
+/// the parts it was judged on (for a report).
+pub struct Diagnosed {
+    /// The diagnosis.
+    pub diagnosis: dbw_diagnose::Diagnosis,
+    /// As `--json` prints it.
+    pub value: serde_json::Value,
+    /// As the text report prints it.
+    pub text: String,
+    /// The model.
+    pub scenario: Scenario,
+    /// The run's parts.
+    pub parts: Parts,
+    /// Where the parameters came from.
+    pub scenario_args: ScenarioArgs,
+}
+
+/// Diagnoses `bag` (judged on `holdout_bag` when given) against the model of `model`;
+/// `quiet` hides the progress bar.
+pub fn diagnose_bag(
+    model: &DiagnoseModelArgs,
+    bag: &std::path::Path,
+    holdout_bag: Option<&std::path::Path>,
+    quiet: bool,
+) -> Result<Diagnosed> {
+    if !(0.05..=0.9).contains(&model.holdout) {
         bail!(
             "--holdout {}: expected a share between 0.05 and 0.9",
-            args.holdout
+            model.holdout
         );
     }
-    let allowed = effects_of(&args.effects, false)?;
-    let run = read_trace(&args.bag, args.namespace.as_deref())
-        .with_context(|| format!("reading {}", args.bag.display()))?;
-    let hold = match &args.holdout_bag {
+    let allowed = effects_of(&model.effects, false)?;
+    let run = read_trace(bag, model.namespace.as_deref())
+        .with_context(|| format!("reading {}", bag.display()))?;
+    let hold = match holdout_bag {
         Some(b) => Some(
-            read_trace(b, args.namespace.as_deref())
+            read_trace(b, model.namespace.as_deref())
                 .with_context(|| format!("reading {}", b.display()))?,
         ),
         None => None,
@@ -318,13 +349,13 @@ pub fn diagnose_cmd(args: &DiagnoseArgs) -> Result<()> {
     let Some(kind) = kind else {
         bail!(
             "{}: neither damper_state nor damper_command says which damper the run had",
-            args.bag.display()
+            bag.display()
         );
     };
     if series.len() < 2000 {
         bail!(
             "{}: {} steps ({:.1} s) is too short to diagnose; it takes at least 2000",
-            args.bag.display(),
+            bag.display(),
             series.len(),
             run.trace.duration_s()
         );
@@ -337,10 +368,10 @@ pub fn diagnose_cmd(args: &DiagnoseArgs) -> Result<()> {
         speed_kmh: None,
         duration_s: Some(run.trace.duration_s()),
         seed: None,
-        params: args.params.clone(),
+        params: model.params.clone(),
         no_default_params: false,
         params_dir: None,
-        set: args.set.clone(),
+        set: model.set.clone(),
     };
     let mut overrides = scenario_args.overrides()?;
     // The run's damper with the controller law of the parameter files (not the damper's
@@ -356,24 +387,50 @@ pub fn diagnose_cmd(args: &DiagnoseArgs) -> Result<()> {
     let borrowed: Vec<(&str, String)> = overrides.iter().map(|(n, t)| (*n, t.clone())).collect();
     let scenario = Scenario::load(&scenario_args.files(), &borrowed)?;
     let opts = Options {
-        holdout_fraction: args.holdout,
+        holdout_fraction: model.holdout,
         effects: allowed,
-        max_effects: args.max_effects,
+        max_effects: model.max_effects,
         ..Options::default()
     };
     let parts = match &hold {
         Some(h) => Parts::two_runs(series, Series::of(&h.trace), opts.warmup_s),
         None => Parts::split(series, opts.holdout_fraction, opts.warmup_s),
     };
-    let bar = crate::progress::Bar::stages("diagnose", args.json);
+    let bar = crate::progress::Bar::stages("diagnose", quiet);
     let mut d = diagnose_with(&scenario, &parts, &opts, &bar);
     bar.finish();
     d.notes
         .extend(run.notes.iter().map(|n| format!("bag: {n}")));
-    let source = args.bag.display().to_string();
-    let hold_source = args.holdout_bag.as_ref().map(|p| p.display().to_string());
+    let source = bag.display().to_string();
+    let hold_source = holdout_bag.map(|p| p.display().to_string());
     let value = report::json(&d, &source, hold_source.as_deref());
     let text = report::text(&d, &source);
+    Ok(Diagnosed {
+        diagnosis: d,
+        value,
+        text,
+        scenario,
+        parts,
+        scenario_args,
+    })
+}
+
+/// `diagnose`.
+pub fn diagnose_cmd(args: &DiagnoseArgs) -> Result<()> {
+    let Diagnosed {
+        diagnosis: d,
+        value,
+        text,
+        scenario,
+        parts,
+        scenario_args,
+    } = diagnose_bag(
+        &args.model,
+        &args.bag,
+        args.holdout_bag.as_deref(),
+        args.json,
+    )?;
+    let source = args.bag.display().to_string();
     if let Some(path) = &args.params_out {
         if d.chosen.is_empty() {
             eprintln!(

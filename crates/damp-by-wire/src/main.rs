@@ -7,6 +7,7 @@ mod calibrate_car;
 mod characteristics;
 mod coupling;
 mod diagnose_cmd;
+mod diagnose_many;
 mod effects_cmd;
 mod graph_report;
 mod identify;
@@ -56,6 +57,10 @@ enum Command {
     MakeMeasured(diagnose_cmd::MakeMeasuredArgs),
     /// Diagnoses the gap between a measured bag and the model: where, which effect, how far.
     Diagnose(diagnose_cmd::DiagnoseArgs),
+    /// Many bags as one study: each diagnosed (on the machine's cores, or one per cluster
+    /// array task), then the effects across them: kept where, one value for all or not,
+    /// drifting with the bags' metadata, and what remains per bag.
+    DiagnoseMany(diagnose_many::DiagnoseManyArgs),
     /// The blind benchmark of the diagnosis: hidden effects, hidden sizes, scored.
     DiagnoseBenchmark(diagnose_cmd::BenchmarkArgs),
     /// Diagnoses the damper's own gap on bench tests: which effect, how large, how far it
@@ -86,6 +91,7 @@ fn run(cli: Cli) -> anyhow::Result<()> {
         Command::Identify(args) => identify::run(&args),
         Command::MakeMeasured(args) => diagnose_cmd::make_measured_cmd(&args),
         Command::Diagnose(args) => diagnose_cmd::diagnose_cmd(&args),
+        Command::DiagnoseMany(args) => diagnose_many::run(&args),
         Command::DiagnoseBenchmark(args) => diagnose_cmd::benchmark_cmd(&args),
         Command::DiagnoseBench(args) => diagnose_cmd::diagnose_bench_cmd(&args),
         Command::BenchConvert(args) => bench_convert::run(&args),

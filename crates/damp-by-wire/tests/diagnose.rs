@@ -483,3 +483,117 @@ fn the_benchmark_scores_its_runs_and_one_run_reproduces_through_its_bag() {
     let d = json(&ok(&["diagnose", utf8(&bag), "--json"]));
     assert_eq!(d["verdict"]["status"], first["status"], "{d}\n{first}");
 }
+
+/// README's `diagnose-many`: three bags with one hidden effect and a broken one. The study
+/// names the effect on every bag with each bag's interval, lists the broken bag with its
+/// error and goes on, and the cluster's way (one `--task` per bag, then `--from-results`)
+/// gives the same study byte for byte; `--out` holds the study and each bag's report.
+#[test]
+fn many_bags_make_one_study_in_process_and_from_array_tasks_alike() {
+    let tmp = TempDir::new("diagnose-many");
+    for seed in ["1", "2", "3"] {
+        let bag = tmp.path().join(format!("bag{seed}"));
+        ok(&[
+            "make-measured",
+            "--effect",
+            "mount_compliance:stiffness_n_per_m=2e5",
+            "--duration-s",
+            "30",
+            "--seed",
+            seed,
+            "--out",
+            utf8(&bag),
+        ]);
+    }
+    let broken = tmp.path().join("broken");
+    std::fs::create_dir_all(&broken).expect("a directory");
+    std::fs::write(broken.join("metadata.yaml"), "not a bag\n").expect("written");
+    let list = tmp.path().join("bags.txt");
+    std::fs::write(
+        &list,
+        "# bag, then its metadata\nbag1 km=100\nbag2 km=200\nbag3 km=300\nbroken km=400\n",
+    )
+    .expect("written");
+    let model = ["--effects", "mount_compliance,coil_lag,payload"];
+    let mut args = vec!["diagnose-many", "--list", utf8(&list), "--json"];
+    args.extend(model);
+    let in_process = ok(&args);
+    let study = json(&in_process);
+    let effects = study["effects"].as_array().expect("effects");
+    let mount = effects
+        .iter()
+        .find(|e| e["effect"] == "mount_compliance")
+        .unwrap_or_else(|| panic!("mount_compliance in {effects:?}"));
+    assert_eq!(mount["bags"], serde_json::json!(["bag1", "bag2", "bag3"]));
+    assert_eq!(mount["on_every_bag"], true);
+    for b in mount["per_bag"].as_array().expect("per_bag") {
+        let k = b["parameters"]["stiffness_n_per_m"].as_f64().expect("k");
+        assert!((k / 2e5 - 1.0).abs() < 0.02, "{b}");
+        assert!(b["interval_95"]["stiffness_n_per_m"].is_array(), "{b}");
+    }
+    assert!(mount["consistent"].is_boolean(), "{mount}");
+    let failed = study["failed"].as_array().expect("failed");
+    assert_eq!(failed.len(), 1, "{failed:?}");
+    assert_eq!(failed[0]["name"], "broken");
+    assert!(
+        failed[0]["error"]
+            .as_str()
+            .is_some_and(|e| e.contains("metadata.yaml"))
+    );
+    assert_eq!(study["bags"].as_array().map(Vec::len), Some(3));
+    assert!(
+        study["drift"]
+            .as_array()
+            .is_some_and(|d| d.iter().any(|x| x["against"] == "km"))
+    );
+
+    // As a cluster runs it: one task per bag, then the reduction.
+    let results = tmp.path().join("results");
+    for task in ["0", "1", "2", "3"] {
+        let mut args = vec![
+            "diagnose-many",
+            "--list",
+            utf8(&list),
+            "--task",
+            task,
+            "--results",
+            utf8(&results),
+        ];
+        args.extend(model);
+        ok(&args);
+    }
+    let out = tmp.path().join("study");
+    let reduced = ok(&[
+        "diagnose-many",
+        "--from-results",
+        utf8(&results),
+        "--json",
+        "--out",
+        utf8(&out),
+    ]);
+    assert_eq!(in_process, reduced, "the cluster's study differs");
+    for f in [
+        "study.json",
+        "study.txt",
+        "effects-by-bag.svg",
+        "bags/bag1/diagnosis.json",
+    ] {
+        assert!(out.join(f).exists(), "no {f} in {}", out.display());
+    }
+    let leftovers: Vec<_> = std::fs::read_dir(tmp.path())
+        .expect("the directory")
+        .filter_map(|e| e.ok())
+        .filter(|e| e.file_name().to_string_lossy().contains("partial"))
+        .collect();
+    assert!(leftovers.is_empty(), "{leftovers:?}");
+    let said = fails(&[
+        "diagnose-many",
+        "--list",
+        utf8(&list),
+        "--task",
+        "9",
+        "--results",
+        utf8(&results),
+    ]);
+    assert!(said.contains("--task 9: the list has 4 bags"), "{said}");
+}

@@ -28,6 +28,7 @@ pub mod report;
 pub mod sensors;
 pub mod series;
 pub mod stats;
+pub mod study;
 pub mod verdict;
 
 pub use diagnose::{Diagnosis, Options, Parts, diagnose};
