@@ -651,6 +651,10 @@ pub fn benchmark_cmd(args: &BenchmarkArgs) -> Result<()> {
         100.0 * s.median_shrink
     );
     println!(
+        "95 % interval coverage  {:>6.1} %   (target >= 90 %; true parameters of the hidden effects found)",
+        100.0 * s.interval_coverage
+    );
+    println!(
         "false alarms            {:>6.1} %   (target <= 5 %)",
         100.0 * s.false_alarms
     );

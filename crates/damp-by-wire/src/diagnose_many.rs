@@ -261,6 +261,8 @@ fn effects_plot(path: &Path, study: &Study) -> Result<()> {
 /// `diagnose-many`.
 pub fn run(args: &DiagnoseManyArgs) -> Result<()> {
     let started = Instant::now();
+    // A misspelled effect fails here, before any bag (or any array task) runs.
+    crate::diagnose_cmd::effects_of(&args.model.effects, false)?;
     // The output directory is filled under a temporary name and renamed at the end:
     // nothing is half-written.
     let staging = args.out.as_ref().map(|o| {

@@ -459,12 +459,26 @@ fn the_benchmark_scores_its_runs_and_one_run_reproduces_through_its_bag() {
         "median_shrink",
         "false_alarms",
         "unexplained_outside_library",
+        "interval_coverage",
     ] {
         assert!(
             v["scores"].get(key).is_some(),
             "no `{key}` in {}",
             v["scores"]
         );
+    }
+    // Coverage counts the true parameters of the hidden effects found, one flag each.
+    let flags: Vec<bool> = runs
+        .iter()
+        .flat_map(|r| r["covered"].as_array().expect("covered").clone())
+        .map(|c| c.as_bool().expect("a flag"))
+        .collect();
+    let coverage = v["scores"]["interval_coverage"].as_f64();
+    if flags.is_empty() {
+        assert_eq!(coverage, None, "no flag, no share: {}", v["scores"]);
+    } else {
+        let share = flags.iter().filter(|c| **c).count() as f64 / flags.len() as f64;
+        assert_eq!(coverage, Some(share), "{}", v["scores"]);
     }
     let first = &runs[0];
     let bag = tmp.path().join("run0");

@@ -82,6 +82,9 @@ pub struct RunResult {
     pub effect_right: Option<bool>,
     /// The largest relative error of the found sizes of the hidden effects found.
     pub size_error: Option<f64>,
+    /// For each true parameter of a hidden effect found: whether it lies within the
+    /// reported 95 % interval (value ± 1.96 standard errors; false without one).
+    pub covered: Vec<bool>,
     /// The share of the closed-loop gap removed.
     pub shrink: Option<f64>,
     /// The diagnosis's wall time [s].
@@ -99,6 +102,9 @@ pub struct Scores {
     pub effect_top1: f64,
     /// Median relative size error over the runs whose effect was found.
     pub median_size_error: f64,
+    /// The share of the true parameters of the hidden effects found that lie within their
+    /// reported 95 % interval (target ≥ 90 %).
+    pub interval_coverage: f64,
     /// Median share of the closed-loop gap removed over the runs with library effects.
     pub median_shrink: f64,
     /// Share of no-effect runs not diagnosed `none`.
@@ -456,10 +462,15 @@ fn score(index: usize, seed: u64, p: &Plan, d: &Diagnosis) -> RunResult {
             .is_some_and(|f| hidden.iter().any(|h| h.effect == f.effect))
     });
     let mut errors = Vec::new();
+    let mut covered = Vec::new();
     for h in &hidden {
-        if let Some(f) = found.iter().find(|f| f.effect == h.effect) {
-            for ((_, tv), (_, fv)) in h.parameters.iter().zip(&f.parameters) {
+        if let Some(k) = found.iter().position(|f| f.effect == h.effect) {
+            let f = &found[k];
+            let ses = d.chosen_standard_errors.get(k);
+            for (i, ((_, tv), (_, fv))) in h.parameters.iter().zip(&f.parameters).enumerate() {
                 errors.push(((fv - tv) / tv).abs());
+                let se = ses.and_then(|s| s.get(i).copied().flatten());
+                covered.push(se.is_some_and(|se| (fv - tv).abs() <= 1.959_964 * se));
             }
         }
     }
@@ -487,6 +498,7 @@ fn score(index: usize, seed: u64, p: &Plan, d: &Diagnosis) -> RunResult {
         block_right,
         effect_right,
         size_error,
+        covered,
         shrink: library.then_some(d.shrink.fraction),
         wall_s: d.wall_s,
     }
@@ -530,6 +542,17 @@ pub fn scores(runs: &[RunResult], wall_s: f64) -> Scores {
         block_accuracy: share(&|r| r.block_right),
         effect_top1: share(&|r| r.effect_right),
         median_size_error: median(runs.iter().filter_map(|r| r.size_error).collect()),
+        interval_coverage: {
+            let all: Vec<bool> = runs
+                .iter()
+                .flat_map(|r| r.covered.iter().copied())
+                .collect();
+            if all.is_empty() {
+                f64::NAN
+            } else {
+                all.iter().filter(|c| **c).count() as f64 / all.len() as f64
+            }
+        },
         median_shrink: median(runs.iter().filter_map(|r| r.shrink).collect()),
         false_alarms: share(&|r| (r.kind == RunKind::NoEffect).then(|| r.status != Status::None)),
         unexplained_outside_library: share(&|r| {

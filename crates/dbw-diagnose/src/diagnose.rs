@@ -490,14 +490,26 @@ fn fit_candidate(
     floors: &Floors,
     from: StrokeFrom,
 ) -> Option<Fitted> {
+    fit_candidate_on(info, base, &parts.train, &parts.train_range, floors, from)
+}
+
+/// [`fit_candidate`] on the steps `range` of `train`.
+fn fit_candidate_on(
+    info: &'static EffectInfo,
+    base: &Hypothesis,
+    train: &Series,
+    range: &Range<usize>,
+    floors: &Floors,
+    from: StrokeFrom,
+) -> Option<Fitted> {
     let blocks = footprint(info);
     let k = info.parameters.len();
     let cost_of = |r: &[f64]| r.iter().map(|x| x * x).sum::<f64>();
     let base_r = scaled_residuals(
-        &replays_for(base, &parts.train, &blocks, from, &parts.train_range).replays,
+        &replays_for(base, train, &blocks, from, range).replays,
         floors,
         &blocks,
-        &parts.train_range,
+        range,
     );
     let cost_before = cost_of(&base_r);
     let setting_at = |u: &[f64]| EffectSetting {
@@ -512,10 +524,10 @@ fn fit_candidate(
     let residual_fn = |u: &[f64]| -> Vec<f64> {
         let h = base.with(setting_at(u));
         scaled_residuals(
-            &replays_for(&h, &parts.train, &blocks, from, &parts.train_range).replays,
+            &replays_for(&h, train, &blocks, from, range).replays,
             floors,
             &blocks,
-            &parts.train_range,
+            range,
         )
     };
     if k == 0 {
@@ -602,6 +614,68 @@ fn fit_candidate(
         cost_after,
         wall_s: 0.0,
     })
+}
+
+/// Training sub-blocks of [`split_standard_errors`].
+pub const SPLIT_FITS: usize = 3;
+
+/// Each chosen effect's standard errors, widened to the spread of its fits on
+/// [`SPLIT_FITS`] separate parts of the training run (the others held at their values):
+/// the Jacobian's standard error counts the noise only, while a model that is not quite the
+/// truth (the road, a car's other small departures) moves the estimate from one stretch of
+/// road to the next; the standard error of the mean of the split fits, s/√K, measures that.
+/// The larger of the two is kept; a parameter without a Jacobian standard error (on a
+/// bound) stays without one. Sub-blocks shorter than 2000 steps are not split.
+fn split_standard_errors(
+    chosen: &[EffectSetting],
+    se: Vec<Vec<Option<f64>>>,
+    nominal: &Hypothesis,
+    parts: &Parts,
+    floors: &Floors,
+    from: StrokeFrom,
+) -> Vec<Vec<Option<f64>>> {
+    let r = parts.train_range.clone();
+    let len = r.len() / SPLIT_FITS;
+    if len < 2000 {
+        return se;
+    }
+    chosen
+        .iter()
+        .enumerate()
+        .map(|(i, s)| {
+            let own = se.get(i).cloned().unwrap_or_default();
+            let mut base = nominal.clone();
+            for (j, o) in chosen.iter().enumerate() {
+                if j != i {
+                    base = base.with(o.clone());
+                }
+            }
+            let fits: Vec<Vec<f64>> = (0..SPLIT_FITS)
+                .filter_map(|k| {
+                    let sub = r.start + k * len..r.start + (k + 1) * len;
+                    fit_candidate_on(s.info, &base, &parts.train, &sub, floors, from)
+                        .map(|f| f.setting.values)
+                })
+                .collect();
+            if fits.len() < 2 {
+                return own;
+            }
+            let n = fits.len() as f64;
+            (0..s.values.len())
+                .map(|p| {
+                    let jac = own.get(p).copied().flatten()?;
+                    let mean = fits.iter().map(|f| f[p]).sum::<f64>() / n;
+                    let var = fits.iter().map(|f| (f[p] - mean).powi(2)).sum::<f64>() / (n - 1.0);
+                    let split = (var / n).sqrt();
+                    Some(if split.is_finite() {
+                        jac.max(split)
+                    } else {
+                        jac
+                    })
+                })
+                .collect()
+        })
+        .collect()
 }
 
 /// Refits every chosen effect together, starting from their sizes.
@@ -1308,6 +1382,8 @@ pub fn diagnose_with(
         chosen = refit;
         current = h;
     }
+    // Model-form error: the spread between fits on separate thirds of the training part.
+    let chosen_se = split_standard_errors(&chosen, chosen_se, &nominal, parts, &floors, from);
     // The verdict.
     let (final_chi, _) = holdout_score(&current, parts, &floors, &REPLAYED, from);
     let mut unexplained_blocks = Vec::new();
