@@ -210,6 +210,36 @@ pub struct BenchDiagnosis {
     pub test_data: Vec<Test>,
 }
 
+/// A fitted time scale (a delay, a lag) is kept only where a test that excites it lasts
+/// this many times its value; a shorter record is said, not fitted into an effect (the
+/// issue's rule: a record shorter than the effect's time scale).
+pub const TIME_SCALES_PER_TEST: f64 = 1.0;
+
+/// Why the records cannot tell `e` at `values`: each time parameter (unit s) longer than
+/// the longest test that excites it (`longest_s`) over [`TIME_SCALES_PER_TEST`].
+pub fn too_short_for(e: &EffectInfo, values: &[f64], longest_s: f64) -> Vec<String> {
+    e.parameters
+        .iter()
+        .zip(values)
+        .filter(|(p, v)| p.unit == "s" && TIME_SCALES_PER_TEST * **v > longest_s)
+        .map(|(p, v)| {
+            format!(
+                "{}.{} = {v:.4} s: the longest test that excites it lasts {longest_s:.2} s (too short a record to tell it)",
+                e.name, p.name
+            )
+        })
+        .collect()
+}
+
+/// Test names for a note: all of a few, the first ones and a count of many.
+fn list_of(names: &[&str]) -> String {
+    if names.len() <= 4 {
+        format!("tests {}", names.join(", "))
+    } else {
+        format!("{} tests ({}, ...)", names.len(), names[..3].join(", "))
+    }
+}
+
 /// The bench library for a damper.
 pub fn bench_library(
     family: Family,
@@ -429,6 +459,40 @@ pub fn diagnose_bench_with(
     if !varying {
         notes.push("every test holds a constant drive input (or gives the measured one): the drive's effects (command delay, coil lag and slew, the hydraulics) do nothing there and are not tried".into());
     }
+    // What the loader took a varying drive column for: it cannot tell a command from a
+    // measurement, only read the label.
+    let traced = |commanded: bool| -> Vec<&str> {
+        all.iter()
+            .filter(|t| {
+                t.drive_trace
+                    .as_ref()
+                    .is_some_and(|d| d.commanded == commanded)
+            })
+            .map(|t| t.name.as_str())
+            .collect()
+    };
+    let (as_command, as_measured) = (traced(true), traced(false));
+    if !as_command.is_empty() {
+        notes.push(format!(
+            "{} read the varying drive column as the drive's command (its label says so): the drive's dynamics run from it and drive effects are fitted on it. If it is the measured coil current or pressure, the drive's own lag is counted twice and a drive effect found there is not physical: label it as measured (docs/bench-format.md)",
+            list_of(&as_command)
+        ));
+    }
+    if !as_measured.is_empty() {
+        notes.push(format!(
+            "{} read the varying drive column as measured (its label says so): it is imposed as it is, so the drive's effects cannot show there; a drive effect needs the command the driver received",
+            list_of(&as_measured)
+        ));
+    }
+    // An effect with a time scale needs a test that lasts many of it (below, on its fit).
+    let longest_exciting = |e: &EffectInfo| {
+        all.iter()
+            .filter(|t| {
+                e.block != Block::Drive || t.drive_trace.as_ref().is_some_and(|d| d.commanded)
+            })
+            .map(|t| t.duration_s())
+            .fold(0.0, f64::max)
+    };
     let mut chosen: Vec<&'static EffectInfo> = Vec::new();
     let mut current_params = nominal.params.clone();
     let mut current_fit = nominal.clone();
@@ -549,7 +613,8 @@ pub fn diagnose_bench_with(
                 .map(|t| t.test.clone())
                 .collect();
             let worse_on_most = 2 * worse_on.len() > per_test.len();
-            let implausible = e.implausible(new_values);
+            let mut implausible = e.implausible(new_values);
+            implausible.extend(too_short_for(e, new_values, longest_exciting(e)));
             candidates.push(BenchCandidate {
                 effect: e.name,
                 block: e.block,
@@ -571,10 +636,16 @@ pub fn diagnose_bench_with(
                 wall_s: t0.elapsed().as_secs_f64(),
             });
             let penalised = cost * penalty;
-            let clear = penalised < (1.0 - CLEAR_MARGIN) * base_cost
-                && !on_bound
-                && !worse_on_most
-                && implausible.is_empty();
+            let clear_but_for =
+                penalised < (1.0 - CLEAR_MARGIN) * base_cost && !on_bound && !worse_on_most;
+            if clear_but_for && !implausible.is_empty() {
+                notes.push(format!(
+                    "{} would lower the validation cost by a clear margin but is not named: {}",
+                    e.name,
+                    implausible.join("; ")
+                ));
+            }
+            let clear = clear_but_for && implausible.is_empty();
             if clear && best.as_ref().is_none_or(|(c, _, _, _, _)| penalised < *c) {
                 best = Some((penalised, e, result, judged, per_test));
             }
@@ -804,4 +875,25 @@ pub fn diagnose_bench_with(
         forces_before: before_metrics.forces,
         test_data: all.iter().map(|t| (*t).clone()).collect(),
     })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A lag of 0.3 s needs a test of 0.3 s that excites it; a lag of 0.1 s does not.
+    #[test]
+    fn a_time_scale_longer_than_the_record_is_said_not_fitted() {
+        let lag = dbw_physics::effects::effect("coil_lag").expect("in the library");
+        let said = too_short_for(lag, &[0.3], 0.25);
+        assert_eq!(said.len(), 1, "{said:?}");
+        assert!(
+            said[0].contains("coil_lag.time_constant_s = 0.3000 s"),
+            "{said:?}"
+        );
+        assert!(too_short_for(lag, &[0.1], 0.25).is_empty());
+        // Effects without a time parameter are never too short.
+        let friction = dbw_physics::effects::effect("seal_friction").expect("in the library");
+        assert!(too_short_for(friction, &[500.0], 0.01).is_empty());
+    }
 }

@@ -296,6 +296,29 @@ fn bench_coil_lag_on_a_stepped_command() {
     mrd_case("coil_lag", &[0.02]);
 }
 
+/// The loader cannot tell a command column from a measured one, only read its label: the
+/// diagnosis says which it took the stepped tests' current for, beside the lag it finds.
+#[test]
+fn bench_says_what_it_took_the_drive_column_for() {
+    let info = effect("coil_lag").expect("an effect");
+    let model = MrdIdent::new(&template().mrd).with_effects(&[info]);
+    let mut p = MRD_TRUE.to_vec();
+    p.push(0.02);
+    let mut tests = mrd_tests(true);
+    synthesise(&model, &p, &mut tests);
+    let d = diagnose(Family::Mrd, validation_renamed(tests), "rest");
+    check(&d, info, &[0.02]);
+    let said = d
+        .notes
+        .iter()
+        .find(|n| n.contains("read the varying drive column as the drive's command"))
+        .unwrap_or_else(|| panic!("{:?}", d.notes));
+    assert!(
+        said.contains("stepped-a") && said.contains("stepped_b"),
+        "{said}"
+    );
+}
+
 #[test]
 fn bench_command_delay_on_a_stepped_command() {
     mrd_case("command_delay", &[0.008]);
