@@ -276,6 +276,17 @@ pub struct Shrink {
     pub fraction: f64,
 }
 
+/// The damper block's remainder: its force residual after the chosen effects, on the
+/// training and held-out parts, described as the bench's is.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct DamperRemainder {
+    /// Where the held-out residual lies.
+    #[serde(rename = "where")]
+    pub located: Option<crate::remainder::Where>,
+    /// A sparse term fitted on the training part, judged on the held-out part.
+    pub sparse_term: Option<crate::remainder::SparseTerm>,
+}
+
 /// Everything a diagnosis found.
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct Diagnosis {
@@ -308,6 +319,9 @@ pub struct Diagnosis {
     /// Each accelerometer against its velocity ([`crate::identity`]); empty where no
     /// velocity is measured.
     pub identities: Vec<crate::identity::ChannelIdentity>,
+    /// Where the damper block's held-out residual lies and a sparse term for it, when a gap
+    /// remains in the damper block (`partial` or `unexplained`); see [`crate::remainder`].
+    pub remainder: Option<DamperRemainder>,
     /// The record's sensor set and the blocks it leaves unreplayed ([`crate::sensors`]).
     pub sensors: crate::sensors::SensorSummary,
     /// What was noticed on the way.
@@ -1591,6 +1605,9 @@ pub fn diagnose_with(
         index_gap_after: after.index_gap,
         fraction,
     };
+    let remainder = (matches!(status, Status::Partial | Status::Unexplained)
+        && unexplained_blocks.contains(&Block::Damper))
+    .then(|| damper_remainder(&current, parts, &floors, from, kind));
     Diagnosis {
         damper: kind,
         train_steps: parts.train_range.len(),
@@ -1611,6 +1628,7 @@ pub fn diagnose_with(
         shrink,
         corrected,
         identities,
+        remainder,
         sensors,
         notes,
         wall_s: started.elapsed().as_secs_f64(),
@@ -1633,6 +1651,114 @@ pub fn diagnose_with(
             Vec::new()
         },
         stroke: from,
+    }
+}
+
+/// The damper block's force residual under `h`, described: the training and held-out
+/// parts as two records of stroke, rate, drive and force.
+fn damper_remainder(
+    h: &Hypothesis,
+    parts: &Parts,
+    floors: &Floors,
+    from: StrokeFrom,
+    kind: DamperKind,
+) -> DamperRemainder {
+    use dbw_ident::data::{
+        Drive, DriveQuantity, DriveTrace, Excitation, Family, Test, VelocitySource,
+    };
+    let floor = floors
+        .of(Block::Damper)
+        .and_then(|f| f.first())
+        .map_or(0.0, |f| f.total());
+    let record = |s: &Series, range: &Range<usize>, name: &str| -> Option<(Test, Vec<f64>)> {
+        let replay = h.replay(s, &[Block::Damper], from, range);
+        let c = replay
+            .iter()
+            .find(|r| r.block == Block::Damper)?
+            .channels
+            .iter()
+            .find(|c| c.name == "damper_state.force_n")?;
+        let end = range.end.min(c.model.len());
+        let r = range.start.min(end)..end;
+        let finite = |v: &[f64]| v[r.clone()].iter().all(|x| x.is_finite());
+        if !finite(&s.deflection) || !finite(&s.deflection_rate) || !finite(&c.measured) {
+            // A production bag measures no force and no rate: nothing to describe.
+            return None;
+        }
+        let (family, trace) = match kind {
+            DamperKind::Fd => (
+                Family::Fd,
+                finite(&s.pressure).then(|| DriveTrace {
+                    quantity: DriveQuantity::Pressure,
+                    values: s.pressure[r.clone()].to_vec(),
+                    commanded: false,
+                }),
+            ),
+            _ => (
+                Family::Mrd,
+                finite(&s.current).then(|| DriveTrace {
+                    quantity: DriveQuantity::Current,
+                    values: s.current[r.clone()].to_vec(),
+                    commanded: false,
+                }),
+            ),
+        };
+        let test = Test {
+            name: name.to_string(),
+            file: std::path::PathBuf::from(name),
+            family,
+            dataset: "bag".into(),
+            excitation: Excitation::Record,
+            drive: Drive::CurrentA(0.0),
+            time_s: r.clone().map(|k| k as f64 * s.period_s).collect(),
+            displacement_m: s.deflection[r.clone()].to_vec(),
+            velocity_m_s: s.deflection_rate[r.clone()].to_vec(),
+            force_n: c.measured[r.clone()].to_vec(),
+            velocity_source: VelocitySource::Column,
+            force_smoothing_samples: 1,
+            drive_trace: trace,
+        };
+        Some((test, c.model[r].to_vec()))
+    };
+    let train = record(&parts.train, &parts.train_range, "training part");
+    let hold = record(&parts.holdout, &parts.holdout_range, "held-out part");
+    let (Some((tt, tf)), Some((ht, hf))) = (&train, &hold) else {
+        return DamperRemainder {
+            located: None,
+            sparse_term: None,
+        };
+    };
+    let rms = |v: &[f64]| (v.iter().map(|x| x * x).sum::<f64>() / v.len().max(1) as f64).sqrt();
+    let judged = [
+        crate::remainder::Judged {
+            test: tt,
+            force: tf,
+            side: dbw_ident::metrics::Side::Train,
+            floor_nrmse: floor / rms(&tt.force_n).max(1e-300),
+            sensitivities: &[],
+        },
+        crate::remainder::Judged {
+            test: ht,
+            force: hf,
+            side: dbw_ident::metrics::Side::Validate,
+            floor_nrmse: floor / rms(&ht.force_n).max(1e-300),
+            sensitivities: &[],
+        },
+    ];
+    let gap = |m: &[(f64, f64)]| {
+        m.iter()
+            .map(|(n, f)| {
+                if n.is_finite() {
+                    (n * n - f * f).max(0.0)
+                } else {
+                    1e6
+                }
+            })
+            .sum::<f64>()
+    };
+    DamperRemainder {
+        located: crate::remainder::locate(&judged),
+        sparse_term: crate::remainder::sparse_term(&judged, &gap),
     }
 }
 

@@ -432,7 +432,7 @@ pub fn locate(tests: &[Judged<'_>]) -> Option<Where> {
         ("|v| / peak", &speed, ""),
         ("position (−1 to +1 of the stroke)", &position, ""),
         ("stroke since reversal", &since, " mm"),
-        ("drive", &drive_bins, unit),
+        ("drive", &drive_bins, &format!(" {unit}")),
     ] {
         if let Some(b) = bins
             .iter()
@@ -493,12 +493,27 @@ fn drive_values_overall(bins: &[Bin]) -> f64 {
     (sq / n.max(1) as f64).sqrt()
 }
 
+/// `v` to four significant digits, without trailing zeros.
+fn short(v: f64) -> String {
+    if v == 0.0 || !v.is_finite() {
+        return format!("{v}");
+    }
+    let digits = (3 - v.abs().log10().floor() as i32).max(0) as usize;
+    let t = format!("{v:.digits$}");
+    if t.contains('.') {
+        t.trim_end_matches('0').trim_end_matches('.').to_string()
+    } else {
+        t
+    }
+}
+
 fn range_text(lo: f64, hi: f64, unit: &str) -> String {
+    let (lo, hi) = (short(lo), short(hi));
     if lo == hi {
         format!("at {lo}{unit}")
-    } else if hi.is_infinite() {
+    } else if hi == "inf" {
         format!("above {lo}{unit}")
-    } else if lo.is_infinite() {
+    } else if lo == "-inf" {
         format!("below {hi}{unit}")
     } else {
         format!("{lo} to {hi}{unit}")

@@ -63,6 +63,7 @@ pub fn json(d: &Diagnosis, source: &str, holdout_source: Option<&str>) -> Value 
         "holdout_steps": d.holdout_steps,
         "stroke_rebuilt_from": d.stroke_from,
         "identities": d.identities,
+        "remainder": d.remainder,
         "sensors": d.sensors,
         "noise": d.noise.iter().map(|n| json!({
             "channel": n.channel, "sigma": n.sigma, "signal_std": n.signal_std,
@@ -228,6 +229,11 @@ pub fn text(d: &Diagnosis, source: &str) -> String {
         }
     }
     let _ = writeln!(s, "\nverdict: {} — {}", d.verdict.status, d.verdict.reason);
+    if let Some(r) = &d.remainder {
+        for line in crate::remainder::lines(r.located.as_ref(), r.sparse_term.as_ref()) {
+            let _ = writeln!(s, "  the damper's remainder: {line}");
+        }
+    }
     if let Some(b) = d.located_block {
         let _ = writeln!(s, "  the gap lies in the {b}");
     }

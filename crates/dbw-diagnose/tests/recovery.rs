@@ -353,3 +353,33 @@ fn a_car_lighter_than_its_model_is_no_negative_payload() {
         d.verdict.reason
     );
 }
+
+/// A damper effect outside the car's library (a yield force that saturates with current,
+/// a bench effect) is never `explained`; the damper's remainder is described: the held-out
+/// residual is largest at the highest coil currents, and a sparse term in the current
+/// removes a clear share of it.
+#[test]
+fn a_damper_effect_outside_the_car_library_has_its_remainder_described() {
+    let d = diagnosed("mrd", &["yield_saturation:saturation_current_a=0.8"], &[]);
+    assert_ne!(d.verdict.status, Status::Explained, "{}", d.verdict.reason);
+    assert_ne!(d.verdict.status, Status::None, "{}", d.verdict.reason);
+    let r = d.remainder.as_ref().expect("the damper's remainder");
+    let found = r.located.as_ref().expect("where it lies");
+    let top = found
+        .drive
+        .iter()
+        .filter(|b| b.samples > 0)
+        .max_by(|a, b| a.nrmse.total_cmp(&b.nrmse))
+        .expect("drive bins");
+    let highest = found
+        .drive
+        .iter()
+        .filter(|b| b.samples > 0)
+        .map(|b| b.lo)
+        .fold(f64::NEG_INFINITY, f64::max);
+    assert_eq!(top.lo, highest, "{:?}", found.drive);
+    assert_eq!(found.drive_unit, "A");
+    let term = r.sparse_term.as_ref().expect("a sparse term");
+    assert!(term.terms.iter().any(|t| t.contains('u')), "{term:?}");
+    assert!(term.holdout_removed_fraction > 0.3, "{term:?}");
+}
