@@ -37,6 +37,23 @@
 # A long run shows the plant's progress (sim time, steps/s) every 5 s on stderr.
 set -uo pipefail
 
+# A background job of a shell without job control (a CI runner's script, `sim.sh &` in a
+# script) starts with SIGINT ignored (POSIX), and bash cannot trap a signal that was ignored
+# when it started: the launcher would run on through the SIGINT a supervisor or a test sends
+# to stop it (a clean-clone run of the test suite from such a job found it). So the launcher
+# starts itself again, once, with SIGINT at its default (GNU env --default-signal; the pid
+# stays the same).
+if [ -z "${DBW_SIM_SIGINT_RESET:-}" ] && [ -r "/proc/$$/status" ]; then
+  sig_ignored=0
+  while read -r key value; do
+    [ "$key" = SigIgn: ] && sig_ignored=$(( (16#$value >> 1) & 1 ))
+  done <"/proc/$$/status"
+  if [ "$sig_ignored" = 1 ] && env --default-signal=INT true 2>/dev/null; then
+    export DBW_SIM_SIGINT_RESET=1
+    exec env --default-signal=INT "$BASH" "$0" "$@"
+  fi
+fi
+
 ROOT="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
 # `wait -n -p` (the process watch below) needs bash 5.1: older ones would spin on it.
 if (( BASH_VERSINFO[0] * 100 + BASH_VERSINFO[1] < 501 )); then

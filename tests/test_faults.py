@@ -177,6 +177,27 @@ def test_a_misspelled_section_is_refused_before_any_node_starts(launch, tmp_path
     assert not any((run.run_dir / f"{n}.log").exists() for n in NODES)
 
 
+def test_sigint_stops_a_launcher_started_with_sigint_ignored(launch):
+    """Regression: a clean-clone run of the suite from a background job (which starts with
+    SIGINT ignored, as POSIX has it for a shell without job control) saw test_sigint's
+    launcher run to its end: bash cannot trap a signal ignored at its start. The launcher
+    now starts itself again with SIGINT at its default, so SIGINT stops it whoever started
+    it. Here it is started with SIGINT ignored, as such a job would start it."""
+    previous = signal.signal(signal.SIGINT, signal.SIG_IGN)
+    try:
+        run = launch(["--duration-s", "120"])
+    finally:
+        signal.signal(signal.SIGINT, previous)
+    wait_running(run)
+    environ = Path(f"/proc/{run.pid}/environ").read_bytes().split(b"\0")
+    assert b"DBW_SIM_SIGINT_RESET=1" in environ, "the launcher did not take the reset path"
+    os.kill(run.pid, signal.SIGINT)
+    rc = run.wait()
+    assert rc == 130, f"exit {rc}:\n" + run.diagnostics()
+    left = {n: p for n, p in run.pids().items() if is_alive(p)}
+    assert not left, f"still alive after the launcher exited: {left}"
+
+
 def test_the_watch_loop_runs_no_foreground_command_that_could_swallow_a_sigint():
     """Regression: CI's test_sigint found the launcher running to the end after a SIGINT to
     its pid. Bash defers a trap while a foreground command runs and drops a SIGINT for good
