@@ -310,12 +310,14 @@ pub struct Diagnosed {
 }
 
 /// Diagnoses `bag` (judged on `holdout_bag` when given) against the model of `model`;
-/// `quiet` hides the progress bar.
+/// `quiet` hides the progress bar; `threads` fit its candidates at once [default: the
+/// machine's cores].
 pub fn diagnose_bag(
     model: &DiagnoseModelArgs,
     bag: &std::path::Path,
     holdout_bag: Option<&std::path::Path>,
     quiet: bool,
+    threads: Option<usize>,
 ) -> Result<Diagnosed> {
     if !(0.05..=0.9).contains(&model.holdout) {
         bail!(
@@ -386,11 +388,13 @@ pub fn diagnose_bag(
     ));
     let borrowed: Vec<(&str, String)> = overrides.iter().map(|(n, t)| (*n, t.clone())).collect();
     let scenario = Scenario::load(&scenario_args.files(), &borrowed)?;
+    let defaults = Options::default();
     let opts = Options {
         holdout_fraction: model.holdout,
         effects: allowed,
         max_effects: model.max_effects,
-        ..Options::default()
+        threads: threads.unwrap_or(defaults.threads).max(1),
+        ..defaults
     };
     let parts = match &hold {
         Some(h) => Parts::two_runs(series, Series::of(&h.trace), opts.warmup_s),
@@ -429,6 +433,7 @@ pub fn diagnose_cmd(args: &DiagnoseArgs) -> Result<()> {
         &args.bag,
         args.holdout_bag.as_deref(),
         args.json,
+        None,
     )?;
     let source = args.bag.display().to_string();
     if let Some(path) = &args.params_out {

@@ -34,6 +34,10 @@ pub struct DiagnoseManyArgs {
     /// Bags diagnosed at once [default: the machine's cores].
     #[arg(long)]
     pub threads: Option<usize>,
+    /// Threads each bag's diagnosis fits its candidates on [default: the cores over
+    /// --threads, at least 1]. Results do not depend on it.
+    #[arg(long = "threads-per-bag")]
+    pub threads_per_bag: Option<usize>,
     /// Diagnose only the bag at this place of the list (0-based, as a Slurm array's
     /// SLURM_ARRAY_TASK_ID with --array=0-(N-1)); needs --results.
     #[arg(long)]
@@ -175,8 +179,13 @@ fn write_whole(path: &Path, text: &str) -> Result<()> {
 }
 
 /// One bag diagnosed into its result (its report written into `report_dir` when given).
-fn diagnose_entry(model: &DiagnoseModelArgs, e: &Entry, report_dir: Option<&Path>) -> BagResult {
-    let outcome = diagnose_bag(model, &e.path, None, true).and_then(|d| {
+fn diagnose_entry(
+    model: &DiagnoseModelArgs,
+    e: &Entry,
+    report_dir: Option<&Path>,
+    threads: usize,
+) -> BagResult {
+    let outcome = diagnose_bag(model, &e.path, None, true, Some(threads)).and_then(|d| {
         if let Some(dir) = report_dir {
             dbw_diagnose::report::write_dir(
                 &dir.join(&e.name),
@@ -313,10 +322,9 @@ pub fn run(args: &DiagnoseManyArgs) -> Result<()> {
         if let Some(dir) = &args.results {
             std::fs::create_dir_all(dir).with_context(|| format!("creating {}", dir.display()))?;
         }
-        let threads = args
-            .threads
-            .unwrap_or_else(|| std::thread::available_parallelism().map_or(1, |n| n.get()))
-            .clamp(1, chosen.len().max(1));
+        let cores = std::thread::available_parallelism().map_or(1, |n| n.get());
+        let threads = args.threads.unwrap_or(cores).clamp(1, chosen.len().max(1));
+        let per_bag = args.threads_per_bag.unwrap_or(cores / threads).max(1);
         let next = AtomicUsize::new(0);
         let done: Mutex<Vec<BagResult>> = Mutex::new(Vec::new());
         let report_dir = staging.as_ref().map(|s| s.join("bags"));
@@ -327,7 +335,7 @@ pub fn run(args: &DiagnoseManyArgs) -> Result<()> {
                     loop {
                         let k = next.fetch_add(1, Ordering::SeqCst);
                         let Some(e) = chosen.get(k) else { break };
-                        let r = diagnose_entry(&args.model, e, report_dir.as_deref());
+                        let r = diagnose_entry(&args.model, e, report_dir.as_deref(), per_bag);
                         eprintln!(
                             "diagnose-many: {} {}",
                             r.name,
