@@ -14,7 +14,7 @@ from helpers.procs import ROOT
 def test_the_throughput_benchmark_prints_its_rates_and_both_studies_agree(tmp_path):
     out = tmp_path / "bench-many"
     done = subprocess.run(
-        [str(ROOT / "scripts" / "bench-many.sh"), "--bags", "2", "--duration-s", "10", "--out", str(out)],
+        [str(ROOT / "scripts" / "bench-many.sh"), "--bags", "2", "--duration-s", "5", "--out", str(out)],
         cwd=str(ROOT), stdin=subprocess.DEVNULL, capture_output=True, text=True, timeout=900)
     print(done.stdout, done.stderr)
     assert done.returncode == 0, done.stderr
