@@ -386,17 +386,12 @@ fn per_test_change(before: &[TestMetrics], after: &[TestMetrics]) -> Vec<PerTest
 /// The validation gap above the floor: Σ over the validation tests of NRMSE² − floor²,
 /// where positive.
 fn validation_gap(m: &[TestMetrics], floors: &[f64]) -> f64 {
-    m.iter()
-        .zip(floors)
-        .filter(|(t, _)| t.set == Side::Validate)
-        .map(|(t, f)| {
-            if t.nrmse.is_finite() {
-                (t.nrmse * t.nrmse - f * f).max(0.0)
-            } else {
-                1e6
-            }
-        })
-        .sum()
+    crate::verdict::gap_above_floor(
+        m.iter()
+            .zip(floors)
+            .filter(|(t, _)| t.set == Side::Validate)
+            .map(|(t, f)| (t.nrmse, *f)),
+    )
 }
 
 fn map_of(info: &EffectInfo, values: &[f64]) -> serde_json::Map<String, serde_json::Value> {
@@ -814,20 +809,9 @@ pub fn diagnose_bench_with(
         })
         .collect();
     let (remainder_where, remainder_sparse_term) = if describe {
-        let gap = |m: &[(f64, f64)]| {
-            m.iter()
-                .map(|(n, f)| {
-                    if n.is_finite() {
-                        (n * n - f * f).max(0.0)
-                    } else {
-                        1e6
-                    }
-                })
-                .sum::<f64>()
-        };
         (
             crate::remainder::locate(&judged_tests),
-            crate::remainder::sparse_term(&judged_tests, &gap),
+            crate::remainder::sparse_term(&judged_tests),
         )
     } else {
         (None, None)

@@ -1745,20 +1745,9 @@ fn damper_remainder(
             sensitivities: &[],
         },
     ];
-    let gap = |m: &[(f64, f64)]| {
-        m.iter()
-            .map(|(n, f)| {
-                if n.is_finite() {
-                    (n * n - f * f).max(0.0)
-                } else {
-                    1e6
-                }
-            })
-            .sum::<f64>()
-    };
     DamperRemainder {
         located: crate::remainder::locate(&judged),
-        sparse_term: crate::remainder::sparse_term(&judged, &gap),
+        sparse_term: crate::remainder::sparse_term(&judged),
     }
 }
 

@@ -604,16 +604,13 @@ fn solve(
     Some(c.iter().copied().collect())
 }
 
-/// Turns the validation tests' (NRMSE, floor NRMSE) pairs into their gap above the floors.
-pub type GapFn = dyn Fn(&[(f64, f64)]) -> f64;
-
 /// A sparse term fitted to the training residual (measured − modelled force) and judged on
-/// the validation tests: `gap` turns the validation tests' NRMSEs (with the term) into the
-/// gap above their floors, as the verdict's `remaining_fraction` is computed. The model's
+/// the validation tests: the gap above their floors with and without the term, as the
+/// verdict's `remaining_fraction` is computed ([`crate::verdict::gap_above_floor`]). The model's
 /// sensitivities ([`Judged::sensitivities`]) are refitted beside the term (a linearised
 /// joint refit, never thresholded, not reported). None when there is no training or no
 /// validation sample, or no term survives the threshold.
-pub fn sparse_term(tests: &[Judged<'_>], gap: &GapFn) -> Option<SparseTerm> {
+pub fn sparse_term(tests: &[Judged<'_>]) -> Option<SparseTerm> {
     let p = BASIS.len();
     let q = tests
         .iter()
@@ -748,7 +745,10 @@ pub fn sparse_term(tests: &[Judged<'_>], gap: &GapFn) -> Option<SparseTerm> {
     if before.is_empty() {
         return None;
     }
-    let (g0, g1) = (gap(&before), gap(&after));
+    let (g0, g1) = (
+        crate::verdict::gap_above_floor(before.iter().copied()),
+        crate::verdict::gap_above_floor(after.iter().copied()),
+    );
     let reported: Vec<usize> = (0..support.len()).filter(|k| support[*k] < p).collect();
     Some(SparseTerm {
         terms: reported
@@ -820,10 +820,6 @@ mod tests {
         }
     }
 
-    fn gap(m: &[(f64, f64)]) -> f64 {
-        m.iter().map(|(n, f)| (n * n - f * f).max(0.0)).sum()
-    }
-
     /// A measured force with a friction the model lacks: the sparse term finds sgn(v)
     /// with the friction's size, on tests at other currents, and removes the held-out gap.
     #[test]
@@ -856,7 +852,7 @@ mod tests {
                 sensitivities: &[],
             })
             .collect();
-        let s = sparse_term(&judged, &gap).expect("a term");
+        let s = sparse_term(&judged).expect("a term");
         assert_eq!(s.terms, ["sgn(v)"], "{s:?}");
         assert!((s.coefficients[0] - 80.0).abs() < 0.5, "{s:?}");
         assert!(s.holdout_removed_fraction > 0.999, "{s:?}");

@@ -62,6 +62,22 @@ pub fn excess(chi2: f64) -> f64 {
     }
 }
 
+/// The gap above the floor of tests given as (NRMSE, floor NRMSE): Σ NRMSE² − floor²
+/// where positive, a diverged test (non-finite NRMSE) counting 1e6. The one definition
+/// behind `remaining_fraction` and the sparse term's `holdout_removed_fraction`.
+pub fn gap_above_floor(tests: impl IntoIterator<Item = (f64, f64)>) -> f64 {
+    tests
+        .into_iter()
+        .map(|(n, f)| {
+            if n.is_finite() {
+                (n * n - f * f).max(0.0)
+            } else {
+                1e6
+            }
+        })
+        .sum()
+}
+
 /// The share of the gap `before` that `after` leaves (0 when there was no gap).
 pub fn remaining_share(before: f64, after: f64) -> f64 {
     if before > 0.0 && before.is_finite() {
