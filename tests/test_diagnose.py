@@ -7,7 +7,9 @@ of the size the plant measured."""
 from __future__ import annotations
 
 import json
+import math
 import subprocess
+from collections import Counter
 from pathlib import Path
 
 from helpers.bags import MSG_DIR, metadata
@@ -89,6 +91,10 @@ def test_a_bag_written_by_rosbags_diagnoses_as_ours(tmp_path):
 
 
 def test_a_real_time_bag_shows_the_loop_latency_as_a_delay(launch, tmp_path):
+    """Issue 20 part 3: a real-time bag diagnosed against the lockstep model names a delay
+    in the drive of the size of the command's recorded age, `explained` or `partial`, and
+    no damper effect. Every bound is relative to what the same run recorded (issue 23): on
+    a loaded machine the age grows and jitters, and the bounds follow it."""
     bag = tmp_path / "realtime"
     run = launch(["--mode", "realtime", "--duration-s", "20", "--record", str(bag)])
     assert run.wait() == 0, run.diagnostics()
@@ -101,30 +107,46 @@ def test_a_real_time_bag_shows_the_loop_latency_as_a_delay(launch, tmp_path):
     for c in d["candidates"]:
         print("candidate", c["effect"], c["parameters"], c["holdout_nrmse_before"], c["holdout_nrmse_after"])
         first.setdefault(c["effect"], c)
+    # Each damper record carries the stroke it was computed from (its step and stamp) and
+    # the command it answered (command_step); the reader pairs the damper's force with that
+    # stroke, the plant's with what had arrived. The damper and the controller step once
+    # per plant step, as their input arrives (harness::Pace::Arrival), so the drive runs on
+    # the plant's time and the command's age when the damper applied it, a = step -
+    # command_step steps, is the only lag the graph adds to the drive. The rest of the loop
+    # latency (the force's hop back to the plant) is the plant's input, which its replay
+    # takes as applied.
+    ages = command_lags(bag)
+    step_s = 0.001
+    mean_age = sum(ages) / len(ages)
+    mean_square_age = sum(a * a for a in ages) / len(ages)
+    print("command age histogram (steps):", sorted(Counter(ages).items()))
+    print(f"recorded command age: mean {mean_age * step_s * 1e3:.3f} ms over {len(ages)} records; "
+          f"loop latency median {latency['median_s'] * 1e3:.3f} ms")
+    assert len(ages) == int(20 / step_s), "the damper did not step once per plant step"
+    assert mean_age > 0.0, "the command reached the damper with no age in real time"
     assert d["verdict"]["status"] != "none", "the real-time loop's latency went unseen"
-    # The command crosses DDS on its way to the damper: its age enters the drive block
-    # (demand -> current), and there a timing effect must fit best, at that age's size.
     drive = {name: c for name, c in first.items() if c["block"] == "drive"}
     assert drive, f"the drive block was not searched: {sorted(first)}"
     best = min(drive.values(), key=lambda c: c["holdout_nrmse_after"] / c["holdout_nrmse_before"])
     assert best["effect"] in TIMING_EFFECTS, f"the drive block's best candidate is {best['effect']}, not a timing effect"
-    assert best["holdout_nrmse_after"] < 0.95 * best["holdout_nrmse_before"], best
     found = best["parameters"][TIMING_EFFECTS[best["effect"]]]
-    # Each damper record carries the stroke it was computed from (its step and stamp) and
-    # the command it answered (command_step), and the reader pairs the damper's force with
-    # that stroke, the plant's with what had arrived (issue 20 part 3). What the drive then
-    # sees is the command's own age when the damper applied it, (step - command_step)
-    # steps, which the bag records: the timing effect must be of that size. The rest of the
-    # loop latency (the force's hop back to the plant) is the plant's input, which its
-    # replay takes as applied. Force and stroke are in step: a damper effect fitted here
-    # (mount_compliance's lag c/k fits a misalignment of force and stroke best) would be a
-    # false attribution, so the verdict may name timing effects only.
-    lags = command_lags(bag)
-    mean_lag_s = 0.001 * sum(lags) / len(lags)
-    print(f"recorded command age: mean {mean_lag_s * 1e3:.3f} ms over {len(lags)} records; loop latency median {latency['median_s'] * 1e3:.3f} ms")
-    assert 0.3 * mean_lag_s <= found <= 1.5 * mean_lag_s + 0.001, (best, mean_lag_s)
-    named = [e["effect"] for e in d["verdict"]["effects"]]
-    assert all(n in TIMING_EFFECTS for n in named), f"a real-time bag explained by {named}"
+    # Its size: the recorded mean age (least squares on a residual ~ (a - delay)·du/dt).
+    assert 0.5 * mean_age * step_s <= found <= 1.5 * mean_age * step_s + 0.0005, (best, mean_age)
+    # How much a constant delay can remove of a jittering age, from the same record: the
+    # residual left is ~ (a - mean a)·du/dt, its RMS a fraction sqrt(var a / mean a²) of
+    # the nominal one's, less where the coil averages the age over its time constant.
+    # Margin 0.1 for the rest of the drive's residual.
+    left = math.sqrt(max(mean_square_age - mean_age**2, 0.0) / mean_square_age)
+    ratio = best["holdout_nrmse_after"] / best["holdout_nrmse_before"]
+    print(f"held-out NRMSE after/before {ratio:.3f}; the age's jitter alone would leave {left:.3f}")
+    assert ratio <= left + 0.1, (best, left)
+    # Named, as explained or partial, and only timing effects: force and stroke are in
+    # step, so a damper effect (mount_compliance's lag c/k fits a misalignment of force and
+    # stroke best) would be a false attribution.
+    assert d["verdict"]["status"] in ("explained", "partial"), d["verdict"]
+    named = [(e["effect"], e["block"]) for e in d["verdict"]["effects"]]
+    assert any(block == "drive" and name in TIMING_EFFECTS for name, block in named), named
+    assert all(name in TIMING_EFFECTS for name, _ in named), f"a real-time bag explained by {named}"
 
 
 def test_a_lockstep_graph_bag_has_no_gap(launch, tmp_path):

@@ -1,7 +1,7 @@
 //! `controller`: the fuzzy VSC, the crisp VSC or a passive command, as a block
 //! ([`Controller`]) in the harness. Lockstep: on car state k it publishes command k. Real
-//! time: one command per wall-clock tick from the newest state, stamped with that state's
-//! stamp.
+//! time: one command per new car state, as soon as it arrives ([`Pace::Arrival`]),
+//! stamped with that state's stamp.
 
 use anyhow::Result;
 
@@ -13,7 +13,7 @@ use dbw_physics::schedule::Lag;
 use dbw_physics::signals::{CarState, DamperCommand};
 use ros2_client::log::LogLevel;
 
-use crate::harness::{self, NodeHooks, Port, Received, Tick};
+use crate::harness::{self, NodeHooks, Pace, Port, Received, Tick};
 use crate::lockstep::{Shutdown, linger};
 use crate::runtime::{NodeRuntime, Out, data_qos, is_run_constant, loop_qos};
 use crate::step_trace::Event;
@@ -43,6 +43,10 @@ impl NodeHooks<Controller, States> for Hooks<'_> {
     ) -> Result<()> {
         let stamp = state.stamp.unwrap_or_default();
         Ok(self.out.publish(command_to_wire(command, stamp))?)
+    }
+
+    fn pace(&self) -> Pace {
+        Pace::Arrival
     }
 
     fn retune(&mut self, block: &mut Controller, k: u64) -> Result<()> {

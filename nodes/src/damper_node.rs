@@ -3,8 +3,8 @@
 //! true relative motion, never on the sensors' `car_state`. Lockstep: for step k it waits
 //! for stroke k and command k − d (d = `simulation.command_delay_steps`; a zero demand
 //! before step d), advances over the step and publishes damper state k (its mean force
-//! over the step). Real time: one step per wall-clock tick on the newest stroke and
-//! command. Either way the record carries the step and stamp of the stroke it was computed
+//! over the step). Real time: one step per new stroke, as soon as it arrives, on the
+//! newest command ([`Pace::Arrival`]). Either way the record carries the step and stamp of the stroke it was computed
 //! from, and the step and stamp of the car state its command came from (`command_step`,
 //! `command_stamp`: the plant measures the loop latency with it).
 
@@ -18,7 +18,7 @@ use dbw_physics::schedule::{ActuatorInput, Lag};
 use dbw_physics::signals::{DamperCommand, DamperOutput, DamperStroke};
 use ros2_client::log::LogLevel;
 
-use crate::harness::{self, NodeHooks, Port, Received, Tick};
+use crate::harness::{self, NodeHooks, Pace, Port, Received, Tick};
 use crate::lockstep::{Shutdown, linger};
 use crate::runtime::{NodeRuntime, Out, data_qos, is_run_constant, loop_qos};
 use crate::step_trace::{Event, StepTrace};
@@ -41,12 +41,22 @@ struct Hooks<'a> {
 }
 
 impl NodeHooks<Damper, Ports> for Hooks<'_> {
-    fn input(&mut self, _: Tick, _: &Ports, (stroke, command): &Values) -> Result<ActuatorInput> {
+    fn input(
+        &mut self,
+        tick: Tick,
+        _: &Ports,
+        (stroke, command): &Values,
+    ) -> Result<ActuatorInput> {
         Ok(ActuatorInput {
             stroke: stroke.value,
             command: command.value,
-            h_s: self.h_s,
+            // A stroke lost under load: this step covers its time too (see Pace::Arrival).
+            h_s: self.h_s * tick.span_steps as f64,
         })
+    }
+
+    fn pace(&self) -> Pace {
+        Pace::Arrival
     }
 
     fn emit(

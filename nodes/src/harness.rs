@@ -42,7 +42,10 @@ pub struct Port<M: 'static, T> {
     refused: String,
     event: Event,
     latest: Option<Received<T>>,
+    latest_step: Option<u64>,
+    held: Option<M>,
     arrivals: Vec<M>,
+    arrived: Vec<(Option<u64>, Received<T>)>,
 }
 
 impl<M: GraphMessage, T: Clone> Port<M, T> {
@@ -67,7 +70,10 @@ impl<M: GraphMessage, T: Clone> Port<M, T> {
             refused,
             event,
             latest: None,
+            latest_step: None,
+            held: None,
             arrivals: Vec::new(),
+            arrived: Vec::new(),
         }
     }
 
@@ -109,19 +115,53 @@ impl<M: GraphMessage, T: Clone> Port<M, T> {
         })
     }
 
-    /// Real time: takes every message waiting (each checked), keeping the newest, and
-    /// keeps them until the next drain ([`Port::arrivals`]).
+    /// Real time: takes every message waiting (each checked; the one [`Port::arrival`]
+    /// waited for first), keeping the newest, and keeps them until the next drain
+    /// ([`Port::arrivals`]).
     pub fn drain(&mut self) -> Result<()> {
         self.arrivals.clear();
+        self.arrived.clear();
+        let held = self.held.take();
+        if let Some(m) = held {
+            self.take(m)?;
+        }
         while let Some(m) = self.input.try_next()? {
-            let value = (self.convert)(&m, self.h_s).context(self.refused.clone())?;
-            self.latest = Some(Received {
-                value,
-                stamp: Some(m.stamp()),
-            });
-            self.arrivals.push(m);
+            self.take(m)?;
         }
         Ok(())
+    }
+
+    fn take(&mut self, m: M) -> Result<()> {
+        let value = (self.convert)(&m, self.h_s).context(self.refused.clone())?;
+        let received = Received {
+            value,
+            stamp: Some(m.stamp()),
+        };
+        self.latest_step = m.step();
+        self.arrived.push((self.latest_step, received.clone()));
+        self.latest = Some(received);
+        self.arrivals.push(m);
+        Ok(())
+    }
+
+    /// Real time: waits for the next message and holds it for the next [`Port::drain`]
+    /// (cancel-safe: a wait given up takes nothing).
+    pub async fn arrival(&mut self) -> Result<()> {
+        if self.held.is_none() {
+            self.held = Some(self.input.next().await?);
+        }
+        Ok(())
+    }
+
+    /// Real time: the step of the newest message taken (None before the first, or for a
+    /// message without one).
+    pub fn newest_step(&self) -> Option<u64> {
+        self.latest_step
+    }
+
+    /// Real time: the values the last [`Port::drain`] took, in order, with their steps.
+    pub fn arrived(&self) -> &[(Option<u64>, Received<T>)] {
+        &self.arrived
     }
 
     /// Real time: the newest value, or the idle one before any came (None: nothing yet
@@ -144,7 +184,7 @@ impl<M: GraphMessage, T: Clone> Port<M, T> {
 /// node waits for them.
 pub trait Inputs {
     /// The values of one step.
-    type Values;
+    type Values: Clone;
     /// Lockstep: the values read at step `k`, waited for in order.
     fn at_step(
         &mut self,
@@ -155,6 +195,13 @@ pub trait Inputs {
     fn drain(&mut self) -> Result<()>;
     /// Real time: the newest values (None until every port has one).
     fn newest(&self) -> Option<Self::Values>;
+    /// Real time, paced by arrival: waits for the next message on the first port (the one
+    /// that paces the node), held for the next [`Inputs::drain`].
+    fn arrival(&mut self) -> impl std::future::Future<Output = Result<()>>;
+    /// Real time, paced by arrival: per message the last [`Inputs::drain`] took on the
+    /// first port, in order, its step and the values of a step on it (the newest of the
+    /// other ports beside it).
+    fn paced(&self) -> Vec<(Option<u64>, Self::Values)>;
 }
 
 impl<M: GraphMessage, T: Clone> Inputs for Port<M, T> {
@@ -170,6 +217,14 @@ impl<M: GraphMessage, T: Clone> Inputs for Port<M, T> {
 
     fn newest(&self) -> Option<Received<T>> {
         Port::newest(self)
+    }
+
+    async fn arrival(&mut self) -> Result<()> {
+        Port::arrival(self).await
+    }
+
+    fn paced(&self) -> Vec<(Option<u64>, Received<T>)> {
+        self.arrived.clone()
     }
 }
 
@@ -189,6 +244,21 @@ impl<A: Inputs, B: Inputs> Inputs for (A, B) {
 
     fn newest(&self) -> Option<Self::Values> {
         Some((self.0.newest()?, self.1.newest()?))
+    }
+
+    async fn arrival(&mut self) -> Result<()> {
+        self.0.arrival().await
+    }
+
+    fn paced(&self) -> Vec<(Option<u64>, Self::Values)> {
+        let Some(rest) = self.1.newest() else {
+            return Vec::new();
+        };
+        self.0
+            .paced()
+            .into_iter()
+            .map(|(k, first)| (k, (first, rest.clone())))
+            .collect()
     }
 }
 
@@ -214,6 +284,27 @@ pub struct Tick {
     pub k: u64,
     /// How the graph keeps time.
     pub mode: Mode,
+    /// The steps of sim time this step covers: 1, except for a real-time node paced by
+    /// arrival whose pacing input skipped steps (samples lost under load, see
+    /// [`Pace::Arrival`]): then it covers them all, so that its state keeps the plant's time.
+    pub span_steps: u64,
+}
+
+/// How a node steps in real time.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum Pace {
+    /// At each tick of a wall-clock timer at the step's period, on the newest inputs (the
+    /// plant: it is the world, and the world's clock).
+    #[default]
+    Timer,
+    /// Once per new step on the first port, as soon as it arrives, on the newest of the
+    /// other ports (the controller on `car_state`, the damper on `damper_stroke`). A node
+    /// on a timer of its own would step twice on one input, or skip one, whenever its
+    /// timer and the plant's drift apart: its state (the coil's current, the hysteresis)
+    /// would then run on a time of its own, a jitter no model of the car has. Paced by
+    /// arrival it steps once per plant step, the command's age is the only lag it adds,
+    /// and the run ends with the plant's last step.
+    Arrival,
 }
 
 /// How a run of the harness ended.
@@ -221,8 +312,9 @@ pub struct Tick {
 pub struct RunEnd {
     /// Steps run.
     pub steps: u64,
-    /// Real time: timer ticks skipped because a step overran its period (each one period
-    /// of sim time the node fell behind the wall clock).
+    /// Real time: on a timer ([`Pace::Timer`]), ticks skipped because a step overran its
+    /// period (each one period of sim time the node fell behind the wall clock); paced by
+    /// arrival, steps of the pacing input that never arrived.
     pub skipped_ticks: u64,
     /// Stopped by SIGINT/SIGTERM before the last step (real time; in lockstep that is an
     /// error, [`crate::runtime::NodeError::StoppedMidRun`]).
@@ -247,6 +339,10 @@ pub trait NodeHooks<B: StepBlock, I: Inputs> {
     fn retune(&mut self, _block: &mut B, _k: u64) -> Result<()> {
         Ok(())
     }
+    /// How the node steps in real time ([`Pace::Timer`] by default).
+    fn pace(&self) -> Pace {
+        Pace::Timer
+    }
     /// After a step's output is published, with the block and the step trace (nothing
     /// by default).
     fn after_step(&mut self, _block: &B, _tick: Tick, _trace: &mut StepTrace) -> Result<()> {
@@ -255,9 +351,10 @@ pub trait NodeHooks<B: StepBlock, I: Inputs> {
 }
 
 /// Runs `block` for `steps` steps in the graph's mode: in lockstep on the inputs of each
-/// step, waited for in order; in real time on the newest inputs at each tick of a timer at
-/// the period `h_s` (a tick without every input is skipped; the step then comes at a later
-/// tick).
+/// step, waited for in order; in real time as [`NodeHooks::pace`] says, on a timer at the
+/// period `h_s` on the newest inputs (a tick without every input is skipped; the step then
+/// comes at a later tick), or once per new step of the first port as it arrives, until
+/// the plant's last step.
 #[allow(clippy::too_many_arguments)]
 pub async fn run<B: StepBlock, I: Inputs>(
     rt: &NodeRuntime,
@@ -277,6 +374,7 @@ pub async fn run<B: StepBlock, I: Inputs>(
                 let tick = Tick {
                     k,
                     mode: Mode::Lockstep,
+                    span_steps: 1,
                 };
                 let values = {
                     let mut w = Waiter {
@@ -301,6 +399,59 @@ pub async fn run<B: StepBlock, I: Inputs>(
                 steps,
                 ..RunEnd::default()
             })
+        }
+        Mode::Realtime if hooks.pace() == Pace::Arrival => {
+            let mut end = RunEnd::default();
+            let mut no_trace = StepTrace::new(rt.name(), 0, 0, "");
+            let mut last: Option<u64> = None;
+            loop {
+                tokio::select! {
+                    arrived = inputs.arrival() => arrived?,
+                    _ = shutdown.recv() => {
+                        rt.log(LogLevel::Info, &format!("interrupted after {} steps", end.steps));
+                        end.interrupted = true;
+                        return Ok(end);
+                    }
+                }
+                inputs.drain()?;
+                // One step per pacing message, in order: each stroke of the car's motion is
+                // stepped on, late ones too (the QoS's depth bounds how late).
+                for (k, values) in inputs.paced() {
+                    // A message without a step, a repeat, or one older than the last stepped
+                    // on (best effort does not reorder, but nothing may step time back).
+                    let Some(k) = k else { continue };
+                    if last.is_some_and(|l| k <= l) {
+                        continue;
+                    }
+                    let span_steps = last.map_or(1, |l| k - l);
+                    end.skipped_ticks += span_steps - 1;
+                    last = Some(k);
+                    let tick = Tick {
+                        k,
+                        mode: Mode::Realtime,
+                        span_steps,
+                    };
+                    hooks.retune(block, k)?;
+                    let input = hooks.input(tick, inputs, &values)?;
+                    let output = block.step(&input);
+                    hooks.emit(tick, &values, &input, &output)?;
+                    hooks.after_step(block, tick, &mut no_trace)?;
+                    end.steps += 1;
+                }
+                if last.is_some_and(|l| l + 1 >= steps) {
+                    break;
+                }
+            }
+            if end.skipped_ticks > 0 {
+                rt.log(
+                    LogLevel::Warn,
+                    &format!(
+                        "{} steps of the pacing input never arrived (lost under load): each gap was covered by one longer step",
+                        end.skipped_ticks
+                    ),
+                );
+            }
+            Ok(end)
         }
         Mode::Realtime => {
             let mut timer = tokio::time::interval(Duration::from_secs_f64(h_s));
@@ -330,6 +481,7 @@ pub async fn run<B: StepBlock, I: Inputs>(
                 let tick = Tick {
                     k: end.steps,
                     mode: Mode::Realtime,
+                    span_steps: 1,
                 };
                 hooks.retune(block, tick.k)?;
                 let input = hooks.input(tick, inputs, &values)?;
@@ -381,6 +533,7 @@ pub async fn lead<B: StepBlock<Input = ()>>(
                         Tick {
                             k: *published,
                             mode: Mode::Lockstep,
+                            span_steps: 1,
                         },
                         &value,
                     )?;
@@ -442,6 +595,7 @@ pub async fn lead<B: StepBlock<Input = ()>>(
                     Tick {
                         k: end.steps,
                         mode: Mode::Realtime,
+                        span_steps: 1,
                     },
                     &value,
                 )?;
