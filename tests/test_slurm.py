@@ -12,7 +12,10 @@ the array; every task runs diagnose-array.sbatch to a result file and exits 0, t
 reduction (reduce.sbatch) completes, and the study JSON it writes is byte for byte what the
 in-process `diagnose-many --list LIST --json` with the same model flags prints, naming the
 hidden effect (mount_compliance) on all six bags with nothing failed. reduce.sbatch, given
-a results directory where one task's file is missing, names that task and exits 3.
+a results directory where one task's file is missing, names that task and exits 3. Then
+submit-benchmark.sh runs a 3-run diagnose-benchmark as an array of one task per run and
+its scoring after it: every task completes with its run-NNNNN.json, and the scores and
+runs equal the in-process benchmark's in everything but the wall times.
 
 Skipped only when apt-get cannot install slurm-wlm and munge (the reason is apt's error).
 Every daemon is ended by its own pid (SIGTERM, then SIGKILL), also on failure, then every
@@ -44,6 +47,8 @@ PROGRAMS = ("munged", "mungekey", "slurmctld", "slurmd", "sbatch", "sinfo", "sco
 HIDDEN = "mount_compliance:stiffness_n_per_m=2e5"
 MODEL_FLAGS = ["--effects", "mount_compliance,coil_lag,payload"]
 SEEDS = range(1, 7)
+BENCH_RUNS = 3
+BENCH_FLAGS = ["--runs", str(BENCH_RUNS), "--seed", "7", "--duration-s", "10"]
 # How long a daemon gets to exit on SIGTERM before SIGKILL [s].
 GRACE_S = 10.0
 TERMINAL = {"COMPLETED", "FAILED", "CANCELLED", "TIMEOUT", "NODE_FAIL", "OUT_OF_MEMORY",
@@ -262,6 +267,16 @@ def write_list(path: Path) -> None:
     )
 
 
+def without_wall_times(benchmark: dict) -> dict:
+    """A diagnose-benchmark --json without its wall times, the one thing no two machines
+    (or an array's tasks against one process) share."""
+    for key in ("wall_s", "median_wall_s"):
+        del benchmark["scores"][key]
+    for r in benchmark["runs"]:
+        del r["wall_s"]
+    return benchmark
+
+
 def first_difference(a: str, b: str) -> str:
     """Where two JSON texts differ: a unified diff of their indented forms (or of the raw
     texts when one does not parse)."""
@@ -422,10 +437,47 @@ def test_slurm_array_study(tmp_path):
         assert "1 of 6 tasks wrote no result (task ids: 2)" in check.stderr, check.stderr
         assert len(json.loads((tmp_path / "study-partial.json").read_text())["bags"]) == len(SEEDS) - 1
 
+        # The benchmark the same way: one array task per run, then its scoring.
+        bench_results, bench_out = tmp_path / "bench-results", tmp_path / "benchmark.json"
+        t_bench = time.monotonic()
+        submit = subprocess.run(
+            ns.cmd(str(SCRIPTS / "submit-benchmark.sh"), str(bench_results), str(bench_out), *BENCH_FLAGS),
+            env=env, cwd=str(tmp_path), capture_output=True, text=True, timeout=HANG_S, stdin=subprocess.DEVNULL)
+        assert submit.returncode == 0, f"submit-benchmark.sh: exit {submit.returncode}\n{submit.stdout}\n{submit.stderr}"
+        bench_ids = dict(re.findall(r"^(array_job|reduce_job)=(\d+)$", submit.stdout, re.M))
+        assert set(bench_ids) == {"array_job", "reduce_job"}, submit.stdout
+
+        def bench_state() -> str:
+            all_up()
+            recs = job_records(ns, env, bench_ids["reduce_job"])
+            return recs[0].get("JobState", "") if recs else ""
+
+        assert wait_until(lambda: bench_state() in TERMINAL, HANG_S, 0.5), \
+            f"the benchmark's scoring job is {bench_state()} after {HANG_S:.0f} s\n{diagnostics()}"
+        t_bench = time.monotonic() - t_bench
+        bench_logs = "\n".join(f"--- {f.name} ---\n{f.read_text(errors='replace')[-1500:]}"
+                               for f in sorted((bench_results / "logs").glob("*.out")))
+        scoring = job_records(ns, env, bench_ids["reduce_job"])[0]
+        assert (scoring["JobState"], scoring["ExitCode"]) == ("COMPLETED", "0:0"), f"{scoring}\n{bench_logs}"
+        bench_tasks = {int(r["ArrayTaskId"]): (r["JobState"], r["ExitCode"])
+                       for r in job_records(ns, env, bench_ids["array_job"])}
+        assert bench_tasks == {i: ("COMPLETED", "0:0") for i in range(BENCH_RUNS)}, f"{bench_tasks}\n{bench_logs}"
+        assert sorted(p.name for p in bench_results.glob("*.json")) == \
+            [f"run-{i:05d}.json" for i in range(BENCH_RUNS)], sorted(bench_results.iterdir())
+        bench_in_process = subprocess.run([str(CLI), "diagnose-benchmark", *BENCH_FLAGS, "--threads", "1", "--json"],
+                                          capture_output=True, timeout=HANG_S, stdin=subprocess.DEVNULL)
+        assert bench_in_process.returncode == 0, bench_in_process.stderr.decode(errors="replace")
+        on_slurm = without_wall_times(json.loads(bench_out.read_text()))
+        assert on_slurm == without_wall_times(json.loads(bench_in_process.stdout)), \
+            "the benchmark scored on Slurm differs from the in-process one"
+        assert [r["run"] for r in on_slurm["runs"]] == list(range(BENCH_RUNS)), on_slurm["runs"]
+        assert "block accuracy" in bench_out.with_suffix(".txt").read_text()
+
         print(f"slurm: packages there in {t_packages:.1f} s, daemons up in {t_up - t0:.1f} s, "
               f"{len(SEEDS)} bags made in {t_bags:.1f} s; submitted to reduced {t_done - t_submit:.1f} s "
               f"for {len(SEEDS)} bags on {os.cpu_count()} CPUs; in process {t_in:.1f} s; "
-              f"study byte-identical ({len(reduced)} bytes)")
+              f"study byte-identical ({len(reduced)} bytes); a {BENCH_RUNS}-run benchmark submitted to scored "
+              f"in {t_bench:.1f} s, its scores those of the in-process run")
     finally:
         for d in reversed(daemons):
             d.stop()

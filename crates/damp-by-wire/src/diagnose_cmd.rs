@@ -497,14 +497,30 @@ pub struct BenchmarkArgs {
     /// The bag directory for --only.
     #[arg(long = "keep")]
     pub keep: Option<PathBuf>,
+    /// Run only run N of the benchmark (0-based, as a Slurm array's SLURM_ARRAY_TASK_ID
+    /// with --array=0-(RUNS-1)) and write its result; needs --results.
+    #[arg(long, conflicts_with = "only")]
+    pub task: Option<usize>,
+    /// Write each run's result (run-NNNNN.json, with the benchmark's settings) into this
+    /// directory.
+    #[arg(long)]
+    pub results: Option<PathBuf>,
+    /// Score the results a previous run (or a cluster's array tasks) wrote in DIR: every
+    /// run of one benchmark, once each.
+    #[arg(long = "from-results", conflicts_with_all = ["only", "task", "results"])]
+    pub from_results: Option<PathBuf>,
     /// Print one JSON object.
     #[arg(long)]
     pub json: bool,
 }
 
+fn run_result_file(dir: &std::path::Path, run: usize) -> PathBuf {
+    dir.join(format!("run-{run:05}.json"))
+}
+
 /// `diagnose-benchmark`.
 pub fn benchmark_cmd(args: &BenchmarkArgs) -> Result<()> {
-    use dbw_diagnose::benchmark::{run_one, scores};
+    use dbw_diagnose::benchmark::{BenchmarkSettings, TaskResult, collect_runs, run_one, scores};
     if args.runs == 0 {
         bail!("--runs must be at least 1");
     }
@@ -549,15 +565,60 @@ pub fn benchmark_cmd(args: &BenchmarkArgs) -> Result<()> {
         );
         return Ok(());
     }
+    let settings = BenchmarkSettings {
+        runs: args.runs,
+        seed: args.seed,
+        duration_s: args.duration_s,
+        noise: args.noise.clone(),
+    };
+    if let Some(dir) = &args.from_results {
+        let mut tasks = Vec::new();
+        for f in crate::diagnose_many::json_files(dir, "run-NNNNN.json")? {
+            let text =
+                std::fs::read_to_string(&f).with_context(|| format!("reading {}", f.display()))?;
+            tasks.push(serde_json::from_str::<TaskResult>(&text).with_context(|| {
+                format!("{}: not a diagnose-benchmark run result", f.display())
+            })?);
+        }
+        let (settings, runs) =
+            collect_runs(tasks).with_context(|| format!("the results in {}", dir.display()))?;
+        // No wall time spans the tasks: the benchmark's is the sum of its diagnoses'.
+        let s = scores(&runs, runs.iter().map(|r| r.wall_s).sum());
+        let how = format!(
+            "seed {}, {} s each; scored from the results in {} (wall: the sum of the runs' diagnoses)",
+            settings.seed,
+            settings.duration_s,
+            dir.display()
+        );
+        return print_benchmark(&runs, &s, &how, args.json);
+    }
+    let chosen: Vec<usize> = match args.task {
+        Some(t) => {
+            if t >= args.runs {
+                bail!(
+                    "--task {t}: the benchmark has {} runs (0 to {})",
+                    args.runs,
+                    args.runs - 1
+                );
+            }
+            if args.results.is_none() {
+                bail!("--task needs --results DIR, where --from-results reads it");
+            }
+            vec![t]
+        }
+        None => (0..args.runs).collect(),
+    };
+    if let Some(dir) = &args.results {
+        std::fs::create_dir_all(dir).with_context(|| format!("creating {}", dir.display()))?;
+    }
     let started = std::time::Instant::now();
-    let indices: Vec<usize> = (0..args.runs).collect();
     let bar = crate::progress::Bar::new(
         "diagnosing benchmark runs",
-        args.runs as u64,
+        chosen.len() as u64,
         "runs",
-        args.json,
+        args.json || args.task.is_some(),
     );
-    let results = dbw_ident::optim::par_map(&indices, args.threads.max(1), |&i| {
+    let results = dbw_ident::optim::par_map(&chosen, args.threads.max(1), |&i| {
         let r = run_one(
             i,
             args.seed.wrapping_add(i as u64),
@@ -574,8 +635,47 @@ pub fn benchmark_cmd(args: &BenchmarkArgs) -> Result<()> {
     if failed > 0 {
         bail!("{failed} benchmark runs could not be made (their truth did not load or run)");
     }
+    if let Some(dir) = &args.results {
+        for r in &runs {
+            let task = TaskResult {
+                benchmark: settings.clone(),
+                result: r.clone(),
+            };
+            crate::diagnose_many::write_whole(
+                &run_result_file(dir, r.run),
+                &serde_json::to_string_pretty(&task)?,
+            )?;
+        }
+    }
+    if let Some(t) = args.task {
+        eprintln!(
+            "diagnose-benchmark: run {t} (seed {}) written to {}",
+            args.seed.wrapping_add(t as u64),
+            run_result_file(
+                args.results.as_deref().unwrap_or(std::path::Path::new(".")),
+                t
+            )
+            .display()
+        );
+        return Ok(());
+    }
     let s = scores(&runs, started.elapsed().as_secs_f64());
-    if args.json {
+    let how = format!(
+        "seed {}, {} s each; {:.0} s wall on {} threads",
+        args.seed, args.duration_s, s.wall_s, args.threads
+    );
+    print_benchmark(&runs, &s, &how, args.json)
+}
+
+/// Prints a benchmark's runs and scores (`how`: where they come from), as a table or one
+/// JSON object.
+fn print_benchmark(
+    runs: &[dbw_diagnose::benchmark::RunResult],
+    s: &dbw_diagnose::benchmark::Scores,
+    how: &str,
+    json: bool,
+) -> Result<()> {
+    if json {
         println!(
             "{}",
             serde_json::to_string(&serde_json::json!({"scores": s, "runs": runs}))?
@@ -609,7 +709,7 @@ pub fn benchmark_cmd(args: &BenchmarkArgs) -> Result<()> {
             .collect::<Vec<_>>()
             .join(" + ")
     };
-    for r in &runs {
+    for r in runs {
         println!(
             "{:>4} {:<8} {:<4} {:>4.0} {:<16} {:<48} {:<12} {:<9} {:<40} {:>6} {:>6}",
             r.run,
@@ -628,15 +728,13 @@ pub fn benchmark_cmd(args: &BenchmarkArgs) -> Result<()> {
         );
     }
     println!(
-        "\n{} runs ({}), {:.0} s wall on {} threads, median diagnosis {:.1} s",
+        "\n{} runs ({}), {how}, median diagnosis {:.1} s",
         s.runs,
         s.kinds
             .iter()
             .map(|(k, n)| format!("{n} {k:?}"))
             .collect::<Vec<_>>()
             .join(", "),
-        s.wall_s,
-        args.threads,
         s.median_wall_s
     );
     println!(

@@ -172,7 +172,7 @@ fn result_file(dir: &Path, r: &BagResult) -> PathBuf {
 }
 
 /// Writes `text` to `path` whole or not at all (a temporary file renamed into place).
-fn write_whole(path: &Path, text: &str) -> Result<()> {
+pub(crate) fn write_whole(path: &Path, text: &str) -> Result<()> {
     let tmp = path.with_extension(format!("partial-{}", std::process::id()));
     std::fs::write(&tmp, text).with_context(|| format!("writing {}", tmp.display()))?;
     std::fs::rename(&tmp, path).with_context(|| format!("renaming {}", tmp.display()))
@@ -213,7 +213,9 @@ fn diagnose_entry(
 }
 
 /// Reads every result file of `dir`.
-fn read_results(dir: &Path) -> Result<Vec<BagResult>> {
+/// The `.json` files of a results directory, sorted (`what`: the name they should have,
+/// for the error when there is none).
+pub(crate) fn json_files(dir: &Path, what: &str) -> Result<Vec<PathBuf>> {
     let mut files: Vec<PathBuf> = std::fs::read_dir(dir)
         .with_context(|| format!("reading the results directory {}", dir.display()))?
         .filter_map(|e| e.ok().map(|e| e.path()))
@@ -221,9 +223,13 @@ fn read_results(dir: &Path) -> Result<Vec<BagResult>> {
         .collect();
     files.sort();
     if files.is_empty() {
-        bail!("{}: no result file (NNNNN-NAME.json)", dir.display());
+        bail!("{}: no result file ({what})", dir.display());
     }
-    files
+    Ok(files)
+}
+
+fn read_results(dir: &Path) -> Result<Vec<BagResult>> {
+    json_files(dir, "NNNNN-NAME.json")?
         .iter()
         .map(|f| {
             let text =

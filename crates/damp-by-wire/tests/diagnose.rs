@@ -611,3 +611,80 @@ fn many_bags_make_one_study_in_process_and_from_array_tasks_alike() {
     ]);
     assert!(said.contains("--task 9: the list has 4 bags"), "{said}");
 }
+
+/// `diagnose-benchmark` on a cluster: one `--task` per run, in any order, then
+/// `--from-results` scores the same benchmark as the in-process run (every figure but the
+/// wall times, which no two machines share); results that are not one whole benchmark are
+/// refused with what is missing.
+#[test]
+fn a_benchmark_run_as_array_tasks_scores_as_the_in_process_one() {
+    let tmp = TempDir::new("benchmark-tasks");
+    let settings = ["--runs", "3", "--seed", "7", "--duration-s", "10"];
+    let mut args = vec!["diagnose-benchmark", "--threads", "1", "--json"];
+    args.extend(settings);
+    let strip = |text: &str| -> Value {
+        let mut v = json(text);
+        for key in ["wall_s", "median_wall_s"] {
+            v["scores"]
+                .as_object_mut()
+                .expect("scores")
+                .remove(key)
+                .unwrap_or_else(|| panic!("no scores.{key}"));
+        }
+        for r in v["runs"].as_array_mut().expect("runs") {
+            r.as_object_mut().expect("a run").remove("wall_s");
+        }
+        v
+    };
+    let in_process = strip(&ok(&args));
+    assert_eq!(in_process["runs"].as_array().map(Vec::len), Some(3));
+    let results = tmp.path().join("results");
+    for task in ["2", "0"] {
+        let mut args = vec![
+            "diagnose-benchmark",
+            "--task",
+            task,
+            "--results",
+            utf8(&results),
+        ];
+        args.extend(settings);
+        ok(&args);
+    }
+    let said = fails(&["diagnose-benchmark", "--from-results", utf8(&results)]);
+    assert!(
+        said.contains("1 of 3 runs have no result (runs 1)"),
+        "{said}"
+    );
+    let mut args = vec![
+        "diagnose-benchmark",
+        "--task",
+        "1",
+        "--results",
+        utf8(&results),
+    ];
+    args.extend(settings);
+    ok(&args);
+    let reduced = strip(&ok(&[
+        "diagnose-benchmark",
+        "--from-results",
+        utf8(&results),
+        "--json",
+    ]));
+    assert_eq!(in_process, reduced, "the cluster's benchmark differs");
+    let text = ok(&["diagnose-benchmark", "--from-results", utf8(&results)]);
+    assert!(text.contains("scored from the results in"), "{text}");
+    assert!(text.contains("block accuracy"), "{text}");
+    let mut args = vec![
+        "diagnose-benchmark",
+        "--task",
+        "3",
+        "--results",
+        utf8(&results),
+    ];
+    args.extend(settings);
+    let said = fails(&args);
+    assert!(
+        said.contains("--task 3: the benchmark has 3 runs"),
+        "{said}"
+    );
+}

@@ -13,7 +13,7 @@
 
 use rand::{Rng, RngExt, SeedableRng};
 use rand_chacha::ChaCha20Rng;
-use serde::Serialize;
+use serde::{Deserialize, Serialize};
 
 use dbw_physics::effects::{Block, CATALOGUE, Draw, EffectInfo, EffectSetting, Mirror, effect};
 use dbw_physics::measurement::SensorNoise;
@@ -27,7 +27,7 @@ use crate::series::Series;
 use crate::verdict::Status;
 
 /// The kinds of run.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "snake_case")]
 pub enum RunKind {
     /// No effect: the diagnosis must say `none`.
@@ -41,7 +41,7 @@ pub enum RunKind {
 }
 
 /// A hidden effect of a run.
-#[derive(Debug, Clone, PartialEq, Serialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct Hidden {
     /// Its name.
     pub effect: String,
@@ -52,7 +52,7 @@ pub struct Hidden {
 }
 
 /// One run's scenario, truth and result.
-#[derive(Debug, Clone, PartialEq, Serialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct RunResult {
     /// Index.
     pub run: usize,
@@ -518,6 +518,124 @@ fn median(mut v: Vec<f64>) -> f64 {
     }
 }
 
+/// What a benchmark is: the settings all its runs share. An array task writes them beside
+/// its run, so that a reduction can tell results that belong together from a mixture.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct BenchmarkSettings {
+    /// Its runs (run i has seed `seed + i`).
+    pub runs: usize,
+    /// Its seed.
+    pub seed: u64,
+    /// Simulated time of each run [s].
+    pub duration_s: f64,
+    /// The sensor noise, as given (`default`, `none` or a file).
+    pub noise: String,
+}
+
+/// One run of a benchmark, as an array task writes it.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct TaskResult {
+    /// The benchmark it is a run of.
+    pub benchmark: BenchmarkSettings,
+    /// The run.
+    pub result: RunResult,
+}
+
+/// Why the results of array tasks do not make one benchmark.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum CollectError {
+    /// No result at all.
+    #[error("no run result")]
+    Empty,
+    /// Results of two benchmarks.
+    #[error(
+        "run {run} belongs to another benchmark ({found:?}) than run {first_run} ({expected:?})"
+    )]
+    Mixed {
+        /// The first result's run.
+        first_run: usize,
+        /// Its benchmark.
+        expected: BenchmarkSettings,
+        /// The run that differs.
+        run: usize,
+        /// Its benchmark.
+        found: BenchmarkSettings,
+    },
+    /// A run given twice.
+    #[error("run {run} has two results")]
+    Duplicate {
+        /// The run.
+        run: usize,
+    },
+    /// A run outside the benchmark.
+    #[error("run {run} lies outside a benchmark of {runs} runs")]
+    OutOfRange {
+        /// The run.
+        run: usize,
+        /// The benchmark's runs.
+        runs: usize,
+    },
+    /// Runs without a result: scores over the rest would be of another benchmark.
+    #[error("{} of {runs} runs have no result (runs {})", missing.len(), list(missing))]
+    Missing {
+        /// The runs missing.
+        missing: Vec<usize>,
+        /// The benchmark's runs.
+        runs: usize,
+    },
+}
+
+fn list(runs: &[usize]) -> String {
+    let shown: Vec<String> = runs.iter().take(20).map(|r| r.to_string()).collect();
+    if runs.len() > shown.len() {
+        format!("{}, ...", shown.join(", "))
+    } else {
+        shown.join(", ")
+    }
+}
+
+/// The runs of one benchmark from its array tasks' results, in run order; an error unless
+/// they are every run of one benchmark, once each.
+pub fn collect_runs(
+    results: Vec<TaskResult>,
+) -> Result<(BenchmarkSettings, Vec<RunResult>), CollectError> {
+    let Some(first) = results.first() else {
+        return Err(CollectError::Empty);
+    };
+    let settings = first.benchmark.clone();
+    let first_run = first.result.run;
+    let mut slots: Vec<Option<RunResult>> = vec![None; settings.runs];
+    for t in results {
+        if t.benchmark != settings {
+            return Err(CollectError::Mixed {
+                first_run,
+                expected: settings,
+                run: t.result.run,
+                found: t.benchmark,
+            });
+        }
+        let run = t.result.run;
+        let Some(slot) = slots.get_mut(run) else {
+            return Err(CollectError::OutOfRange {
+                run,
+                runs: settings.runs,
+            });
+        };
+        if slot.is_some() {
+            return Err(CollectError::Duplicate { run });
+        }
+        *slot = Some(t.result);
+    }
+    let missing: Vec<usize> = (0..settings.runs).filter(|&i| slots[i].is_none()).collect();
+    if !missing.is_empty() {
+        return Err(CollectError::Missing {
+            missing,
+            runs: settings.runs,
+        });
+    }
+    Ok((settings, slots.into_iter().flatten().collect()))
+}
+
 /// The scores of `runs`.
 pub fn scores(runs: &[RunResult], wall_s: f64) -> Scores {
     let share = |f: &dyn Fn(&RunResult) -> Option<bool>| {
@@ -636,5 +754,86 @@ mod tests {
         assert!((200i32 - negated as i32).abs() < 50, "{negated}");
         // An effect without a benchmark range is never drawn.
         assert!(draw_setting("yield_saturation", &mut rng).is_none());
+    }
+
+    fn task(run: usize, runs: usize, seed: u64) -> TaskResult {
+        TaskResult {
+            benchmark: BenchmarkSettings {
+                runs,
+                seed,
+                duration_s: 60.0,
+                noise: "default".into(),
+            },
+            result: RunResult {
+                run,
+                seed: seed + run as u64,
+                damper: DamperKind::Mrd,
+                road: "C".into(),
+                speed_kmh: 72.0,
+                noise_in_loop: false,
+                kind: RunKind::NoEffect,
+                hidden: Vec::new(),
+                status: Status::None,
+                located_block: None,
+                found: Vec::new(),
+                block_right: None,
+                effect_right: None,
+                size_error: None,
+                covered: Vec::new(),
+                shrink: None,
+                wall_s: 1.0,
+            },
+        }
+    }
+
+    #[test]
+    fn the_tasks_results_make_their_benchmark_in_run_order_whatever_order_they_come_in() {
+        let (settings, runs) =
+            collect_runs(vec![task(2, 3, 5), task(0, 3, 5), task(1, 3, 5)]).expect("complete");
+        assert_eq!(settings.runs, 3);
+        assert_eq!(runs.iter().map(|r| r.run).collect::<Vec<_>>(), [0, 1, 2]);
+        // A result survives its JSON file.
+        let t = task(1, 3, 5);
+        let back: TaskResult =
+            serde_json::from_str(&serde_json::to_string(&t).expect("written")).expect("read");
+        assert_eq!(back, t);
+    }
+
+    #[test]
+    fn results_that_are_not_one_whole_benchmark_are_refused_with_what_is_wrong() {
+        assert_eq!(collect_runs(Vec::new()), Err(CollectError::Empty));
+        assert_eq!(
+            collect_runs(vec![task(0, 4, 5), task(2, 4, 5)]),
+            Err(CollectError::Missing {
+                missing: vec![1, 3],
+                runs: 4
+            })
+        );
+        assert_eq!(
+            collect_runs(vec![task(0, 2, 5), task(0, 2, 5)]),
+            Err(CollectError::Duplicate { run: 0 })
+        );
+        assert_eq!(
+            collect_runs(vec![task(0, 2, 5), task(2, 2, 5)]),
+            Err(CollectError::OutOfRange { run: 2, runs: 2 })
+        );
+        let mixed = collect_runs(vec![task(0, 2, 5), task(1, 2, 6)]);
+        assert!(
+            matches!(
+                mixed,
+                Err(CollectError::Mixed {
+                    run: 1,
+                    first_run: 0,
+                    ..
+                })
+            ),
+            "{mixed:?}"
+        );
+        let text = CollectError::Missing {
+            missing: vec![1, 3],
+            runs: 4,
+        }
+        .to_string();
+        assert_eq!(text, "2 of 4 runs have no result (runs 1, 3)");
     }
 }

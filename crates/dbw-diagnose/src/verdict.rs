@@ -1,10 +1,10 @@
 //! The verdict's status, the same for a car and a bench, and the measure of the gap it is
 //! judged on.
 
-use serde::Serialize;
+use serde::{Deserialize, Serialize};
 
 /// What a diagnosis concludes.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "lowercase")]
 pub enum Status {
     /// Nothing departs from the record by more than its noise floor.
