@@ -13,9 +13,10 @@ reduction (reduce.sbatch) completes, and the study JSON it writes is byte for by
 in-process `diagnose-many --list LIST --json` with the same model flags prints, naming the
 hidden effect (mount_compliance) on all six bags with nothing failed. reduce.sbatch, given
 a results directory where one task's file is missing, names that task and exits 3. Then
-submit-benchmark.sh runs a 3-run diagnose-benchmark as an array of one task per run and
-its scoring after it: every task completes with its run-NNNNN.json, and the scores and
-runs equal the in-process benchmark's in everything but the wall times.
+submit-array.sh runs a 3-run diagnose-benchmark as an array of one task per run and a
+short Table 2 as one of a task per cell, each with its reduction after it: every task
+completes with its result file, and each reduced JSON equals the in-process run's in
+everything but the wall times.
 
 Skipped only when apt-get cannot install slurm-wlm and munge (the reason is apt's error).
 Every daemon is ended by its own pid (SIGTERM, then SIGKILL), also on failure, then every
@@ -49,6 +50,7 @@ MODEL_FLAGS = ["--effects", "mount_compliance,coil_lag,payload"]
 SEEDS = range(1, 7)
 BENCH_RUNS = 3
 BENCH_FLAGS = ["--runs", str(BENCH_RUNS), "--seed", "7", "--duration-s", "10"]
+TABLE2_FLAGS = ["--seeds", "1", "--train-seeds", "1", "--train-duration-s", "4", "--duration-s", "4"]
 # How long a daemon gets to exit on SIGTERM before SIGKILL [s].
 GRACE_S = 10.0
 TERMINAL = {"COMPLETED", "FAILED", "CANCELLED", "TIMEOUT", "NODE_FAIL", "OUT_OF_MEMORY",
@@ -267,14 +269,56 @@ def write_list(path: Path) -> None:
     )
 
 
-def without_wall_times(benchmark: dict) -> dict:
-    """A diagnose-benchmark --json without its wall times, the one thing no two machines
-    (or an array's tasks against one process) share."""
+def without_wall_times(command: str, result: dict) -> dict:
+    """A diagnose-benchmark or table2 --json without its wall times, the one thing no two
+    machines (or an array's tasks against one process) share."""
+    if command == "table2":
+        del result["wall_s"]
+        return result
     for key in ("wall_s", "median_wall_s"):
-        del benchmark["scores"][key]
-    for r in benchmark["runs"]:
+        del result["scores"][key]
+    for r in result["runs"]:
         del r["wall_s"]
-    return benchmark
+    return result
+
+
+def submit_array_and_compare(ns, env, tmp_path: Path, command: str, flags: list[str], files: list[str],
+                             all_up, diagnostics) -> float:
+    """submit-array.sh COMMAND: every task completes with its result file, the reduction
+    completes, and its JSON equals the in-process run's but for the wall times. Returns the
+    seconds from submission to the reduction's end."""
+    results, out = tmp_path / f"{command}-results", tmp_path / f"{command}.json"
+    t = time.monotonic()
+    submit = subprocess.run(
+        ns.cmd(str(SCRIPTS / "submit-array.sh"), command, str(results), str(out), *flags),
+        env=env, cwd=str(tmp_path), capture_output=True, text=True, timeout=HANG_S, stdin=subprocess.DEVNULL)
+    assert submit.returncode == 0, f"submit-array.sh {command}: exit {submit.returncode}\n{submit.stdout}\n{submit.stderr}"
+    ids = dict(re.findall(r"^(array_job|reduce_job)=(\d+)$", submit.stdout, re.M))
+    assert set(ids) == {"array_job", "reduce_job"}, submit.stdout
+
+    def state() -> str:
+        all_up()
+        recs = job_records(ns, env, ids["reduce_job"])
+        return recs[0].get("JobState", "") if recs else ""
+
+    assert wait_until(lambda: state() in TERMINAL, HANG_S, 0.5), \
+        f"{command}'s reduction job is {state()} after {HANG_S:.0f} s\n{diagnostics()}"
+    elapsed = time.monotonic() - t
+    logs = "\n".join(f"--- {f.name} ---\n{f.read_text(errors='replace')[-1500:]}"
+                     for f in sorted((results / "logs").glob("*.out")))
+    reduction = job_records(ns, env, ids["reduce_job"])[0]
+    assert (reduction["JobState"], reduction["ExitCode"]) == ("COMPLETED", "0:0"), f"{reduction}\n{logs}"
+    tasks = {int(r["ArrayTaskId"]): (r["JobState"], r["ExitCode"]) for r in job_records(ns, env, ids["array_job"])}
+    assert tasks == {i: ("COMPLETED", "0:0") for i in range(len(files))}, f"{tasks}\n{logs}"
+    assert sorted(p.name for p in results.glob("*.json")) == files, sorted(results.iterdir())
+    in_process = subprocess.run([str(CLI), command, *flags, "--threads", "1", "--json"],
+                                capture_output=True, timeout=HANG_S, stdin=subprocess.DEVNULL)
+    assert in_process.returncode == 0, in_process.stderr.decode(errors="replace")
+    assert without_wall_times(command, json.loads(out.read_text())) == \
+        without_wall_times(command, json.loads(in_process.stdout)), \
+        f"{command} reduced on Slurm differs from the in-process run"
+    assert out.with_suffix(".txt").read_text().strip(), f"no table beside {out}"
+    return elapsed
 
 
 def first_difference(a: str, b: str) -> str:
@@ -437,47 +481,18 @@ def test_slurm_array_study(tmp_path):
         assert "1 of 6 tasks wrote no result (task ids: 2)" in check.stderr, check.stderr
         assert len(json.loads((tmp_path / "study-partial.json").read_text())["bags"]) == len(SEEDS) - 1
 
-        # The benchmark the same way: one array task per run, then its scoring.
-        bench_results, bench_out = tmp_path / "bench-results", tmp_path / "benchmark.json"
-        t_bench = time.monotonic()
-        submit = subprocess.run(
-            ns.cmd(str(SCRIPTS / "submit-benchmark.sh"), str(bench_results), str(bench_out), *BENCH_FLAGS),
-            env=env, cwd=str(tmp_path), capture_output=True, text=True, timeout=HANG_S, stdin=subprocess.DEVNULL)
-        assert submit.returncode == 0, f"submit-benchmark.sh: exit {submit.returncode}\n{submit.stdout}\n{submit.stderr}"
-        bench_ids = dict(re.findall(r"^(array_job|reduce_job)=(\d+)$", submit.stdout, re.M))
-        assert set(bench_ids) == {"array_job", "reduce_job"}, submit.stdout
-
-        def bench_state() -> str:
-            all_up()
-            recs = job_records(ns, env, bench_ids["reduce_job"])
-            return recs[0].get("JobState", "") if recs else ""
-
-        assert wait_until(lambda: bench_state() in TERMINAL, HANG_S, 0.5), \
-            f"the benchmark's scoring job is {bench_state()} after {HANG_S:.0f} s\n{diagnostics()}"
-        t_bench = time.monotonic() - t_bench
-        bench_logs = "\n".join(f"--- {f.name} ---\n{f.read_text(errors='replace')[-1500:]}"
-                               for f in sorted((bench_results / "logs").glob("*.out")))
-        scoring = job_records(ns, env, bench_ids["reduce_job"])[0]
-        assert (scoring["JobState"], scoring["ExitCode"]) == ("COMPLETED", "0:0"), f"{scoring}\n{bench_logs}"
-        bench_tasks = {int(r["ArrayTaskId"]): (r["JobState"], r["ExitCode"])
-                       for r in job_records(ns, env, bench_ids["array_job"])}
-        assert bench_tasks == {i: ("COMPLETED", "0:0") for i in range(BENCH_RUNS)}, f"{bench_tasks}\n{bench_logs}"
-        assert sorted(p.name for p in bench_results.glob("*.json")) == \
-            [f"run-{i:05d}.json" for i in range(BENCH_RUNS)], sorted(bench_results.iterdir())
-        bench_in_process = subprocess.run([str(CLI), "diagnose-benchmark", *BENCH_FLAGS, "--threads", "1", "--json"],
-                                          capture_output=True, timeout=HANG_S, stdin=subprocess.DEVNULL)
-        assert bench_in_process.returncode == 0, bench_in_process.stderr.decode(errors="replace")
-        on_slurm = without_wall_times(json.loads(bench_out.read_text()))
-        assert on_slurm == without_wall_times(json.loads(bench_in_process.stdout)), \
-            "the benchmark scored on Slurm differs from the in-process one"
-        assert [r["run"] for r in on_slurm["runs"]] == list(range(BENCH_RUNS)), on_slurm["runs"]
-        assert "block accuracy" in bench_out.with_suffix(".txt").read_text()
+        # A benchmark (one array task per run) and Table 2 (one per cell) the same way.
+        arrays = {}
+        for command, flags, tasks in (("diagnose-benchmark", BENCH_FLAGS, [f"run-{i:05d}.json" for i in range(BENCH_RUNS)]),
+                                      ("table2", TABLE2_FLAGS, [f"cell-{i:02d}.json" for i in range(12)])):
+            arrays[command] = submit_array_and_compare(ns, env, tmp_path, command, flags, tasks, all_up, diagnostics)
 
         print(f"slurm: packages there in {t_packages:.1f} s, daemons up in {t_up - t0:.1f} s, "
               f"{len(SEEDS)} bags made in {t_bags:.1f} s; submitted to reduced {t_done - t_submit:.1f} s "
               f"for {len(SEEDS)} bags on {os.cpu_count()} CPUs; in process {t_in:.1f} s; "
-              f"study byte-identical ({len(reduced)} bytes); a {BENCH_RUNS}-run benchmark submitted to scored "
-              f"in {t_bench:.1f} s, its scores those of the in-process run")
+              f"study byte-identical ({len(reduced)} bytes); submitted to reduced, equal to in process but "
+              f"for wall times: a {BENCH_RUNS}-run benchmark in {arrays['diagnose-benchmark']:.1f} s, "
+              f"Table 2 (12 cells, short runs) in {arrays['table2']:.1f} s")
     finally:
         for d in reversed(daemons):
             d.stop()

@@ -6,14 +6,16 @@
 //! parameters that minimise the performance index are found first, as the paper did, on a
 //! fixed set of training seeds, then measured on held-out seeds the optimiser never saw.
 
-use std::io::Write;
 use std::path::{Path, PathBuf};
 
 use anyhow::{Context, Result};
 use clap::Args;
 use dbw_physics::runner::Scenario;
 use dbw_table2::capacity::{SCALES, Sweep};
-use dbw_table2::{Car, Cell, CellLaw, Config, Index, Road, Settings, System, Table2, render};
+use dbw_table2::{
+    Car, Cell, CellTask, Config, Index, Road, Settings, System, Table2, TableSettings, assemble,
+    collect_cells, compute_cell, parameter_file, render,
+};
 
 use crate::plot::bar_plot;
 
@@ -79,6 +81,23 @@ pub struct Table2Args {
     /// the JSON; capacity.json, capacity.txt and capacity.svg with `--out`).
     #[arg(long)]
     pub capacity: bool,
+    /// Compute only cell N of the table (0-11, in the paper's order; a Slurm array's
+    /// SLURM_ARRAY_TASK_ID with --array=0-11) into --results DIR.
+    #[arg(long, requires = "results", conflicts_with_all = ["ladder", "capacity", "out"])]
+    pub task: Option<usize>,
+    /// The directory --task writes its cell-NN.json into (the cell, its parameter file and
+    /// the table's settings).
+    #[arg(long, requires = "task")]
+    pub results: Option<PathBuf>,
+    /// Assemble the table from the cells a cluster's array tasks wrote in DIR (every cell
+    /// once, of one table's settings, which are then the table's; the settings flags are
+    /// not read).
+    #[arg(long = "from-results", conflicts_with_all = ["ladder", "capacity", "task"])]
+    pub from_results: Option<PathBuf>,
+}
+
+fn cell_file(dir: &Path, index: usize) -> PathBuf {
+    dir.join(format!("cell-{index:02}.json"))
 }
 
 impl Table2Args {
@@ -107,6 +126,17 @@ pub fn compute(config: &Config, quiet: bool) -> Result<(Table2, Vec<Scenario>)> 
 /// Writes table2.csv, table2.json, table2.txt, the comparison plot and one parameter
 /// file per cell into `dir`.
 pub fn write(dir: &Path, t: &Table2, scenarios: &[Scenario]) -> Result<()> {
+    let files: Vec<String> = t
+        .cells
+        .iter()
+        .zip(scenarios)
+        .map(|(c, sc)| parameter_file(c, sc))
+        .collect();
+    write_files(dir, t, &files)
+}
+
+/// [`write`], with each cell's parameter file already written out ([`parameter_file`]).
+fn write_files(dir: &Path, t: &Table2, parameter_files: &[String]) -> Result<()> {
     std::fs::create_dir_all(dir).with_context(|| format!("cannot create {}", dir.display()))?;
     let mut csv = String::from(
         "system,speed_kmh,road,law,comfort_ms2,comfort_spread_ms2,paper_comfort_ms2,road_holding_mm,road_holding_spread_mm,paper_road_holding_mm,travel_mm,power_w,optimised\n",
@@ -143,35 +173,15 @@ pub fn write(dir: &Path, t: &Table2, scenarios: &[Scenario]) -> Result<()> {
     if let Some(c) = &t.capacity {
         write_capacity(dir, c)?;
     }
-    for (c, sc) in t.cells.iter().zip(scenarios) {
+    for (c, text) in t.cells.iter().zip(parameter_files) {
         let name = format!(
             "{}-{}kmh-{}.yaml",
             c.system.name(),
             c.speed_kmh,
             c.road.name()
         );
-        let mut f = std::fs::File::create(dir.join(&name))?;
-        writeln!(
-            f,
-            "# Table 2 cell: the optimised parameters (read after params/)."
-        )?;
-        match c.law {
-            CellLaw::Passive => writeln!(
-                f,
-                "damper:\n  ros__parameters:\n    passive:\n      damping_n_s_per_m: {:?}",
-                sc.damper.passive.damping_n_s_per_m
-            )?,
-            CellLaw::Fuzzy => writeln!(
-                f,
-                "controller:\n  ros__parameters:\n    fuzzy:\n      deflection_scale_m: {:?}\n      velocity_scale_m_per_s: {:?}",
-                sc.controller.fuzzy.deflection_scale_m, sc.controller.fuzzy.velocity_scale_m_per_s
-            )?,
-            CellLaw::ConstantInput => writeln!(
-                f,
-                "# A constant input beat the fuzzy VSC on the training seeds: the controller holds it.\n# Run it with --controller passive: --damper alone implies the fuzzy law, over this file.\ncontroller:\n  ros__parameters:\n    law: passive\n    passive_current_a: {:?}\n    passive_pressure_pa: {:?}",
-                sc.controller.passive_current_a, sc.controller.passive_pressure_pa
-            )?,
-        }
+        std::fs::write(dir.join(&name), text)
+            .with_context(|| format!("writing {}", dir.join(&name).display()))?;
     }
     plots(dir, &t.cells)
 }
@@ -219,9 +229,56 @@ fn plots(dir: &Path, cells: &[Cell]) -> Result<()> {
 
 /// `table2`.
 pub fn run(args: &Table2Args) -> Result<()> {
-    let (t, scenarios) = compute(&args.config(), args.json)?;
+    if let Some(t) = args.task {
+        let dir = args
+            .results
+            .as_deref()
+            .context("--task needs --results DIR")?;
+        let config = args.config();
+        let started = std::time::Instant::now();
+        let (cell, scenario) = compute_cell(&config, t)?;
+        let task = CellTask {
+            table: TableSettings::of(&config),
+            index: t,
+            parameter_file: parameter_file(&cell, &scenario),
+            cell,
+            wall_s: started.elapsed().as_secs_f64(),
+        };
+        std::fs::create_dir_all(dir).with_context(|| format!("creating {}", dir.display()))?;
+        let file = cell_file(dir, t);
+        crate::diagnose_many::write_whole(&file, &serde_json::to_string_pretty(&task)?)?;
+        eprintln!("table2: cell {t} written to {}", file.display());
+        return Ok(());
+    }
+    let (t, parameter_files): (Table2, Vec<String>) = if let Some(dir) = &args.from_results {
+        let mut tasks = Vec::new();
+        for f in crate::diagnose_many::json_files(dir, "cell-NN.json")? {
+            let text =
+                std::fs::read_to_string(&f).with_context(|| format!("reading {}", f.display()))?;
+            tasks.push(
+                serde_json::from_str::<CellTask>(&text)
+                    .with_context(|| format!("{}: not a table2 cell result", f.display()))?,
+            );
+        }
+        let (table, tasks) =
+            collect_cells(tasks).with_context(|| format!("the cells in {}", dir.display()))?;
+        // No wall time spans the tasks: the table's is the sum of its cells'.
+        let wall_s = tasks.iter().map(|t| t.wall_s).sum();
+        let files = tasks.iter().map(|t| t.parameter_file.clone()).collect();
+        let cells = tasks.into_iter().map(|t| t.cell).collect();
+        (assemble(&table.config(), cells, wall_s), files)
+    } else {
+        let (t, scenarios) = compute(&args.config(), args.json)?;
+        let files = t
+            .cells
+            .iter()
+            .zip(&scenarios)
+            .map(|(c, sc)| parameter_file(c, sc))
+            .collect();
+        (t, files)
+    };
     if let Some(dir) = &args.out {
-        write(dir, &t, &scenarios)?;
+        write_files(dir, &t, &parameter_files)?;
     }
     if args.json {
         println!("{}", serde_json::to_string(&t)?);

@@ -680,3 +680,79 @@ fn the_table2_text_is_aligned() {
         assert_eq!(brackets(r), first, "misaligned:\n{}\n{r}", rows[0]);
     }
 }
+
+/// `table2` on a cluster: one `--task` per cell, then `--from-results` assembles the same
+/// table as the in-process run (every figure but the wall time) with the same files under
+/// `--out`; cells that are not the whole table are refused with the ones missing named.
+#[test]
+fn table2_computed_as_array_tasks_is_the_in_process_table() {
+    let path_str = |p: &Path| -> String { p.to_str().expect("a UTF-8 temporary path").to_string() };
+    let tmp = TempDir::new("table2-tasks");
+    let short = [
+        "--seeds",
+        "1",
+        "--train-seeds",
+        "1",
+        "--train-duration-s",
+        "4",
+        "--duration-s",
+        "4",
+    ];
+    let in_process_out = tmp.path().join("in-process");
+    let (in_process_dir, results_dir, reduced_dir) = (
+        path_str(&in_process_out),
+        path_str(&tmp.path().join("cells")),
+        path_str(&tmp.path().join("reduced")),
+    );
+    let mut args = vec!["table2", "--json", "--out", &in_process_dir];
+    args.extend(short);
+    let without_wall = |text: &str| -> serde_json::Value {
+        let mut v: serde_json::Value = serde_json::from_str(text).expect("JSON");
+        v.as_object_mut()
+            .expect("a table")
+            .remove("wall_s")
+            .expect("wall_s");
+        v
+    };
+    let in_process = without_wall(&run_ok(&args));
+    for cell in 0..12 {
+        if cell == 5 {
+            continue;
+        }
+        let cell = cell.to_string();
+        let mut args = vec!["table2", "--task", &cell, "--results", &results_dir];
+        args.extend(short);
+        run_ok(&args);
+    }
+    let said = run_fail(&["table2", "--from-results", &results_dir]);
+    assert!(
+        said.contains("1 of 12 cells have no result (cells 5)"),
+        "{said}"
+    );
+    let mut args = vec!["table2", "--task", "5", "--results", &results_dir];
+    args.extend(short);
+    run_ok(&args);
+    let reduced_out = tmp.path().join("reduced");
+    let reduced = without_wall(&run_ok(&[
+        "table2",
+        "--from-results",
+        &results_dir,
+        "--json",
+        "--out",
+        &reduced_dir,
+    ]));
+    assert_eq!(in_process, reduced, "the cluster's table differs");
+    for f in [
+        "table2.csv",
+        "mrd-50kmh-poor.yaml",
+        "passive-90kmh-good.yaml",
+    ] {
+        let a = std::fs::read_to_string(in_process_out.join(f)).expect("in-process file");
+        let b = std::fs::read_to_string(reduced_out.join(f)).expect("reduced file");
+        assert_eq!(a, b, "{f} differs");
+    }
+    let mut args = vec!["table2", "--task", "12", "--results", &results_dir];
+    args.extend(short);
+    let said = run_fail(&args);
+    assert!(said.contains("cell 12: Table 2 has 12 cells"), "{said}");
+}

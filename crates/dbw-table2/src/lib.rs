@@ -17,8 +17,9 @@ pub mod ladder;
 pub mod table;
 
 pub use table::{
-    Car, Cell, CellLaw, Check, Config, ConstantInput, Index, LawSummary, PAPER, Road, Settings,
-    System, Table2, cell_scenario, compute, render,
+    Car, Cell, CellLaw, CellTask, Check, Config, ConstantInput, Index, LawSummary, PAPER, Road,
+    Settings, System, Table2, TableSettings, assemble, cell_scenario, collect_cells, compute,
+    compute_cell, parameter_file, render,
 };
 
 /// Why a table could not be computed.

@@ -21,14 +21,14 @@ use dbw_physics::params::{ControlLaw, DamperKind, RoadKind, node};
 use dbw_physics::progress::Progress;
 use dbw_physics::runner::{Scenario, SimError, road_samples, run_blocks_on_road};
 use dbw_physics::signals::RoadSample;
-use serde::Serialize;
+use serde::{Deserialize, Serialize};
 
 use crate::Table2Error;
 
 type Result<T, E = Table2Error> = std::result::Result<T, E>;
 
 /// The seeds and durations of Table 2.
-#[derive(Debug, Clone, PartialEq)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct Settings {
     /// Held-out seeds per cell for the reported indices (Table 2's: 5, seeds 101-105).
     pub seeds: u32,
@@ -82,7 +82,7 @@ impl Default for Config {
 }
 
 /// What the optimiser minimises.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "lowercase")]
 pub enum Index {
     /// The paper's "performance indices": σ(ẍ1)/σ0(ẍ1) + σ(x2 − z0)/σ0(x2 − z0), σ0 of
@@ -114,7 +114,7 @@ impl std::str::FromStr for Index {
 }
 
 /// The systems of Table 2.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "lowercase")]
 pub enum System {
     /// The optimised linear passive damper.
@@ -137,7 +137,7 @@ impl System {
 }
 
 /// The roads of Table 2.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "lowercase")]
 pub enum Road {
     /// Road B.
@@ -173,7 +173,7 @@ pub const PAPER: [(System, u32, Road, f64, f64); 12] = [
 ];
 
 /// Which law a cell's numbers are of.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "snake_case")]
 pub enum CellLaw {
     /// The passive damper (no command).
@@ -196,7 +196,7 @@ impl CellLaw {
 }
 
 /// A law's optimum in a cell: its parameters, training index and held-out means.
-#[derive(Debug, Clone, Serialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct LawSummary {
     /// The optimised parameters, `node.key` → value.
     pub parameters: Vec<(String, f64)>,
@@ -211,7 +211,7 @@ pub struct LawSummary {
 }
 
 /// The best constant input of a semi-active cell's damper (optimised as the law is).
-#[derive(Debug, Clone, Serialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct ConstantInput {
     /// What is held: `controller.passive_current_a` [A] or `controller.passive_pressure_pa` [Pa].
     pub input_key: String,
@@ -228,7 +228,7 @@ pub struct ConstantInput {
 }
 
 /// One row of the output.
-#[derive(Debug, Clone, Serialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct Cell {
     /// passive, mrd or fd.
     pub system: System,
@@ -316,7 +316,7 @@ pub fn cell_scenario(car: Car, system: System, speed: u32, road: Road) -> Result
 }
 
 /// Which car (and road A) the table runs on.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "lowercase")]
 pub enum Car {
     /// The documented typical saloon car of params/quarter_car.yaml and road A of
@@ -1099,6 +1099,25 @@ pub fn compute(args: &Config, progress: &dyn Progress) -> Result<(Table2, Vec<Sc
                 .ok_or_else(|| Table2Error::Missing("a ladder row was not computed".into()))??,
         );
     }
+    let mut table = assemble(args, cells, started.elapsed().as_secs_f64());
+    if let Some(w) = &work {
+        table.ladder = Some(crate::ladder::assemble(
+            args,
+            &table,
+            w,
+            &found,
+            started.elapsed().as_secs_f64(),
+        )?);
+    }
+    if args.capacity {
+        table.capacity = Some(crate::capacity::compute(args, &table, progress)?);
+    }
+    Ok((table, scenarios))
+}
+
+/// The table of `cells` (in the order of [`PAPER`]) computed with `args`: the counts, the
+/// checks of the issue, `wall_s` as given; no ladder and no capacity sweep.
+pub fn assemble(args: &Config, cells: Vec<Cell>, wall_s: f64) -> Table2 {
     let evaluations: u32 = cells.iter().map(|c| c.evaluations).sum();
     // Training runs, then per cell the held-out runs of each law searched and of the
     // reference damper (training and held-out roads).
@@ -1120,7 +1139,7 @@ pub fn compute(args: &Config, progress: &dyn Progress) -> Result<(Table2, Vec<Sc
             * f64::from(args.settings.train_seeds)
             * args.settings.train_duration_s;
     let checks = checks(&cells);
-    let mut table = Table2 {
+    Table2 {
             car: args.car,
             minimised: match args.index {
                 Index::Comfort => "comfort sigma(x1'') [m/s^2], the mean over the training seeds".into(),
@@ -1131,25 +1150,141 @@ pub fn compute(args: &Config, progress: &dyn Progress) -> Result<(Table2, Vec<Sc
             training_duration_s: args.settings.train_duration_s,
             duration_s: args.settings.duration_s,
             checks,
-            wall_s: started.elapsed().as_secs_f64(),
+            wall_s,
             simulated_s,
             cells,
             ladder: None,
             capacity: None,
+    }
+}
+
+/// Computes cell `index` of [`PAPER`] alone (what one array task of a cluster runs), with
+/// the optimised scenario.
+pub fn compute_cell(args: &Config, index: usize) -> Result<(Cell, Scenario)> {
+    let &(system, speed, road, _, _) = PAPER.get(index).ok_or_else(|| {
+        Table2Error::Missing(format!(
+            "cell {index}: Table 2 has {} cells (0 to {})",
+            PAPER.len(),
+            PAPER.len() - 1
+        ))
+    })?;
+    run_cell(args, system, speed, road)
+}
+
+/// The parameter file of a cell's optimum (read after params/): what `table2 --out`
+/// writes beside the table for each cell.
+pub fn parameter_file(c: &Cell, sc: &Scenario) -> String {
+    let head = "# Table 2 cell: the optimised parameters (read after params/).\n";
+    let body = match c.law {
+        CellLaw::Passive => format!(
+            "damper:\n  ros__parameters:\n    passive:\n      damping_n_s_per_m: {:?}\n",
+            sc.damper.passive.damping_n_s_per_m
+        ),
+        CellLaw::Fuzzy => format!(
+            "controller:\n  ros__parameters:\n    fuzzy:\n      deflection_scale_m: {:?}\n      velocity_scale_m_per_s: {:?}\n",
+            sc.controller.fuzzy.deflection_scale_m, sc.controller.fuzzy.velocity_scale_m_per_s
+        ),
+        CellLaw::ConstantInput => format!(
+            "# A constant input beat the fuzzy VSC on the training seeds: the controller holds it.\n# Run it with --controller passive: --damper alone implies the fuzzy law, over this file.\ncontroller:\n  ros__parameters:\n    law: passive\n    passive_current_a: {:?}\n    passive_pressure_pa: {:?}\n",
+            sc.controller.passive_current_a, sc.controller.passive_pressure_pa
+        ),
     };
-    if let Some(w) = &work {
-        table.ladder = Some(crate::ladder::assemble(
-            args,
-            &table,
-            w,
-            &found,
-            started.elapsed().as_secs_f64(),
-        )?);
+    format!("{head}{body}")
+}
+
+/// What a table is, for its cells computed apart: the settings every cell shares.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct TableSettings {
+    /// The car.
+    pub car: Car,
+    /// The index minimised.
+    pub index: Index,
+    /// Seeds and durations.
+    pub settings: Settings,
+}
+
+impl TableSettings {
+    /// The settings of `args`.
+    pub fn of(args: &Config) -> Self {
+        TableSettings {
+            car: args.car,
+            index: args.index,
+            settings: args.settings.clone(),
+        }
     }
-    if args.capacity {
-        table.capacity = Some(crate::capacity::compute(args, &table, progress)?);
+
+    /// The config that computes a table of these settings (no ladder, no sweep).
+    pub fn config(&self) -> Config {
+        Config {
+            settings: self.settings.clone(),
+            car: self.car,
+            index: self.index,
+            ..Config::default()
+        }
     }
-    Ok((table, scenarios))
+}
+
+/// One cell as an array task writes it.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct CellTask {
+    /// The table it is a cell of.
+    pub table: TableSettings,
+    /// Its place in [`PAPER`].
+    pub index: usize,
+    /// The cell.
+    pub cell: Cell,
+    /// Its parameter file ([`parameter_file`]).
+    pub parameter_file: String,
+    /// The task's wall time [s].
+    pub wall_s: f64,
+}
+
+/// The cells of one table from its array tasks' results, in the order of [`PAPER`]; an
+/// error naming what is wrong unless they are every cell of one table, once each.
+pub fn collect_cells(tasks: Vec<CellTask>) -> Result<(TableSettings, Vec<CellTask>)> {
+    let Some(first) = tasks.first() else {
+        return Err(Table2Error::Missing("no cell result".into()));
+    };
+    let table = first.table.clone();
+    let mut slots: Vec<Option<CellTask>> = vec![None; PAPER.len()];
+    for t in tasks {
+        if t.table != table {
+            return Err(Table2Error::Missing(format!(
+                "cell {} belongs to another table ({:?}) than the first result's ({table:?})",
+                t.index, t.table
+            )));
+        }
+        let &(system, speed, road, _, _) = PAPER.get(t.index).ok_or_else(|| {
+            Table2Error::Missing(format!(
+                "cell {} lies outside Table 2's {} cells",
+                t.index,
+                PAPER.len()
+            ))
+        })?;
+        if (t.cell.system, t.cell.speed_kmh, t.cell.road) != (system, speed, road) {
+            return Err(Table2Error::Missing(format!(
+                "cell {} holds {:?} {} km/h {:?}, not Table 2's {system:?} {speed} km/h {road:?}",
+                t.index, t.cell.system, t.cell.speed_kmh, t.cell.road
+            )));
+        }
+        let i = t.index;
+        if slots[i].replace(t).is_some() {
+            return Err(Table2Error::Missing(format!("cell {i} has two results")));
+        }
+    }
+    let missing: Vec<String> = (0..PAPER.len())
+        .filter(|&i| slots[i].is_none())
+        .map(|i| i.to_string())
+        .collect();
+    if !missing.is_empty() {
+        return Err(Table2Error::Missing(format!(
+            "{} of {} cells have no result (cells {})",
+            missing.len(),
+            PAPER.len(),
+            missing.join(", ")
+        )));
+    }
+    Ok((table, slots.into_iter().flatten().collect()))
 }
 
 fn find(cells: &[Cell], system: System, speed: u32, road: Road) -> Option<&Cell> {
