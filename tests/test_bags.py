@@ -405,8 +405,8 @@ def test_realtime_recording_is_complete_and_ends_with_the_run(launch, tmp_path):
     counts = {t["topic_metadata"]["name"]: t["message_count"]
               for t in metadata(bag)["topics_with_message_count"]}
     print("bag counts:", counts)
-    # The road and the plant publish once per tick; the controller and damper once per
-    # tick of their own timers after the first car state.
+    # The road and the plant publish once per tick; the controller and damper once per car
+    # state and stroke that reached them (their best-effort readers may lose one under load).
     assert counts["/road_profile"] == n and counts["/car_state"] == n, counts
     assert counts["/damper_command"] > 0.9 * n and counts["/damper_state"] > 0.9 * n, counts
     out = json.loads(run.stdout())

@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import json
 import math
+import re
 import subprocess
 from collections import Counter
 from pathlib import Path
@@ -36,6 +37,11 @@ def diagnose_json(bag: Path) -> dict:
 def command_lags(bag: Path) -> list[int]:
     """Per damper record of `bag`, step - command_step: how many steps old the command it
     answered was."""
+    return [step - command_step for step, command_step in damper_steps(bag)]
+
+
+def damper_steps(bag: Path) -> list[tuple[int, int]]:
+    """Per damper record of `bag`, in the bag's order, its step and its command_step."""
     from rosbags.highlevel import AnyReader
     from rosbags.typesys import Stores, get_types_from_msg, get_typestore
 
@@ -44,7 +50,7 @@ def command_lags(bag: Path) -> list[int]:
         store.register(get_types_from_msg(f.read_text(), f"suspension_msgs/msg/{f.stem}"))
     with AnyReader([bag], default_typestore=store) as r:
         conns = [c for c in r.connections if c.topic == "/damper_state"]
-        return [m.step - m.command_step
+        return [(m.step, m.command_step)
                 for m in (r.deserialize(raw, c.msgtype) for c, _, raw in r.messages(connections=conns))]
 
 
@@ -91,10 +97,11 @@ def test_a_bag_written_by_rosbags_diagnoses_as_ours(tmp_path):
 
 
 def test_a_real_time_bag_shows_the_loop_latency_as_a_delay(launch, tmp_path):
-    """Issue 20 part 3: a real-time bag diagnosed against the lockstep model names a delay
-    in the drive of the size of the command's recorded age, `explained` or `partial`, and
-    no damper effect. Every bound is relative to what the same run recorded (issue 23): on
-    a loaded machine the age grows and jitters, and the bounds follow it."""
+    """Issue 20 part 3: a real-time bag diagnosed against the lockstep model finds a delay in
+    the drive of the size of the command's recorded age, names it `explained` or `partial`
+    wherever the age's jitter leaves a constant delay a clear share of the gap, and never
+    names a damper effect. Every bound is relative to what the same run recorded (issue
+    23): on a loaded machine the age grows and jitters, and the bounds follow it."""
     bag = tmp_path / "realtime"
     run = launch(["--mode", "realtime", "--duration-s", "20", "--record", str(bag)])
     assert run.wait() == 0, run.diagnostics()
@@ -115,14 +122,27 @@ def test_a_real_time_bag_shows_the_loop_latency_as_a_delay(launch, tmp_path):
     # command_step steps, is the only lag the graph adds to the drive. The rest of the loop
     # latency (the force's hop back to the plant) is the plant's input, which its replay
     # takes as applied.
-    ages = command_lags(bag)
-    step_s = 0.001
+    records = damper_steps(bag)
+    ages = [step - command_step for step, command_step in records]
+    custom = metadata(bag)["custom_data"]
+    step_s = float(custom["control_period_s"])
+    steps = round(float(custom["duration_s"]) / step_s)
     mean_age = sum(ages) / len(ages)
     mean_square_age = sum(a * a for a in ages) / len(ages)
     print("command age histogram (steps):", sorted(Counter(ages).items()))
     print(f"recorded command age: mean {mean_age * step_s * 1e3:.3f} ms over {len(ages)} records; "
           f"loop latency median {latency['median_s'] * 1e3:.3f} ms")
-    assert len(ages) == int(20 / step_s), "the damper did not step once per plant step"
+    # One damper record per plant step that reached it: none repeated (a damper on a timer
+    # of its own repeated strokes), and with those its log says never arrived, every step.
+    stepped = [step for step, _ in records]
+    assert len(set(stepped)) == len(stepped), "a stroke was stepped on twice"
+    damper_log = run.log("damper")
+    done = re.search(rf"finished {steps} steps|finished with the last of {steps} steps: (\d+) stepped on, (\d+) never arrived",
+                     damper_log)
+    assert done, f"the damper did not run to the plant's last step:\n{damper_log[-2000:]}"
+    on, lost = (len(stepped), 0) if done.group(1) is None else (int(done.group(1)), int(done.group(2)))
+    print(f"damper: {on} steps stepped on, {lost} strokes lost, {len(stepped)} records")
+    assert on == len(stepped) and on + lost == steps, (on, lost, len(stepped), steps)
     assert mean_age > 0.0, "the command reached the damper with no age in real time"
     assert d["verdict"]["status"] != "none", "the real-time loop's latency went unseen"
     drive = {name: c for name, c in first.items() if c["block"] == "drive"}
@@ -140,13 +160,23 @@ def test_a_real_time_bag_shows_the_loop_latency_as_a_delay(launch, tmp_path):
     ratio = best["holdout_nrmse_after"] / best["holdout_nrmse_before"]
     print(f"held-out NRMSE after/before {ratio:.3f}; the age's jitter alone would leave {left:.3f}")
     assert ratio <= left + 0.1, (best, left)
-    # Named, as explained or partial, and only timing effects: force and stroke are in
-    # step, so a damper effect (mount_compliance's lag c/k fits a misalignment of force and
-    # stroke best) would be a false attribution.
-    assert d["verdict"]["status"] in ("explained", "partial"), d["verdict"]
+    # Named, as explained or partial, wherever the record's age leaves a constant delay a
+    # clear share to remove: the diagnosis keeps an effect that removes at least half the
+    # held-out gap (diagnose.rs CLEAR_MARGIN, 0.5), and the jitter alone lets a delay
+    # remove 1 - left² of it; with a margin of 0.1, a record whose age allows 60 % must be
+    # named. Under heavy load the age jitters more than a constant delay can follow (a
+    # loaded CI machine: mean 3.2 ms, left 0.84), and `unexplained` is then the truth.
+    # Either way only timing effects may be named: force and stroke are in step, so a
+    # damper effect (mount_compliance's lag c/k fits a misalignment of force and stroke
+    # best) would be a false attribution.
     named = [(e["effect"], e["block"]) for e in d["verdict"]["effects"]]
-    assert any(block == "drive" and name in TIMING_EFFECTS for name, block in named), named
     assert all(name in TIMING_EFFECTS for name, _ in named), f"a real-time bag explained by {named}"
+    if 1.0 - left**2 >= 0.6:
+        assert d["verdict"]["status"] in ("explained", "partial"), (d["verdict"], left)
+        assert any(block == "drive" and name in TIMING_EFFECTS for name, block in named), named
+    else:
+        print(f"the age's jitter leaves a constant delay {100 * (1 - left**2):.0f} % of the gap: "
+              f"verdict {d['verdict']['status']} not required to name it")
 
 
 def test_a_lockstep_graph_bag_has_no_gap(launch, tmp_path):

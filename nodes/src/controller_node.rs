@@ -103,7 +103,7 @@ pub async fn run(args: Vec<String>) -> Result<()> {
     )
     .await?;
     if !end.interrupted {
-        rt.log(LogLevel::Info, &format!("finished {n} steps"));
+        rt.log(LogLevel::Info, &end.finished(n));
         linger(&mut shutdown, cfg.graph.linger_s).await;
     }
     Ok(())

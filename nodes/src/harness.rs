@@ -1,8 +1,10 @@
 //! A node is a block and a harness. The block ([`dbw_physics::schedule::StepBlock`]) is
 //! the physics of one step; the harness is everything a ROS process adds around it: its
 //! input topics read at the schedule's lags ([`Port`]), the lockstep loop (wait for the
-//! inputs of step k, step, publish) and the real-time loop (step on the newest inputs at
-//! each tick of a wall-clock timer), parameter changes applied between steps, stall
+//! inputs of step k, step, publish) and the real-time loops (the plant's: step on the newest
+//! inputs at each tick of a wall-clock timer; the controller's and the damper's: step on
+//! each new message of the pacing input as it arrives, [`Pace`]), parameter changes
+//! applied between steps, stall
 //! reports, the step trace and the signals. The loops exist here once, for every node.
 //!
 //! The road generator is a source: it has no input and, in lockstep, publishes ahead of the
@@ -42,7 +44,8 @@ pub struct Port<M: 'static, T> {
     refused: String,
     event: Event,
     latest: Option<Received<T>>,
-    latest_step: Option<u64>,
+    /// The newest message's step before the last drain, with its value.
+    before: Option<(Option<u64>, Received<T>)>,
     held: Option<M>,
     arrivals: Vec<M>,
     arrived: Vec<(Option<u64>, Received<T>)>,
@@ -70,7 +73,7 @@ impl<M: GraphMessage, T: Clone> Port<M, T> {
             refused,
             event,
             latest: None,
-            latest_step: None,
+            before: None,
             held: None,
             arrivals: Vec::new(),
             arrived: Vec::new(),
@@ -120,6 +123,9 @@ impl<M: GraphMessage, T: Clone> Port<M, T> {
     /// ([`Port::arrivals`]).
     pub fn drain(&mut self) -> Result<()> {
         self.arrivals.clear();
+        if let Some(last) = self.arrived.pop() {
+            self.before = Some(last);
+        }
         self.arrived.clear();
         let held = self.held.take();
         if let Some(m) = held {
@@ -137,8 +143,7 @@ impl<M: GraphMessage, T: Clone> Port<M, T> {
             value,
             stamp: Some(m.stamp()),
         };
-        self.latest_step = m.step();
-        self.arrived.push((self.latest_step, received.clone()));
+        self.arrived.push((m.step(), received.clone()));
         self.latest = Some(received);
         self.arrivals.push(m);
         Ok(())
@@ -153,15 +158,18 @@ impl<M: GraphMessage, T: Clone> Port<M, T> {
         Ok(())
     }
 
-    /// Real time: the step of the newest message taken (None before the first, or for a
-    /// message without one).
-    pub fn newest_step(&self) -> Option<u64> {
-        self.latest_step
-    }
-
-    /// Real time: the values the last [`Port::drain`] took, in order, with their steps.
-    pub fn arrived(&self) -> &[(Option<u64>, Received<T>)] {
-        &self.arrived
+    /// Real time: the value as of step `k`: the newest taken whose message's step is at
+    /// most k (a step in sim time sees no message of a later one); the oldest still held
+    /// where every one is later; the idle value before any came.
+    pub fn as_of(&self, k: u64) -> Option<Received<T>> {
+        let held: Vec<&(Option<u64>, Received<T>)> =
+            self.before.iter().chain(&self.arrived).collect();
+        held.iter()
+            .rev()
+            .find(|(step, _)| step.is_none_or(|s| s <= k))
+            .or_else(|| held.first())
+            .map(|(_, r)| r.clone())
+            .or_else(|| self.newest())
     }
 
     /// Real time: the newest value, or the idle one before any came (None: nothing yet
@@ -199,9 +207,11 @@ pub trait Inputs {
     /// that paces the node), held for the next [`Inputs::drain`].
     fn arrival(&mut self) -> impl std::future::Future<Output = Result<()>>;
     /// Real time, paced by arrival: per message the last [`Inputs::drain`] took on the
-    /// first port, in order, its step and the values of a step on it (the newest of the
-    /// other ports beside it).
+    /// first port, in order, its step and the values of a step on it (the other ports'
+    /// values as of that step, [`Port::as_of`]).
     fn paced(&self) -> Vec<(Option<u64>, Self::Values)>;
+    /// Real time: the values as of step `k` ([`Port::as_of`] on every port).
+    fn as_of(&self, k: u64) -> Option<Self::Values>;
 }
 
 impl<M: GraphMessage, T: Clone> Inputs for Port<M, T> {
@@ -225,6 +235,10 @@ impl<M: GraphMessage, T: Clone> Inputs for Port<M, T> {
 
     fn paced(&self) -> Vec<(Option<u64>, Received<T>)> {
         self.arrived.clone()
+    }
+
+    fn as_of(&self, k: u64) -> Option<Received<T>> {
+        Port::as_of(self, k)
     }
 }
 
@@ -251,14 +265,21 @@ impl<A: Inputs, B: Inputs> Inputs for (A, B) {
     }
 
     fn paced(&self) -> Vec<(Option<u64>, Self::Values)> {
-        let Some(rest) = self.1.newest() else {
-            return Vec::new();
-        };
         self.0
             .paced()
             .into_iter()
-            .map(|(k, first)| (k, (first, rest.clone())))
+            .filter_map(|(k, first)| {
+                let rest = match k {
+                    Some(k) => self.1.as_of(k),
+                    None => self.1.newest(),
+                }?;
+                Some((k, (first, rest)))
+            })
             .collect()
+    }
+
+    fn as_of(&self, k: u64) -> Option<Self::Values> {
+        Some((self.0.as_of(k)?, self.1.as_of(k)?))
     }
 }
 
@@ -277,7 +298,7 @@ pub struct Waiter<'a> {
     pub trace: &'a mut StepTrace,
 }
 
-/// Where a step is: its index, and in real time the wall-clock ticks skipped so far.
+/// Where a step is: its index, the graph's mode, and the steps of sim time it covers.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub struct Tick {
     /// The step k.
@@ -303,7 +324,8 @@ pub enum Pace {
     /// timer and the plant's drift apart: its state (the coil's current, the hysteresis)
     /// would then run on a time of its own, a jitter no model of the car has. Paced by
     /// arrival it steps once per plant step, the command's age is the only lag it adds,
-    /// and the run ends with the plant's last step.
+    /// and the run ends with the plant's last step (or, if that is lost, when the input
+    /// has been silent for the step timeout).
     Arrival,
 }
 
@@ -316,9 +338,25 @@ pub struct RunEnd {
     /// period (each one period of sim time the node fell behind the wall clock); paced by
     /// arrival, steps of the pacing input that never arrived.
     pub skipped_ticks: u64,
-    /// Stopped by SIGINT/SIGTERM before the last step (real time; in lockstep that is an
-    /// error, [`crate::runtime::NodeError::StoppedMidRun`]).
+    /// Ended before the last step (real time): by SIGINT/SIGTERM, or, paced by arrival,
+    /// when its pacing input fell silent for the step timeout. In lockstep that is an error
+    /// ([`crate::runtime::NodeError::StoppedMidRun`]).
     pub interrupted: bool,
+}
+
+impl RunEnd {
+    /// What a node that ran to its end logs: its steps, and those of its pacing input that
+    /// never reached it.
+    pub fn finished(&self, steps: u64) -> String {
+        if self.steps == steps {
+            format!("finished {steps} steps")
+        } else {
+            format!(
+                "finished with the last of {steps} steps: {} stepped on, {} never arrived",
+                self.steps, self.skipped_ticks
+            )
+        }
+    }
 }
 
 /// The node's side of a run: how its inputs become the block's input, what the node does
@@ -404,18 +442,36 @@ pub async fn run<B: StepBlock, I: Inputs>(
             let mut end = RunEnd::default();
             let mut no_trace = StepTrace::new(rt.name(), 0, 0, "");
             let mut last: Option<u64> = None;
+            let mut capped = 0u64;
             loop {
+                // The plant publishes every period: a pacing input silent for the step
+                // timeout (the start timeout before its first) means the plant has stopped,
+                // or its last samples were lost. The run then ends here, short of its end.
+                let timeout_s = graph.input_timeout_s(u64::from(last.is_some()));
                 tokio::select! {
                     arrived = inputs.arrival() => arrived?,
                     _ = shutdown.recv() => {
                         rt.log(LogLevel::Info, &format!("interrupted after {} steps", end.steps));
                         end.interrupted = true;
-                        return Ok(end);
+                        break;
+                    }
+                    _ = tokio::time::sleep(Duration::from_secs_f64(timeout_s)) => {
+                        rt.log(
+                            LogLevel::Warn,
+                            &format!(
+                                "no new input for {timeout_s} s after {}: the plant has stopped or its last samples were lost; ending after {} of {steps} steps",
+                                last.map_or_else(|| "the start".to_string(), |l| format!("step {l}")),
+                                end.steps
+                            ),
+                        );
+                        end.interrupted = true;
+                        break;
                     }
                 }
                 inputs.drain()?;
                 // One step per pacing message, in order: each stroke of the car's motion is
-                // stepped on, late ones too (the QoS's depth bounds how late).
+                // stepped on, late ones too (the QoS's depth bounds how late), each with the
+                // other inputs as of its step.
                 for (k, values) in inputs.paced() {
                     // A message without a step, a repeat, or one older than the last stepped
                     // on (best effort does not reorder, but nothing may step time back).
@@ -423,19 +479,22 @@ pub async fn run<B: StepBlock, I: Inputs>(
                     if last.is_some_and(|l| k <= l) {
                         continue;
                     }
-                    let span_steps = last.map_or(1, |l| k - l);
-                    end.skipped_ticks += span_steps - 1;
+                    // Steps lost before this one: the first ones, or a gap since the last.
+                    let lost = last.map_or(k, |l| k - l - 1);
+                    end.skipped_ticks += lost;
+                    let span_steps = if last.is_some() {
+                        (lost + 1).min(MAX_SPAN_STEPS)
+                    } else {
+                        1
+                    };
+                    capped += u64::from(last.is_some() && lost + 1 > MAX_SPAN_STEPS);
                     last = Some(k);
                     let tick = Tick {
                         k,
                         mode: Mode::Realtime,
                         span_steps,
                     };
-                    hooks.retune(block, k)?;
-                    let input = hooks.input(tick, inputs, &values)?;
-                    let output = block.step(&input);
-                    hooks.emit(tick, &values, &input, &output)?;
-                    hooks.after_step(block, tick, &mut no_trace)?;
+                    step_once(block, inputs, hooks, tick, &values, &mut no_trace)?;
                     end.steps += 1;
                 }
                 if last.is_some_and(|l| l + 1 >= steps) {
@@ -446,7 +505,7 @@ pub async fn run<B: StepBlock, I: Inputs>(
                 rt.log(
                     LogLevel::Warn,
                     &format!(
-                        "{} steps of the pacing input never arrived (lost under load): each gap was covered by one longer step",
+                        "{} steps of the pacing input never arrived (lost under load): the step after a gap covered it, up to {MAX_SPAN_STEPS} steps ({capped} longer gaps were not covered, and this node's time fell behind by their excess)",
                         end.skipped_ticks
                     ),
                 );
@@ -483,16 +542,33 @@ pub async fn run<B: StepBlock, I: Inputs>(
                     mode: Mode::Realtime,
                     span_steps: 1,
                 };
-                hooks.retune(block, tick.k)?;
-                let input = hooks.input(tick, inputs, &values)?;
-                let output = block.step(&input);
-                hooks.emit(tick, &values, &input, &output)?;
-                hooks.after_step(block, tick, &mut no_trace)?;
+                step_once(block, inputs, hooks, tick, &values, &mut no_trace)?;
                 end.steps += 1;
             }
             Ok(end)
         }
     }
+}
+
+/// The longest gap in its pacing input that one step of a node paced by arrival covers
+/// [steps]: the loop QoS's depth. Over a longer step the stroke is extrapolated further
+/// than a small correction; past it, the node's time falls behind (counted, warned).
+pub const MAX_SPAN_STEPS: u64 = 5;
+
+/// One real-time step: new parameters, the block's input, the step, its output published.
+fn step_once<B: StepBlock, I: Inputs>(
+    block: &mut B,
+    inputs: &I,
+    hooks: &mut impl NodeHooks<B, I>,
+    tick: Tick,
+    values: &I::Values,
+    trace: &mut StepTrace,
+) -> Result<()> {
+    hooks.retune(block, tick.k)?;
+    let input = hooks.input(tick, inputs, values)?;
+    let output = block.step(&input);
+    hooks.emit(tick, values, &input, &output)?;
+    hooks.after_step(block, tick, trace)
 }
 
 /// A source's side of a run (the road generator): what it publishes of each value.

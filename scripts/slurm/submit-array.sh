@@ -23,7 +23,7 @@ set -euo pipefail
 
 here="$(cd "$(dirname "${BASH_SOURCE[0]}")" && pwd)"
 die() { echo "submit-array.sh: $*" >&2; exit 2; }
-usage() { sed -n '7,14p' "${BASH_SOURCE[0]}" | sed 's/^# \{0,1\}//' >&2; exit 2; }
+usage() { sed -n '7,15p' "${BASH_SOURCE[0]}" | sed 's/^# \{0,1\}//' >&2; exit 2; }
 
 [[ $# -ge 3 ]] || usage
 command="$1" results="$2" out="$3"
@@ -57,6 +57,9 @@ else
   die "$bin $command refused the flags, nothing submitted: $said"
 fi
 ((n > 0)) || die "$command has no task to run ($said)"
+case "$out" in
+  "${results%/}"/*) die "OUT=$out is inside RESULTS=$results, which the reduction reads every *.json of: put it beside" ;;
+esac
 if [[ -d "$results" ]]; then
   stale=("$results"/*.json)
   [[ -e "${stale[0]}" ]] && die "RESULTS=$results holds ${#stale[@]} result files already: give a new or empty directory"

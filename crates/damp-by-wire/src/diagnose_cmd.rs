@@ -572,14 +572,11 @@ pub fn benchmark_cmd(args: &BenchmarkArgs) -> Result<()> {
         noise: args.noise.clone(),
     };
     if let Some(dir) = &args.from_results {
-        let mut tasks = Vec::new();
-        for f in crate::diagnose_many::json_files(dir, "run-NNNNN.json")? {
-            let text =
-                std::fs::read_to_string(&f).with_context(|| format!("reading {}", f.display()))?;
-            tasks.push(serde_json::from_str::<TaskResult>(&text).with_context(|| {
-                format!("{}: not a diagnose-benchmark run result", f.display())
-            })?);
-        }
+        let tasks: Vec<TaskResult> = crate::diagnose_many::read_results_as(
+            dir,
+            "run-NNNNN.json",
+            "a diagnose-benchmark run result",
+        )?;
         let (settings, runs) =
             collect_runs(tasks).with_context(|| format!("the results in {}", dir.display()))?;
         // No wall time spans the tasks: the benchmark's is the sum of its diagnoses'.

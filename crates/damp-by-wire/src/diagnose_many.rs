@@ -212,10 +212,13 @@ fn diagnose_entry(
     }
 }
 
-/// Reads every result file of `dir`.
-/// The `.json` files of a results directory, sorted (`what`: the name they should have,
-/// for the error when there is none).
-pub(crate) fn json_files(dir: &Path, what: &str) -> Result<Vec<PathBuf>> {
+/// Every `.json` result file of `dir`, in file-name order, read as `T` (`name`: the names
+/// they should have, and `what`: what they should be, for the errors).
+pub(crate) fn read_results_as<T: serde::de::DeserializeOwned>(
+    dir: &Path,
+    name: &str,
+    what: &str,
+) -> Result<Vec<T>> {
     let mut files: Vec<PathBuf> = std::fs::read_dir(dir)
         .with_context(|| format!("reading the results directory {}", dir.display()))?
         .filter_map(|e| e.ok().map(|e| e.path()))
@@ -223,21 +226,20 @@ pub(crate) fn json_files(dir: &Path, what: &str) -> Result<Vec<PathBuf>> {
         .collect();
     files.sort();
     if files.is_empty() {
-        bail!("{}: no result file ({what})", dir.display());
+        bail!("{}: no result file ({name})", dir.display());
     }
-    Ok(files)
-}
-
-fn read_results(dir: &Path) -> Result<Vec<BagResult>> {
-    json_files(dir, "NNNNN-NAME.json")?
+    files
         .iter()
         .map(|f| {
             let text =
                 std::fs::read_to_string(f).with_context(|| format!("reading {}", f.display()))?;
-            serde_json::from_str(&text)
-                .with_context(|| format!("{}: not a diagnose-many result", f.display()))
+            serde_json::from_str(&text).with_context(|| format!("{}: not {what}", f.display()))
         })
         .collect()
+}
+
+fn read_results(dir: &Path) -> Result<Vec<BagResult>> {
+    read_results_as(dir, "NNNNN-NAME.json", "a diagnose-many result")
 }
 
 /// The study's effect × bag plot: the share of each bag's held-out gap each effect removed.

@@ -251,15 +251,8 @@ pub fn run(args: &Table2Args) -> Result<()> {
         return Ok(());
     }
     let (t, parameter_files): (Table2, Vec<String>) = if let Some(dir) = &args.from_results {
-        let mut tasks = Vec::new();
-        for f in crate::diagnose_many::json_files(dir, "cell-NN.json")? {
-            let text =
-                std::fs::read_to_string(&f).with_context(|| format!("reading {}", f.display()))?;
-            tasks.push(
-                serde_json::from_str::<CellTask>(&text)
-                    .with_context(|| format!("{}: not a table2 cell result", f.display()))?,
-            );
-        }
+        let tasks: Vec<CellTask> =
+            crate::diagnose_many::read_results_as(dir, "cell-NN.json", "a table2 cell result")?;
         let (table, tasks) =
             collect_cells(tasks).with_context(|| format!("the cells in {}", dir.display()))?;
         // No wall time spans the tasks: the table's is the sum of its cells'.

@@ -683,7 +683,7 @@ fn the_table2_text_is_aligned() {
 
 /// `table2` on a cluster: one `--task` per cell, then `--from-results` assembles the same
 /// table as the in-process run (every figure but the wall time) with the same files under
-/// `--out`; cells that are not the whole table are refused with the ones missing named.
+/// `--out` (all of them, the wall time aside); cells that are not the whole table are refused with the ones missing named.
 #[test]
 fn table2_computed_as_array_tasks_is_the_in_process_table() {
     let path_str = |p: &Path| -> String { p.to_str().expect("a UTF-8 temporary path").to_string() };
@@ -742,14 +742,32 @@ fn table2_computed_as_array_tasks_is_the_in_process_table() {
         &reduced_dir,
     ]));
     assert_eq!(in_process, reduced, "the cluster's table differs");
-    for f in [
-        "table2.csv",
-        "mrd-50kmh-poor.yaml",
-        "passive-90kmh-good.yaml",
-    ] {
-        let a = std::fs::read_to_string(in_process_out.join(f)).expect("in-process file");
-        let b = std::fs::read_to_string(reduced_out.join(f)).expect("reduced file");
-        assert_eq!(a, b, "{f} differs");
+    // Every file alike, but for the wall time (table2.json: compared above; table2.txt: the
+    // line that says it).
+    let names = |dir: &Path| -> Vec<String> {
+        let mut v: Vec<String> = std::fs::read_dir(dir)
+            .expect("an --out directory")
+            .filter_map(|e| e.ok().map(|e| e.file_name().to_string_lossy().into_owned()))
+            .collect();
+        v.sort();
+        v
+    };
+    let files = names(&in_process_out);
+    assert_eq!(files, names(&reduced_out));
+    assert_eq!(
+        files.iter().filter(|f| f.ends_with(".yaml")).count(),
+        12,
+        "{files:?}"
+    );
+    for f in files.iter().filter(|f| *f != "table2.json") {
+        let read = |dir: &Path| -> String {
+            let text = std::fs::read_to_string(dir.join(f)).expect("a file of --out");
+            text.lines()
+                .filter(|l| !(f == "table2.txt" && l.contains(" s wall")))
+                .collect::<Vec<_>>()
+                .join("\n")
+        };
+        assert_eq!(read(&in_process_out), read(&reduced_out), "{f} differs");
     }
     let mut args = vec!["table2", "--task", "12", "--results", &results_dir];
     args.extend(short);
