@@ -652,17 +652,9 @@ fn bag_tools_say_what_a_wrong_path_is() {
 /// bracket of the paper's values now sits in the same column in every row, ratios too.
 #[test]
 fn the_table2_text_is_aligned() {
-    let out = run_ok(&[
-        "table2",
-        "--seeds",
-        "1",
-        "--train-seeds",
-        "1",
-        "--train-duration-s",
-        "4",
-        "--duration-s",
-        "4",
-    ]);
+    let mut args = vec!["table2"];
+    args.extend(common::TABLE2_SHORT);
+    let out = run_ok(&args);
     let rows: Vec<&str> = out
         .lines()
         .filter(|l| l.starts_with("50 ") || l.starts_with("90 ") || l.starts_with("  ratio"))
@@ -688,16 +680,7 @@ fn the_table2_text_is_aligned() {
 fn table2_computed_as_array_tasks_is_the_in_process_table() {
     let path_str = |p: &Path| -> String { p.to_str().expect("a UTF-8 temporary path").to_string() };
     let tmp = TempDir::new("table2-tasks");
-    let short = [
-        "--seeds",
-        "1",
-        "--train-seeds",
-        "1",
-        "--train-duration-s",
-        "4",
-        "--duration-s",
-        "4",
-    ];
+    let short = common::TABLE2_SHORT;
     let in_process_out = tmp.path().join("in-process");
     let (in_process_dir, results_dir, reduced_dir) = (
         path_str(&in_process_out),

@@ -330,18 +330,8 @@ fn run(args: &[&str]) {
     );
 }
 
-/// Short runs: the plots, not the numbers, are under test. They are longer than the 3 s
-/// settling time, which no index counts.
-const SHORT: [&str; 8] = [
-    "--seeds",
-    "1",
-    "--train-seeds",
-    "1",
-    "--train-duration-s",
-    "4",
-    "--duration-s",
-    "4",
-];
+/// Short runs: the plots, not the numbers, are under test.
+const SHORT: [&str; 8] = common::TABLE2_SHORT;
 
 fn path_str(p: &Path) -> &str {
     p.to_str().expect("a UTF-8 temporary path")

@@ -28,3 +28,18 @@ impl Drop for TempDir {
         let _ = std::fs::remove_dir_all(&self.0);
     }
 }
+
+/// `table2` on short runs, for tests of what it writes rather than its numbers: one
+/// training and one held-out seed of 4 s (longer than the 3 s settling time no index
+/// counts).
+#[allow(dead_code)] // not every test binary that includes this module runs table2
+pub const TABLE2_SHORT: [&str; 8] = [
+    "--seeds",
+    "1",
+    "--train-seeds",
+    "1",
+    "--train-duration-s",
+    "4",
+    "--duration-s",
+    "4",
+];
