@@ -282,19 +282,16 @@ def without_wall_times(command: str, result: dict) -> dict:
     return result
 
 
-def submit_array_and_compare(ns, env, tmp_path: Path, command: str, flags: list[str], files: list[str],
-                             all_up, diagnostics) -> float:
-    """submit-array.sh COMMAND: every task completes with its result file, the reduction
-    completes, and its JSON equals the in-process run's but for the wall times. Returns the
-    seconds from submission to the reduction's end."""
-    results, out = tmp_path / f"{command}-results", tmp_path / f"{command}.json"
-    t = time.monotonic()
+def submit_and_wait(ns, env, tmp_path: Path, script: str, args: list[str], all_up, diagnostics) -> dict[str, str]:
+    """Runs scripts/slurm/SCRIPT ARGS (a submit script: it prints array_job=ID and
+    reduce_job=ID) and waits until the reduction job has ended; returns the two ids."""
     submit = subprocess.run(
-        ns.cmd(str(SCRIPTS / "submit-array.sh"), command, str(results), str(out), *flags),
+        ns.cmd(str(SCRIPTS / script), *args),
         env=env, cwd=str(tmp_path), capture_output=True, text=True, timeout=HANG_S, stdin=subprocess.DEVNULL)
-    assert submit.returncode == 0, f"submit-array.sh {command}: exit {submit.returncode}\n{submit.stdout}\n{submit.stderr}"
+    assert submit.returncode == 0, f"{script}: exit {submit.returncode}\n{submit.stdout}\n{submit.stderr}"
     ids = dict(re.findall(r"^(array_job|reduce_job)=(\d+)$", submit.stdout, re.M))
     assert set(ids) == {"array_job", "reduce_job"}, submit.stdout
+    print(submit.stderr.strip())
 
     def state() -> str:
         all_up()
@@ -302,7 +299,19 @@ def submit_array_and_compare(ns, env, tmp_path: Path, command: str, flags: list[
         return recs[0].get("JobState", "") if recs else ""
 
     assert wait_until(lambda: state() in TERMINAL, HANG_S, 0.5), \
-        f"{command}'s reduction job is {state()} after {HANG_S:.0f} s\n{diagnostics()}"
+        f"{script}'s reduction job is {state()} after {HANG_S:.0f} s\n{diagnostics()}"
+    return ids
+
+
+def submit_array_and_compare(ns, env, tmp_path: Path, command: str, flags: list[str], files: list[str],
+                             all_up, diagnostics) -> float:
+    """submit-array.sh COMMAND: every task completes with its result file, the reduction
+    completes, and its JSON equals the in-process run's but for the wall times. Returns the
+    seconds from submission to the reduction's end."""
+    results, out = tmp_path / f"{command}-results", tmp_path / f"{command}.json"
+    t = time.monotonic()
+    ids = submit_and_wait(ns, env, tmp_path, "submit-array.sh", [command, str(results), str(out), *flags],
+                          all_up, diagnostics)
     elapsed = time.monotonic() - t
     logs = "\n".join(f"--- {f.name} ---\n{f.read_text(errors='replace')[-1500:]}"
                      for f in sorted((results / "logs").glob("*.out")))
@@ -418,21 +427,8 @@ def test_slurm_array_study(tmp_path):
         results, out = tmp_path / "results", tmp_path / "study"
         study_json = tmp_path / "study.json"
         t_submit = time.monotonic()
-        submit = subprocess.run(
-            ns.cmd(str(SCRIPTS / "submit-study.sh"), str(listing), str(results), str(out), *MODEL_FLAGS),
-            env=env, cwd=str(tmp_path), capture_output=True, text=True, timeout=HANG_S, stdin=subprocess.DEVNULL)
-        assert submit.returncode == 0, f"submit-study.sh: exit {submit.returncode}\n{submit.stdout}\n{submit.stderr}"
-        ids = dict(re.findall(r"^(array_job|reduce_job)=(\d+)$", submit.stdout, re.M))
-        assert set(ids) == {"array_job", "reduce_job"}, submit.stdout
-        print(submit.stderr.strip())
-
-        def reduce_state() -> str:
-            all_up()
-            recs = job_records(ns, env, ids["reduce_job"])
-            return recs[0].get("JobState", "") if recs else ""
-
-        assert wait_until(lambda: reduce_state() in TERMINAL, HANG_S, 0.5), \
-            f"the reduction job is {reduce_state()} after {HANG_S:.0f} s\n{diagnostics()}"
+        ids = submit_and_wait(ns, env, tmp_path, "submit-study.sh",
+                              [str(listing), str(results), str(out), *MODEL_FLAGS], all_up, diagnostics)
         t_done = time.monotonic()
 
         reduce_logs = {f.name: f.read_text(errors="replace") for f in (results / "logs").glob("*.out")}
